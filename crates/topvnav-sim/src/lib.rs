@@ -1,1 +1,19 @@
-//! placeholder
+//! The built-in simulator: houses, RGB-D + semantic rendering, Habitat-style actions,
+//! episodes and metrics.
+//!
+//! It plays Habitat's part for topvnav: the same sensors (640 × 480, HFOV 79°, camera at
+//! 0.88 m, depth 0.5–5 m), the same action space and step sizes, the same metrics
+//! (success, SPL, soft SPL, distance to goal), so the agent never knows the difference.
+
+pub mod bvh;
+pub mod geom2d;
+pub mod navgrid;
+pub mod procgen;
+pub mod render;
+pub mod scene;
+pub mod world;
+
+pub use navgrid::{DistanceField, GridCell, NavGrid};
+pub use render::{render, Frame, SensorConfig};
+pub use scene::{RoomType, Scene, SceneError};
+pub use world::World;

@@ -1,0 +1,728 @@
+//! Procedural houses: from a seed, a plausible multi-room house.
+//!
+//! The floor plan is a binary space partition of a rectangle into 4–12 rooms, sometimes
+//! with two neighbouring cells merged into one L- or T-shaped room. Room types follow
+//! size (the living room is the largest room, bathrooms and laundries the smallest);
+//! doors join the rooms along a random spanning tree of the adjacency graph plus a few
+//! extra loops, so every room is reachable. Each room is furnished from a room-type
+//! prior ([`PRIORS`]): toilets and bathtubs only in bathrooms, beds in bedrooms, sofas
+//! and tvs in living rooms, and so on. These priors are what makes the room layout
+//! informative about where an object is, which is exactly what TopV-Nav's reasoning
+//! exploits. Objects never overlap in 3-D, never cross a wall and keep doors clear.
+
+use crate::geom2d::{polygon_contains, signed_area2, OrientedRect};
+use crate::scene::{Door, Object, ObjectBox, Room, RoomType, Scene, Wall, SCENE_FORMAT};
+use topvnav_core::{Category, Rng, WorldPoint};
+
+const WALL_THICKNESS: f64 = 0.1;
+const WALL_HEIGHT: f64 = 2.6;
+const MIN_ROOM_SIDE: f64 = 2.2;
+
+/// An axis-aligned rectangle of the partition.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Rect {
+    x0: f64,
+    y0: f64,
+    x1: f64,
+    y1: f64,
+}
+
+impl Rect {
+    fn w(&self) -> f64 {
+        self.x1 - self.x0
+    }
+    fn h(&self) -> f64 {
+        self.y1 - self.y0
+    }
+    fn area(&self) -> f64 {
+        self.w() * self.h()
+    }
+    fn contains(&self, p: WorldPoint) -> bool {
+        p.x > self.x0 && p.x < self.x1 && p.y > self.y0 && p.y < self.y1
+    }
+}
+
+fn snap(v: f64) -> f64 {
+    (v * 10.0).round() / 10.0
+}
+
+/// Generates the house of `seed`. The same seed gives the same scene, byte for byte.
+pub fn generate_house(seed: u64) -> Scene {
+    let mut rng = Rng::derive(seed, "house");
+    let n_rooms = rng.int_in(4, 12);
+    let merge = n_rooms >= 5 && rng.chance(0.45);
+    let leaves = n_rooms + usize::from(merge);
+    let rects = partition(&mut rng, leaves);
+    // Rooms as groups of rectangles.
+    let mut groups: Vec<Vec<usize>> = (0..rects.len()).map(|i| vec![i]).collect();
+    if merge {
+        if let Some((a, b)) = l_shaped_pair(&rects, &mut rng) {
+            groups.retain(|g| g[0] != a && g[0] != b);
+            groups.push(vec![a, b]);
+        }
+    }
+    groups.sort_by(|a, b| group_area(&rects, b).total_cmp(&group_area(&rects, a)));
+    let types = room_types(&mut rng, groups.len());
+    let room_of_rect = {
+        let mut m = vec![0usize; rects.len()];
+        for (gi, g) in groups.iter().enumerate() {
+            for &r in g {
+                m[r] = gi;
+            }
+        }
+        m
+    };
+    let rooms: Vec<Room> = groups
+        .iter()
+        .zip(&types)
+        .map(|(g, &t)| Room { room_type: t, polygon: outline(&g.iter().map(|&i| rects[i]).collect::<Vec<_>>()) })
+        .collect();
+    let walls = walls_of(&rects, &room_of_rect);
+    let doors = place_doors(&mut rng, &walls, rooms.len());
+    let mut scene = Scene {
+        format: SCENE_FORMAT.to_string(),
+        name: format!("procgen-{seed}"),
+        wall_height: WALL_HEIGHT,
+        wall_thickness: WALL_THICKNESS,
+        rooms,
+        walls: walls.iter().map(|w| w.wall.clone()).collect(),
+        doors,
+        objects: Vec::new(),
+    };
+    furnish(&mut scene, &mut Rng::derive(seed, "furniture"));
+    scene
+}
+
+fn group_area(rects: &[Rect], g: &[usize]) -> f64 {
+    g.iter().map(|&i| rects[i].area()).sum()
+}
+
+/// Splits a house-sized rectangle into `n` rooms, always splitting the largest room that
+/// can still be split along its longer side.
+fn partition(rng: &mut Rng, n: usize) -> Vec<Rect> {
+    let total = n as f64 * rng.range(12.0, 16.0);
+    let aspect = rng.range(1.0, 1.6);
+    let w = snap((total * aspect).sqrt());
+    let h = snap(total / w);
+    let mut rects = vec![Rect { x0: 0.0, y0: 0.0, x1: w, y1: h }];
+    while rects.len() < n {
+        let mut order: Vec<usize> = (0..rects.len()).collect();
+        order.sort_by(|&a, &b| rects[b].area().total_cmp(&rects[a].area()));
+        let Some(&i) = order.iter().find(|&&i| rects[i].w().max(rects[i].h()) >= 2.0 * MIN_ROOM_SIDE) else {
+            break;
+        };
+        let r = rects[i];
+        let vertical = r.w() >= r.h();
+        let len = if vertical { r.w() } else { r.h() };
+        let lo = MIN_ROOM_SIDE / len;
+        let t = rng.range(lo.max(0.36), (1.0 - lo).min(0.64));
+        if vertical {
+            let x = snap(r.x0 + r.w() * t);
+            rects[i] = Rect { x1: x, ..r };
+            rects.push(Rect { x0: x, ..r });
+        } else {
+            let y = snap(r.y0 + r.h() * t);
+            rects[i] = Rect { y1: y, ..r };
+            rects.push(Rect { y0: y, ..r });
+        }
+    }
+    rects
+}
+
+/// Two neighbouring rectangles whose union is not a rectangle (an L or a T), if any.
+fn l_shaped_pair(rects: &[Rect], rng: &mut Rng) -> Option<(usize, usize)> {
+    let mut pairs = Vec::new();
+    for a in 0..rects.len() {
+        for b in a + 1..rects.len() {
+            let (p, q) = (rects[a], rects[b]);
+            let touch_x = (p.x1 - q.x0).abs() < 1e-6 || (q.x1 - p.x0).abs() < 1e-6;
+            let touch_y = (p.y1 - q.y0).abs() < 1e-6 || (q.y1 - p.y0).abs() < 1e-6;
+            let shared = if touch_x {
+                p.y1.min(q.y1) - p.y0.max(q.y0)
+            } else if touch_y {
+                p.x1.min(q.x1) - p.x0.max(q.x0)
+            } else {
+                0.0
+            };
+            let same_span = if touch_x {
+                (p.y0 - q.y0).abs() < 1e-6 && (p.y1 - q.y1).abs() < 1e-6
+            } else {
+                (p.x0 - q.x0).abs() < 1e-6 && (p.x1 - q.x1).abs() < 1e-6
+            };
+            if shared >= 1.5 && !same_span && p.area() + q.area() < 45.0 {
+                pairs.push((a, b));
+            }
+        }
+    }
+    rng.choose(&pairs).copied()
+}
+
+/// Room types for `n` rooms sorted by decreasing area.
+fn room_types(rng: &mut Rng, n: usize) -> Vec<RoomType> {
+    use RoomType::*;
+    let mut types = vec![LivingRoom, Kitchen, Bedroom, Bathroom];
+    let mut extra = vec![DiningRoom, Bedroom, Office, Bathroom, Hallway, Laundry, Gym, Bedroom];
+    rng.shuffle(&mut extra);
+    types.extend(extra.into_iter().take(n.saturating_sub(4)));
+    types.truncate(n);
+    // Typical sizes decide which room gets which type; jitter keeps houses varied.
+    let typical = |t: RoomType| match t {
+        LivingRoom => 30.0,
+        DiningRoom => 15.0,
+        Kitchen => 14.0,
+        Bedroom => 14.0,
+        Gym => 13.0,
+        Office => 11.0,
+        Hallway => 9.0,
+        Laundry => 6.0,
+        Bathroom => 5.0,
+    };
+    let mut keyed: Vec<(f64, RoomType)> = types.into_iter().map(|t| (typical(t) + rng.range(-3.0, 3.0), t)).collect();
+    keyed.sort_by(|a, b| b.0.total_cmp(&a.0));
+    keyed.into_iter().map(|(_, t)| t).collect()
+}
+
+/// The outline of a union of axis-aligned rectangles that share edges, counter-clockwise,
+/// without collinear corners.
+fn outline(rects: &[Rect]) -> Vec<WorldPoint> {
+    // Coordinate-compressed occupancy, then walk the boundary edges.
+    let mut xs: Vec<f64> = rects.iter().flat_map(|r| [r.x0, r.x1]).collect();
+    let mut ys: Vec<f64> = rects.iter().flat_map(|r| [r.y0, r.y1]).collect();
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    }
+    let inside = |i: isize, j: isize| -> bool {
+        if i < 0 || j < 0 || i as usize + 1 >= xs.len() || j as usize + 1 >= ys.len() {
+            return false;
+        }
+        let c = WorldPoint::new((xs[i as usize] + xs[i as usize + 1]) / 2.0, (ys[j as usize] + ys[j as usize + 1]) / 2.0);
+        rects.iter().any(|r| r.contains(c))
+    };
+    // Directed boundary edges with the inside on the left, keyed by start vertex.
+    let mut edges: Vec<((usize, usize), (usize, usize))> = Vec::new();
+    for i in 0..xs.len() as isize - 1 {
+        for j in 0..ys.len() as isize - 1 {
+            if !inside(i, j) {
+                continue;
+            }
+            let (iu, ju) = (i as usize, j as usize);
+            if !inside(i, j - 1) {
+                edges.push(((iu, ju), (iu + 1, ju)));
+            }
+            if !inside(i + 1, j) {
+                edges.push(((iu + 1, ju), (iu + 1, ju + 1)));
+            }
+            if !inside(i, j + 1) {
+                edges.push(((iu + 1, ju + 1), (iu, ju + 1)));
+            }
+            if !inside(i - 1, j) {
+                edges.push(((iu, ju + 1), (iu, ju)));
+            }
+        }
+    }
+    let mut poly: Vec<(usize, usize)> = Vec::new();
+    let Some(&(start, _)) = edges.first() else { return Vec::new() };
+    let mut at = start;
+    for _ in 0..edges.len() {
+        let Some(&(_, next)) = edges.iter().find(|(a, _)| *a == at) else { break };
+        poly.push(at);
+        at = next;
+        if at == start {
+            break;
+        }
+    }
+    // Drop collinear vertices.
+    let pts: Vec<WorldPoint> = poly.iter().map(|&(i, j)| WorldPoint::new(xs[i], ys[j])).collect();
+    let n = pts.len();
+    let mut out: Vec<WorldPoint> = (0..n)
+        .filter(|&k| {
+            let (a, b, c) = (pts[(k + n - 1) % n], pts[k], pts[(k + 1) % n]);
+            (b - a).cross(c - b).abs() > 1e-9
+        })
+        .map(|k| pts[k])
+        .collect();
+    if signed_area2(&out) < 0.0 {
+        out.reverse();
+    }
+    out
+}
+
+/// A wall of the generated plan with the rooms on its two sides (`None` = outside).
+#[derive(Debug, Clone)]
+struct PlanWall {
+    wall: Wall,
+    sides: (Option<usize>, Option<usize>),
+}
+
+/// Walls along every edge between two different rooms or between a room and outside.
+fn walls_of(rects: &[Rect], room_of_rect: &[usize]) -> Vec<PlanWall> {
+    let room_at = |p: WorldPoint| rects.iter().position(|r| r.contains(p)).map(|i| room_of_rect[i]);
+    let mut out = Vec::new();
+    for horizontal in [true, false] {
+        // Lines: y = c for horizontal walls, x = c for vertical ones.
+        let mut lines: Vec<f64> = rects.iter().flat_map(|r| if horizontal { [r.y0, r.y1] } else { [r.x0, r.x1] }).collect();
+        lines.sort_by(f64::total_cmp);
+        lines.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        for &c in &lines {
+            let mut cuts: Vec<f64> = rects
+                .iter()
+                .filter(|r| {
+                    let (a, b) = if horizontal { (r.y0, r.y1) } else { (r.x0, r.x1) };
+                    (a - c).abs() < 1e-9 || (b - c).abs() < 1e-9
+                })
+                .flat_map(|r| if horizontal { [r.x0, r.x1] } else { [r.y0, r.y1] })
+                .collect();
+            cuts.sort_by(f64::total_cmp);
+            cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+            let mut current: Option<(f64, f64, (Option<usize>, Option<usize>))> = None;
+            for k in 0..cuts.len().saturating_sub(1) {
+                let (a, b) = (cuts[k], cuts[k + 1]);
+                let m = (a + b) / 2.0;
+                let (lo, hi) = if horizontal {
+                    (WorldPoint::new(m, c - 0.05), WorldPoint::new(m, c + 0.05))
+                } else {
+                    (WorldPoint::new(c - 0.05, m), WorldPoint::new(c + 0.05, m))
+                };
+                let sides = (room_at(lo), room_at(hi));
+                let is_wall = sides.0 != sides.1;
+                match current {
+                    Some((s, e, cs)) if is_wall && cs == sides && (e - a).abs() < 1e-9 => current = Some((s, b, cs)),
+                    _ => {
+                        if let Some(seg) = current.take() {
+                            out.push(plan_wall(horizontal, c, seg));
+                        }
+                        if is_wall {
+                            current = Some((a, b, sides));
+                        }
+                    }
+                }
+            }
+            if let Some(seg) = current {
+                out.push(plan_wall(horizontal, c, seg));
+            }
+        }
+    }
+    out
+}
+
+fn plan_wall(horizontal: bool, c: f64, (a, b, sides): (f64, f64, (Option<usize>, Option<usize>))) -> PlanWall {
+    let (from, to) = if horizontal {
+        (WorldPoint::new(a, c), WorldPoint::new(b, c))
+    } else {
+        (WorldPoint::new(c, a), WorldPoint::new(c, b))
+    };
+    PlanWall { wall: Wall { from, to, thickness: None }, sides }
+}
+
+/// Doors along a random spanning tree of the room adjacency graph, plus a few loops.
+fn place_doors(rng: &mut Rng, walls: &[PlanWall], n_rooms: usize) -> Vec<Door> {
+    let mut candidates: Vec<(usize, usize, usize)> = walls
+        .iter()
+        .enumerate()
+        .filter_map(|(i, w)| match w.sides {
+            (Some(a), Some(b)) if w.wall.length() >= 1.4 => Some((i, a, b)),
+            _ => None,
+        })
+        .collect();
+    rng.shuffle(&mut candidates);
+    let mut parent: Vec<usize> = (0..n_rooms).collect();
+    fn find(p: &mut [usize], x: usize) -> usize {
+        let mut r = x;
+        while p[r] != r {
+            r = p[r];
+        }
+        p[x] = r;
+        r
+    }
+    let mut doors = Vec::new();
+    let mut joined = std::collections::BTreeSet::new();
+    for &(wi, a, b) in &candidates {
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+        if ra != rb {
+            parent[ra] = rb;
+            joined.insert((a.min(b), a.max(b)));
+            doors.push(door_on(rng, &walls[wi].wall));
+        }
+    }
+    for &(wi, a, b) in &candidates {
+        if !joined.contains(&(a.min(b), a.max(b))) && rng.chance(0.25) {
+            joined.insert((a.min(b), a.max(b)));
+            doors.push(door_on(rng, &walls[wi].wall));
+        }
+    }
+    doors
+}
+
+fn door_on(rng: &mut Rng, wall: &Wall) -> Door {
+    let len = wall.length();
+    let width = snap(rng.range(0.85, 1.0)).min(len - 0.4);
+    let margin = 0.2 + width / 2.0;
+    let t = if len - 2.0 * margin > 0.0 { rng.range(margin, len - margin) } else { len / 2.0 };
+    let t = snap(t).clamp(width / 2.0 + 0.05, len - width / 2.0 - 0.05);
+    Door { center: wall.from + (wall.to - wall.from) * (t / len), width, height: 2.1 }
+}
+
+/// How an object is built from boxes, in its own frame (x along its front, y to its front).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A single box.
+    Block,
+    /// Frame plus headboard.
+    Bed,
+    /// Seat plus backrest.
+    Sofa,
+    /// Seat plus backrest, chair-sized.
+    Chair,
+    /// Top plus four legs.
+    Table,
+    /// Bowl plus tank.
+    Toilet,
+}
+
+/// Where in a room an object goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Placement {
+    /// Back against a wall, standing on the floor.
+    Wall,
+    /// On a wall at this height above the floor (pictures, towels, a wall-mounted tv).
+    WallAt(f64),
+    /// Near the middle of the room.
+    Center,
+    /// Anywhere on the floor, any orientation.
+    Free,
+    /// Facing an object of this category, beside it (chairs around a table).
+    Around(Category),
+    /// On top of an object of this category (a cushion on a sofa, a monitor on a desk).
+    On(Category),
+}
+
+/// One line of a room's furniture prior.
+#[derive(Debug, Clone, Copy)]
+pub struct Item {
+    /// What to place.
+    pub category: Category,
+    /// Probability that the room has any.
+    pub p: f64,
+    /// How many, when it has some.
+    pub count: (usize, usize),
+    /// Width (along its front), depth and height ranges, metres.
+    pub size: [(f64, f64); 3],
+    /// Box structure.
+    pub shape: Shape,
+    /// Where it goes.
+    pub placement: Placement,
+}
+
+const fn item(
+    category: Category,
+    p: f64,
+    count: (usize, usize),
+    size: [(f64, f64); 3],
+    shape: Shape,
+    placement: Placement,
+) -> Item {
+    Item { category, p, count, size, shape, placement }
+}
+
+use Category as C;
+use Placement as P;
+use Shape as S;
+
+/// The furniture prior of every room type: what it holds, how likely, how big, where.
+/// Items are placed in order, so anchors (a table) come before what goes around them.
+pub const PRIORS: &[(RoomType, &[Item])] = &[
+    (
+        RoomType::Bathroom,
+        &[
+            item(C::Toilet, 1.0, (1, 1), [(0.38, 0.42), (0.65, 0.72), (0.75, 0.8)], S::Toilet, P::Wall),
+            item(C::Sink, 1.0, (1, 1), [(0.5, 0.8), (0.42, 0.5), (0.8, 0.9)], S::Block, P::Wall),
+            item(C::Bathtub, 0.6, (1, 1), [(1.5, 1.7), (0.7, 0.8), (0.5, 0.6)], S::Block, P::Wall),
+            item(C::Shower, 0.6, (1, 1), [(0.8, 0.95), (0.8, 0.95), (2.0, 2.1)], S::Block, P::Wall),
+            item(C::Towel, 0.85, (1, 2), [(0.4, 0.6), (0.05, 0.08), (0.5, 0.8)], S::Block, P::WallAt(0.9)),
+            item(C::Cabinet, 0.35, (1, 1), [(0.4, 0.6), (0.3, 0.4), (0.8, 1.6)], S::Block, P::Wall),
+            item(C::Plant, 0.15, (1, 1), [(0.3, 0.4), (0.3, 0.4), (0.5, 0.9)], S::Block, P::Free),
+        ],
+    ),
+    (
+        RoomType::Bedroom,
+        &[
+            item(C::Bed, 1.0, (1, 1), [(1.4, 1.9), (2.0, 2.1), (0.5, 0.6)], S::Bed, P::Wall),
+            item(C::Nightstand, 0.85, (1, 2), [(0.4, 0.5), (0.35, 0.45), (0.5, 0.6)], S::Block, P::Wall),
+            item(C::ChestOfDrawers, 0.65, (1, 1), [(0.8, 1.2), (0.45, 0.55), (0.8, 1.1)], S::Block, P::Wall),
+            item(C::Wardrobe, 0.5, (1, 1), [(1.0, 1.6), (0.55, 0.65), (1.9, 2.2)], S::Block, P::Wall),
+            item(C::Clothes, 0.45, (1, 2), [(0.4, 0.7), (0.4, 0.5), (0.4, 1.3)], S::Block, P::Wall),
+            item(C::Lamp, 0.4, (1, 1), [(0.3, 0.4), (0.3, 0.4), (1.3, 1.6)], S::Block, P::Free),
+            item(C::Picture, 0.5, (1, 2), [(0.5, 1.0), (0.03, 0.05), (0.4, 0.7)], S::Block, P::WallAt(1.35)),
+            item(C::Cushion, 0.3, (1, 2), [(0.35, 0.5), (0.3, 0.4), (0.12, 0.18)], S::Block, P::On(C::Bed)),
+            item(C::TvMonitor, 0.2, (1, 1), [(0.8, 1.1), (0.06, 0.1), (0.5, 0.65)], S::Block, P::WallAt(1.0)),
+            item(C::Chair, 0.2, (1, 1), [(0.45, 0.5), (0.45, 0.5), (0.85, 0.95)], S::Chair, P::Free),
+            item(C::Plant, 0.2, (1, 1), [(0.3, 0.45), (0.3, 0.45), (0.6, 1.2)], S::Block, P::Free),
+        ],
+    ),
+    (
+        RoomType::LivingRoom,
+        &[
+            item(C::Sofa, 1.0, (1, 2), [(1.7, 2.4), (0.85, 0.95), (0.8, 0.9)], S::Sofa, P::Wall),
+            item(C::TvMonitor, 0.9, (1, 1), [(1.0, 1.4), (0.06, 0.1), (0.55, 0.8)], S::Block, P::WallAt(0.95)),
+            item(C::CoffeeTable, 0.75, (1, 1), [(0.9, 1.2), (0.5, 0.7), (0.4, 0.45)], S::Block, P::Center),
+            item(C::Cushion, 0.8, (1, 3), [(0.35, 0.5), (0.3, 0.4), (0.12, 0.18)], S::Block, P::On(C::Sofa)),
+            item(C::Fireplace, 0.45, (1, 1), [(1.2, 1.6), (0.45, 0.6), (1.0, 1.2)], S::Block, P::Wall),
+            item(C::Seating, 0.5, (1, 2), [(0.75, 0.9), (0.75, 0.9), (0.75, 0.9)], S::Sofa, P::Free),
+            item(C::Picture, 0.7, (1, 2), [(0.6, 1.2), (0.03, 0.05), (0.5, 0.8)], S::Block, P::WallAt(1.35)),
+            item(C::Plant, 0.6, (1, 2), [(0.35, 0.5), (0.35, 0.5), (0.7, 1.4)], S::Block, P::Free),
+            item(C::Lamp, 0.45, (1, 1), [(0.3, 0.4), (0.3, 0.4), (1.4, 1.7)], S::Block, P::Free),
+            item(C::Bookshelf, 0.3, (1, 1), [(0.8, 1.2), (0.3, 0.4), (1.6, 2.0)], S::Block, P::Wall),
+            item(C::Cabinet, 0.25, (1, 1), [(0.8, 1.2), (0.4, 0.5), (0.6, 0.9)], S::Block, P::Wall),
+        ],
+    ),
+    (
+        RoomType::Kitchen,
+        &[
+            item(C::Counter, 1.0, (1, 2), [(1.6, 2.8), (0.6, 0.65), (0.9, 0.95)], S::Block, P::Wall),
+            item(C::Refrigerator, 0.9, (1, 1), [(0.7, 0.9), (0.65, 0.75), (1.7, 1.9)], S::Block, P::Wall),
+            item(C::Stove, 0.85, (1, 1), [(0.6, 0.8), (0.6, 0.65), (0.9, 0.95)], S::Block, P::Wall),
+            item(C::Sink, 0.85, (1, 1), [(0.6, 0.9), (0.6, 0.65), (0.9, 0.95)], S::Block, P::Wall),
+            item(C::Cabinet, 0.6, (1, 2), [(0.6, 1.2), (0.35, 0.6), (0.9, 2.0)], S::Block, P::Wall),
+            item(C::Dishwasher, 0.35, (1, 1), [(0.6, 0.6), (0.6, 0.6), (0.85, 0.85)], S::Block, P::Wall),
+            item(C::Stool, 0.45, (1, 3), [(0.35, 0.45), (0.35, 0.45), (0.6, 0.75)], S::Block, P::Free),
+            item(C::Table, 0.3, (1, 1), [(0.9, 1.2), (0.7, 0.9), (0.72, 0.78)], S::Table, P::Center),
+            item(C::Chair, 0.3, (1, 2), [(0.45, 0.5), (0.45, 0.5), (0.85, 0.95)], S::Chair, P::Around(C::Table)),
+            item(C::Plant, 0.15, (1, 1), [(0.25, 0.35), (0.25, 0.35), (0.4, 0.7)], S::Block, P::Free),
+        ],
+    ),
+    (
+        RoomType::DiningRoom,
+        &[
+            item(C::Table, 1.0, (1, 1), [(1.4, 2.0), (0.85, 1.0), (0.72, 0.78)], S::Table, P::Center),
+            item(C::Chair, 1.0, (4, 6), [(0.45, 0.5), (0.45, 0.5), (0.85, 0.95)], S::Chair, P::Around(C::Table)),
+            item(C::Picture, 0.6, (1, 2), [(0.6, 1.2), (0.03, 0.05), (0.5, 0.8)], S::Block, P::WallAt(1.35)),
+            item(C::Cabinet, 0.45, (1, 1), [(1.0, 1.6), (0.4, 0.5), (0.8, 1.0)], S::Block, P::Wall),
+            item(C::Plant, 0.4, (1, 1), [(0.35, 0.5), (0.35, 0.5), (0.7, 1.3)], S::Block, P::Free),
+            item(C::Lamp, 0.2, (1, 1), [(0.3, 0.4), (0.3, 0.4), (1.4, 1.7)], S::Block, P::Free),
+        ],
+    ),
+    (
+        RoomType::Hallway,
+        &[
+            item(C::Picture, 0.6, (1, 2), [(0.5, 0.9), (0.03, 0.05), (0.4, 0.7)], S::Block, P::WallAt(1.4)),
+            item(C::Plant, 0.4, (1, 1), [(0.3, 0.45), (0.3, 0.45), (0.6, 1.2)], S::Block, P::Wall),
+            item(C::Cabinet, 0.3, (1, 1), [(0.6, 1.0), (0.3, 0.4), (0.8, 1.0)], S::Block, P::Wall),
+            item(C::Seating, 0.2, (1, 1), [(0.9, 1.2), (0.4, 0.45), (0.45, 0.5)], S::Block, P::Wall),
+            item(C::Clothes, 0.3, (1, 1), [(0.5, 0.8), (0.35, 0.45), (1.5, 1.8)], S::Block, P::Wall),
+        ],
+    ),
+    (
+        RoomType::Office,
+        &[
+            item(C::Desk, 1.0, (1, 1), [(1.2, 1.6), (0.6, 0.75), (0.72, 0.76)], S::Block, P::Wall),
+            item(C::TvMonitor, 0.7, (1, 2), [(0.5, 0.65), (0.15, 0.2), (0.35, 0.45)], S::Block, P::On(C::Desk)),
+            item(C::Chair, 1.0, (1, 1), [(0.5, 0.6), (0.5, 0.6), (0.9, 1.1)], S::Chair, P::Around(C::Desk)),
+            item(C::Bookshelf, 0.7, (1, 2), [(0.8, 1.2), (0.3, 0.4), (1.6, 2.0)], S::Block, P::Wall),
+            item(C::Cabinet, 0.45, (1, 1), [(0.4, 0.8), (0.4, 0.6), (0.6, 1.2)], S::Block, P::Wall),
+            item(C::Plant, 0.35, (1, 1), [(0.3, 0.45), (0.3, 0.45), (0.5, 1.2)], S::Block, P::Free),
+            item(C::Picture, 0.3, (1, 1), [(0.5, 0.9), (0.03, 0.05), (0.4, 0.7)], S::Block, P::WallAt(1.4)),
+        ],
+    ),
+    (
+        RoomType::Laundry,
+        &[
+            item(C::WashingMachine, 1.0, (1, 2), [(0.6, 0.6), (0.6, 0.65), (0.85, 0.9)], S::Block, P::Wall),
+            item(C::Clothes, 0.8, (1, 2), [(0.4, 0.7), (0.4, 0.5), (0.4, 1.0)], S::Block, P::Wall),
+            item(C::Sink, 0.45, (1, 1), [(0.5, 0.7), (0.45, 0.55), (0.85, 0.9)], S::Block, P::Wall),
+            item(C::Cabinet, 0.55, (1, 1), [(0.6, 1.0), (0.35, 0.5), (0.9, 1.9)], S::Block, P::Wall),
+            item(C::Towel, 0.5, (1, 2), [(0.4, 0.6), (0.05, 0.08), (0.5, 0.8)], S::Block, P::WallAt(1.0)),
+        ],
+    ),
+    (
+        RoomType::Gym,
+        &[
+            item(C::GymEquipment, 1.0, (1, 3), [(0.7, 1.0), (1.4, 1.9), (0.6, 1.4)], S::Block, P::Wall),
+            item(C::TvMonitor, 0.45, (1, 1), [(0.9, 1.2), (0.06, 0.1), (0.5, 0.7)], S::Block, P::WallAt(1.2)),
+            item(C::Towel, 0.4, (1, 1), [(0.4, 0.6), (0.05, 0.08), (0.5, 0.8)], S::Block, P::WallAt(1.0)),
+            item(C::Stool, 0.3, (1, 1), [(0.35, 0.45), (0.35, 0.45), (0.45, 0.6)], S::Block, P::Free),
+            item(C::Seating, 0.3, (1, 1), [(1.0, 1.3), (0.35, 0.45), (0.45, 0.5)], S::Block, P::Wall),
+            item(C::Plant, 0.2, (1, 1), [(0.3, 0.45), (0.3, 0.45), (0.6, 1.2)], S::Block, P::Free),
+        ],
+    ),
+];
+
+/// The prior of one room type.
+pub fn prior_of(t: RoomType) -> &'static [Item] {
+    PRIORS.iter().find(|(rt, _)| *rt == t).map(|(_, items)| *items).unwrap_or(&[])
+}
+
+/// The boxes of a shape of size `(w, d, h)` whose frame has its origin at the footprint's
+/// centre, x along the front and y towards the front, rotated by `yaw`, at `center`.
+fn shape_boxes(shape: Shape, [w, d, h]: [f64; 3], center: WorldPoint, yaw: f64, elevation: f64) -> Vec<ObjectBox> {
+    let ax = WorldPoint::from_heading(yaw);
+    let ay = ax.perp();
+    let at = |ox: f64, oy: f64| center + ax * ox + ay * oy;
+    // Millimetres and tenths of a milliradian keep files readable.
+    let mm = |v: f64| (v * 1000.0).round() / 1000.0;
+    let b = |c: WorldPoint, sx: f64, sy: f64, sz: f64, el: f64| ObjectBox {
+        center: WorldPoint::new(mm(c.x), mm(c.y)),
+        size: [mm(sx), mm(sy), mm(sz)],
+        yaw: (yaw * 10_000.0).round() / 10_000.0,
+        elevation: mm(elevation + el),
+    };
+    match shape {
+        Shape::Block => vec![b(center, w, d, h, 0.0)],
+        Shape::Bed => vec![b(at(0.0, 0.04), w, d - 0.08, 0.5, 0.0), b(at(0.0, -d / 2.0 + 0.04), w, 0.08, h + 0.5, 0.0)],
+        Shape::Sofa | Shape::Chair => {
+            let back = if shape == Shape::Sofa { 0.2 } else { 0.07 };
+            let seat_h = if shape == Shape::Sofa { 0.45 } else { 0.46 };
+            vec![
+                b(at(0.0, back / 2.0), w, d - back, seat_h, 0.0),
+                b(at(0.0, -d / 2.0 + back / 2.0), w, back, h, 0.0),
+            ]
+        }
+        Shape::Table => {
+            let leg = 0.06;
+            let mut v = vec![b(center, w, d, 0.05, h - 0.05)];
+            for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                v.push(b(at(sx * (w / 2.0 - leg), sy * (d / 2.0 - leg)), leg, leg, h - 0.05, 0.0));
+            }
+            v
+        }
+        Shape::Toilet => vec![b(at(0.0, 0.09), w, d - 0.18, 0.4, 0.0), b(at(0.0, -d / 2.0 + 0.09), w, 0.18, h, 0.0)],
+    }
+}
+
+/// Furnishes every room of `scene` from its prior.
+fn furnish(scene: &mut Scene, rng: &mut Rng) {
+    let wall_rects: Vec<OrientedRect> = scene
+        .walls
+        .iter()
+        .map(|w| OrientedRect::from_segment(w.from, w.to, scene.thickness_of(w), scene.thickness_of(w) / 2.0))
+        .collect();
+    // Doors need a clear zone on both sides, as deep as an agent needs to turn through.
+    let door_zones: Vec<OrientedRect> = scene
+        .doors
+        .iter()
+        .filter_map(|d| {
+            let w = &scene.walls[scene.wall_of_door(d)?];
+            let yaw = (w.to - w.from).y.atan2((w.to - w.from).x);
+            Some(OrientedRect::new(d.center, (d.width + 0.3, 2.0), yaw))
+        })
+        .collect();
+    let mut next_id = 1u32;
+    for ri in 0..scene.rooms.len() {
+        let room = scene.rooms[ri].clone();
+        for it in prior_of(room.room_type) {
+            if !rng.chance(it.p) {
+                continue;
+            }
+            let count = rng.int_in(it.count.0, it.count.1);
+            for _ in 0..count {
+                for _attempt in 0..60 {
+                    let size = [rng.range(it.size[0].0, it.size[0].1), rng.range(it.size[1].0, it.size[1].1), rng.range(it.size[2].0, it.size[2].1)];
+                    let Some((center, yaw, elevation)) = propose(rng, it, size, &room.polygon, &scene.objects) else {
+                        break;
+                    };
+                    let boxes = shape_boxes(it.shape, size, center, yaw, elevation);
+                    if fits(&boxes, &room.polygon, &wall_rects, &door_zones, &scene.objects) {
+                        scene.objects.push(Object { id: next_id, category: it.category, boxes });
+                        next_id += 1;
+                        break;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A candidate pose (centre, yaw, elevation) for an item; `None` when its anchor is absent.
+fn propose(rng: &mut Rng, it: &Item, [w, d, _h]: [f64; 3], poly: &[WorldPoint], placed: &[Object]) -> Option<(WorldPoint, f64, f64)> {
+    let n = poly.len();
+    let against_wall = |rng: &mut Rng, gap: f64| {
+        let k = rng.below(n);
+        let (a, b) = (poly[k], poly[(k + 1) % n]);
+        let len = a.distance(b);
+        let dir = (b - a) * (1.0 / len);
+        let inward = dir.perp();
+        let margin = w / 2.0 + WALL_THICKNESS / 2.0 + 0.02;
+        let t = if len > 2.0 * margin { rng.range(margin, len - margin) } else { len / 2.0 };
+        let c = a + dir * t + inward * (WALL_THICKNESS / 2.0 + gap + d / 2.0);
+        (c, dir.y.atan2(dir.x))
+    };
+    let bbox = crate::geom2d::Aabb::of_points(poly.iter().copied());
+    match it.placement {
+        Placement::Wall => {
+            let (c, yaw) = against_wall(rng, 0.03);
+            Some((c, yaw, 0.0))
+        }
+        Placement::WallAt(el) => {
+            let (c, yaw) = against_wall(rng, 0.0);
+            Some((c, yaw, el + rng.range(-0.05, 0.1)))
+        }
+        Placement::Center => {
+            let c = crate::geom2d::polygon_centroid(poly) + WorldPoint::new(rng.range(-0.4, 0.4), rng.range(-0.4, 0.4));
+            let yaw = if bbox.size().x >= bbox.size().y { 0.0 } else { std::f64::consts::FRAC_PI_2 };
+            Some((c, yaw, 0.0))
+        }
+        Placement::Free => {
+            let c = WorldPoint::new(rng.range(bbox.min.x, bbox.max.x), rng.range(bbox.min.y, bbox.max.y));
+            Some((c, rng.range(0.0, std::f64::consts::TAU), 0.0))
+        }
+        Placement::Around(anchor) | Placement::On(anchor) => {
+            let candidates: Vec<&Object> = placed
+                .iter()
+                .filter(|o| o.category == anchor && polygon_contains(poly, o.boxes[0].center))
+                .collect();
+            let o = *rng.choose(&candidates)?;
+            let base = &o.boxes[0];
+            let ax = WorldPoint::from_heading(base.yaw);
+            let ay = ax.perp();
+            let (hw, hd) = (base.size[0] / 2.0, base.size[1] / 2.0);
+            if let Placement::On(_) = it.placement {
+                let ox = rng.range(-(hw - w / 2.0).max(0.0), (hw - w / 2.0).max(0.0));
+                let oy = rng.range(-(hd - d / 2.0).max(0.0), (hd - d / 2.0).max(0.0));
+                let top = base.elevation + base.size[2];
+                Some((base.center + ax * ox + ay * oy, base.yaw, top))
+            } else {
+                // One of the four sides, facing the anchor.
+                let side = rng.below(4);
+                let along = rng.range(-0.6, 0.6);
+                let (offset, facing) = match side {
+                    0 => (ay * (hd + d / 2.0 + 0.05) + ax * (along * hw), base.yaw + std::f64::consts::PI),
+                    1 => (ay * -(hd + d / 2.0 + 0.05) + ax * (along * hw), base.yaw),
+                    2 => (ax * (hw + d / 2.0 + 0.05) + ay * (along * hd), base.yaw + std::f64::consts::FRAC_PI_2),
+                    _ => (ax * -(hw + d / 2.0 + 0.05) + ay * (along * hd), base.yaw - std::f64::consts::FRAC_PI_2),
+                };
+                // The chair's front (+y of its frame) points at the anchor.
+                Some((base.center + offset, facing, 0.0))
+            }
+        }
+    }
+}
+
+/// Whether boxes stay inside the room, clear of walls, doors and other objects (in 3-D).
+fn fits(boxes: &[ObjectBox], poly: &[WorldPoint], walls: &[OrientedRect], doors: &[OrientedRect], placed: &[Object]) -> bool {
+    boxes.iter().all(|b| {
+        let f = b.footprint();
+        let (z0, z1) = b.z_range();
+        f.corners().iter().all(|c| polygon_contains(poly, *c))
+            && walls.iter().all(|w| !w.overlaps(&f))
+            && (z0 >= 2.1 || doors.iter().all(|dz| !dz.overlaps(&f)))
+            && placed.iter().all(|o| {
+                o.boxes.iter().all(|ob| {
+                    let (oz0, oz1) = ob.z_range();
+                    let z_overlap = z0 < oz1 - 1e-6 && oz0 < z1 - 1e-6;
+                    !(z_overlap && ob.footprint().overlaps(&f))
+                })
+            })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outline_of_an_l() {
+        let l = outline(&[Rect { x0: 0.0, y0: 0.0, x1: 4.0, y1: 2.0 }, Rect { x0: 0.0, y0: 2.0, x1: 2.0, y1: 4.0 }]);
+        assert_eq!(l.len(), 6);
+        assert!((signed_area2(&l) - 24.0).abs() < 1e-9);
+    }
+}

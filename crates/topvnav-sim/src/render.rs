@@ -1,0 +1,313 @@
+//! The RGB-D-semantic camera: a pinhole model from the horizontal field of view, ray
+//! cast against the scene's prisms through the 2-D BVH.
+//!
+//! Every surface in a house is an upright prism, the floor or the ceiling, so a ray is
+//! solved in two parts: the BVH finds the prisms its floor-plane shadow crosses, and for
+//! each the height of the ray at entry decides exactly whether it hits a side, the top
+//! or the bottom. With the camera level (pitch 0, the usual case) all pixels of one image
+//! column share the same floor-plane ray, so the BVH is walked once per column rather
+//! than once per pixel; a tilted camera walks it per pixel.
+
+use crate::scene::RoomType;
+use crate::world::{Surface, World};
+use serde::{Deserialize, Serialize};
+use topvnav_core::{CameraPose, Category, DepthImage, Intrinsics, RgbImage, SemanticImage, WorldPoint};
+
+/// The sensor suite, with Habitat ObjectNav's values as defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorConfig {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Horizontal field of view, degrees.
+    pub hfov_deg: f64,
+    /// Camera height above the floor, metres.
+    pub camera_height: f64,
+    /// Nearest depth reported; nearer surfaces read this, metres.
+    pub min_depth: f32,
+    /// Farthest depth reported; farther surfaces read this, metres.
+    pub max_depth: f32,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        Self { width: 640, height: 480, hfov_deg: 79.0, camera_height: 0.88, min_depth: 0.5, max_depth: 5.0 }
+    }
+}
+
+impl SensorConfig {
+    /// The pinhole intrinsics of these sensors.
+    pub fn intrinsics(&self) -> Intrinsics {
+        Intrinsics { width: self.width, height: self.height, hfov: self.hfov_deg.to_radians() }
+    }
+}
+
+/// The three images of one camera frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Colour.
+    pub rgb: RgbImage,
+    /// Planar depth in metres, clamped to the sensor's range.
+    pub depth: DepthImage,
+    /// Instance ids of objects (0 for floor, walls and ceiling).
+    pub semantic: SemanticImage,
+}
+
+/// What a ray hit, and where along it (planar depth, metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Hit {
+    s: f64,
+    normal: [f64; 3],
+    what: Hit3,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Hit3 {
+    Floor,
+    Ceiling,
+    Wall,
+    Object(usize),
+}
+
+/// Farthest distance a ray is followed, metres (larger than any house).
+const FAR: f64 = 200.0;
+
+/// The nearest hit of a ray on prism `(z0, z1)` whose footprint it crosses over
+/// `[s_in, s_out]`, entering through a side with outward normal `n_in`; `h` is the camera
+/// height and `dz` the ray's rise per metre of depth.
+#[inline]
+fn hit_prism(z0: f64, z1: f64, s_in: f64, s_out: f64, n_in: WorldPoint, h: f64, dz: f64) -> Option<(f64, [f64; 3])> {
+    if s_in >= 0.0 {
+        let z = h + s_in * dz;
+        if z >= z0 && z <= z1 {
+            return Some((s_in, [n_in.x, n_in.y, 0.0]));
+        }
+        if z > z1 && dz < 0.0 {
+            let s = (z1 - h) / dz;
+            return (s <= s_out).then_some((s, [0.0, 0.0, 1.0]));
+        }
+        if z < z0 && dz > 0.0 {
+            let s = (z0 - h) / dz;
+            return (s <= s_out).then_some((s, [0.0, 0.0, -1.0]));
+        }
+        None
+    } else if h > z1 && dz < 0.0 {
+        let s = (z1 - h) / dz;
+        (s <= s_out).then_some((s, [0.0, 0.0, 1.0]))
+    } else if h < z0 && dz > 0.0 {
+        let s = (z0 - h) / dz;
+        (s <= s_out).then_some((s, [0.0, 0.0, -1.0]))
+    } else {
+        None
+    }
+}
+
+/// The floor or ceiling hit of a ray rising `dz` per metre from height `h`.
+#[inline]
+fn floor_or_ceiling(h: f64, dz: f64, ceiling: f64) -> Hit {
+    if dz < -1e-12 {
+        Hit { s: -h / dz, normal: [0.0, 0.0, 1.0], what: Hit3::Floor }
+    } else if dz > 1e-12 {
+        Hit { s: (ceiling - h) / dz, normal: [0.0, 0.0, -1.0], what: Hit3::Ceiling }
+    } else {
+        Hit { s: FAR, normal: [0.0, 0.0, 1.0], what: Hit3::Floor }
+    }
+}
+
+fn surface_hit(surface: Surface) -> Hit3 {
+    match surface {
+        Surface::Wall => Hit3::Wall,
+        Surface::Object(oi) => Hit3::Object(oi),
+    }
+}
+
+/// One crossing of a column's floor-plane ray with a prism footprint.
+#[derive(Debug, Clone, Copy)]
+struct Crossing {
+    s_in: f64,
+    s_out: f64,
+    n_in: WorldPoint,
+    prism: u32,
+}
+
+/// Renders the RGB, depth and semantic images seen from `camera`.
+pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Frame {
+    let k = sensors.intrinsics();
+    let (w, hgt) = (k.width as usize, k.height as usize);
+    let mut rgb = vec![0u8; w * hgt * 3];
+    let mut depth = vec![0f32; w * hgt];
+    let mut ids = vec![0u32; w * hgt];
+    let o = camera.pose.position;
+    let h = camera.height;
+    let ceiling = world.scene.wall_height;
+    let level = camera.pitch.abs() < 1e-9;
+    let mut crossings: Vec<Crossing> = Vec::with_capacity(64);
+    let mut write = |u: usize, v: usize, dir: [f64; 3], hit: Hit| {
+        let i = v * w + u;
+        depth[i] = (hit.s as f32).clamp(sensors.min_depth, sensors.max_depth);
+        let p = WorldPoint::new(o.x + hit.s * dir[0], o.y + hit.s * dir[1]);
+        let (c, id) = shade(world, &hit, p, h + hit.s * dir[2]);
+        rgb[i * 3..i * 3 + 3].copy_from_slice(&c);
+        ids[i] = id;
+    };
+    for u in 0..k.width {
+        let (a, _) = k.ray(u, 0);
+        if level {
+            // One floor-plane ray for the whole column.
+            let d = camera.ray_direction(a, 0.0);
+            let d2 = WorldPoint::new(d[0], d[1]);
+            crossings.clear();
+            world.ray_prisms(o, d2, FAR, |pi, s_max| {
+                let pr = &world.prisms[pi];
+                match pr.rect.ray_interval(o, d2) {
+                    Some((s_in, s_out, n_in)) if s_in <= s_max => {
+                        crossings.push(Crossing { s_in, s_out, n_in, prism: pi as u32 });
+                        // A floor-to-ceiling wall hides everything behind it.
+                        if pr.surface == Surface::Wall && pr.z0 <= 0.0 && pr.z1 >= ceiling && s_in >= 0.0 {
+                            s_in
+                        } else {
+                            s_max
+                        }
+                    }
+                    _ => s_max,
+                }
+            });
+            crossings.sort_unstable_by(|x, y| x.s_in.total_cmp(&y.s_in));
+            for v in 0..k.height {
+                let (_, b) = k.ray(u, v);
+                let dir = camera.ray_direction(a, b);
+                let mut best = floor_or_ceiling(h, dir[2], ceiling);
+                for c in &crossings {
+                    if c.s_in > best.s {
+                        break;
+                    }
+                    let pr = &world.prisms[c.prism as usize];
+                    if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, c.s_in, c.s_out, c.n_in, h, dir[2]) {
+                        if s < best.s {
+                            best = Hit { s, normal, what: surface_hit(pr.surface) };
+                        }
+                    }
+                }
+                write(u as usize, v as usize, dir, best);
+            }
+        } else {
+            for v in 0..k.height {
+                let (_, b) = k.ray(u, v);
+                let dir = camera.ray_direction(a, b);
+                let d2 = WorldPoint::new(dir[0], dir[1]);
+                let mut best = floor_or_ceiling(h, dir[2], ceiling);
+                world.ray_prisms(o, d2, best.s.min(FAR), |pi, s_max| {
+                    let pr = &world.prisms[pi];
+                    if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
+                        if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
+                            if s < best.s {
+                                best = Hit { s, normal, what: surface_hit(pr.surface) };
+                                return s;
+                            }
+                        }
+                    }
+                    s_max
+                });
+                write(u as usize, v as usize, dir, best);
+            }
+        }
+    }
+    let mut categories: Vec<(u32, Category)> = Vec::new();
+    {
+        let mut seen: Vec<u32> = ids.iter().copied().filter(|&i| i != 0).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        for id in seen {
+            if let Some(obj) = world.scene.objects.iter().find(|o| o.id == id) {
+                categories.push((id, obj.category));
+            }
+        }
+    }
+    Frame {
+        rgb: RgbImage { width: k.width, height: k.height, data: rgb },
+        depth: DepthImage {
+            width: k.width,
+            height: k.height,
+            data: depth,
+            min: sensors.min_depth,
+            max: sensors.max_depth,
+        },
+        semantic: SemanticImage { width: k.width, height: k.height, ids, categories },
+    }
+}
+
+/// Light direction for the simple Lambert shading (from above, slightly north-east).
+const LIGHT: [f64; 3] = [0.32, 0.45, 0.83];
+
+/// The colour and instance id of a hit at floor-plane point `p`, height `z`.
+#[inline]
+fn shade(world: &World, hit: &Hit, p: WorldPoint, z: f64) -> ([u8; 3], u32) {
+    let (base, id) = match hit.what {
+        Hit3::Floor => {
+            let tint = world.room_type_at(p).map(room_colour).unwrap_or([120.0, 120.0, 120.0]);
+            // 0.5 m tiles make motion and distance readable.
+            let checker = ((p.x * 2.0).floor() as i64 + (p.y * 2.0).floor() as i64) & 1 == 0;
+            let k = if checker { 1.0 } else { 0.9 };
+            ([tint[0] * k, tint[1] * k, tint[2] * k], 0)
+        }
+        Hit3::Ceiling => ([236.0, 236.0, 230.0], 0),
+        Hit3::Wall => {
+            // A darker skirting band at the bottom of walls marks where wall meets floor.
+            if z < 0.08 {
+                ([120.0, 105.0, 90.0], 0)
+            } else {
+                ([205.0, 195.0, 178.0], 0)
+            }
+        }
+        Hit3::Object(oi) => {
+            let c = category_colour(world.category(oi));
+            ([f64::from(c[0]), f64::from(c[1]), f64::from(c[2])], world.scene.objects[oi].id)
+        }
+    };
+    let n = hit.normal;
+    let lambert = (n[0] * LIGHT[0] + n[1] * LIGHT[1] + n[2] * LIGHT[2]).abs();
+    let light = (0.55 + 0.45 * lambert) / (1.0 + 0.03 * hit.s);
+    let c = [
+        (base[0] * light).min(255.0) as u8,
+        (base[1] * light).min(255.0) as u8,
+        (base[2] * light).min(255.0) as u8,
+    ];
+    (c, id)
+}
+
+/// Floor colour of a room type (light, so objects stand out).
+pub fn room_colour(t: RoomType) -> [f64; 3] {
+    match t {
+        RoomType::LivingRoom => [196.0, 168.0, 128.0],
+        RoomType::Kitchen => [190.0, 190.0, 200.0],
+        RoomType::DiningRoom => [180.0, 150.0, 115.0],
+        RoomType::Bedroom => [170.0, 180.0, 200.0],
+        RoomType::Bathroom => [200.0, 215.0, 215.0],
+        RoomType::Hallway => [175.0, 160.0, 145.0],
+        RoomType::Office => [160.0, 170.0, 150.0],
+        RoomType::Laundry => [205.0, 200.0, 185.0],
+        RoomType::Gym => [140.0, 140.0, 150.0],
+    }
+}
+
+/// The colour objects of a category are painted with: saturated hues spread by the
+/// golden angle, so neighbouring categories differ.
+pub fn category_colour(c: Category) -> [u8; 3] {
+    let i = Category::ALL.iter().position(|x| *x == c).unwrap_or(0) as f64;
+    let hue = (i * 0.618_033_988_75).fract() * 6.0;
+    let (s, v) = (0.65, if (i as usize) % 2 == 0 { 0.85 } else { 0.65 });
+    let x = 1.0 - (hue % 2.0 - 1.0).abs();
+    let (r, g, b) = match hue as u32 {
+        0 => (1.0, x, 0.0),
+        1 => (x, 1.0, 0.0),
+        2 => (0.0, 1.0, x),
+        3 => (0.0, x, 1.0),
+        4 => (x, 0.0, 1.0),
+        _ => (1.0, 0.0, x),
+    };
+    let m = v * (1.0 - s);
+    let to = |c: f64| ((m + c * v * s) * 255.0) as u8;
+    [to(r), to(g), to(b)]
+}

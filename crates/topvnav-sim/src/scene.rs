@@ -1,0 +1,369 @@
+//! The scene model and its JSON file format (documented in `docs/scene-format.md`).
+//!
+//! A house is rooms (a simple polygon each, with a type), walls (segments with a
+//! thickness) with door openings, and objects made of oriented boxes. Loading
+//! validates everything a renderer and a navigator rely on, and every error names the
+//! file and the field, e.g. `house.json: rooms[2].polygon: edges 0 and 2 cross`.
+
+use crate::geom2d::{segment_distance, self_intersection, signed_area2, polygon_contains, OrientedRect};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::Path;
+use topvnav_core::{Category, WorldPoint};
+
+/// The format tag every scene file carries, so a future version can be told apart.
+pub const SCENE_FORMAT: &str = "topvnav-scene/1";
+
+/// What a room is used for; the furniture priors of the generator and the reasoners'
+/// commonsense are keyed on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoomType {
+    /// Sofa, tv, fireplace.
+    LivingRoom,
+    /// Counter, stove, refrigerator.
+    Kitchen,
+    /// Table and chairs.
+    DiningRoom,
+    /// Bed, nightstands, wardrobe.
+    Bedroom,
+    /// Toilet, sink, bathtub or shower.
+    Bathroom,
+    /// A corridor.
+    Hallway,
+    /// Desk, chair, bookshelf.
+    Office,
+    /// Washing machine.
+    Laundry,
+    /// Gym equipment.
+    Gym,
+}
+
+impl RoomType {
+    /// Every room type.
+    pub const ALL: [RoomType; 9] = [
+        RoomType::LivingRoom,
+        RoomType::Kitchen,
+        RoomType::DiningRoom,
+        RoomType::Bedroom,
+        RoomType::Bathroom,
+        RoomType::Hallway,
+        RoomType::Office,
+        RoomType::Laundry,
+        RoomType::Gym,
+    ];
+
+    /// The snake_case name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            RoomType::LivingRoom => "living_room",
+            RoomType::Kitchen => "kitchen",
+            RoomType::DiningRoom => "dining_room",
+            RoomType::Bedroom => "bedroom",
+            RoomType::Bathroom => "bathroom",
+            RoomType::Hallway => "hallway",
+            RoomType::Office => "office",
+            RoomType::Laundry => "laundry",
+            RoomType::Gym => "gym",
+        }
+    }
+}
+
+impl fmt::Display for RoomType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+fn default_format() -> String {
+    SCENE_FORMAT.to_string()
+}
+fn default_wall_height() -> f64 {
+    2.6
+}
+fn default_wall_thickness() -> f64 {
+    0.1
+}
+fn default_door_height() -> f64 {
+    2.1
+}
+
+/// A whole house.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Always [`SCENE_FORMAT`].
+    #[serde(default = "default_format")]
+    pub format: String,
+    /// A human-readable name.
+    pub name: String,
+    /// Height of walls and ceiling above the floor, metres.
+    #[serde(default = "default_wall_height")]
+    pub wall_height: f64,
+    /// Thickness of walls that do not say otherwise, metres.
+    #[serde(default = "default_wall_thickness")]
+    pub wall_thickness: f64,
+    /// The rooms; their union is the floor.
+    pub rooms: Vec<Room>,
+    /// Wall centre lines.
+    pub walls: Vec<Wall>,
+    /// Openings in walls.
+    #[serde(default)]
+    pub doors: Vec<Door>,
+    /// The furniture and everything else an agent may look for.
+    #[serde(default)]
+    pub objects: Vec<Object>,
+}
+
+/// A room: a simple polygon (any shape, L-shaped included) and its type.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Room {
+    /// What the room is.
+    #[serde(rename = "type")]
+    pub room_type: RoomType,
+    /// Corners in order (either winding), metres; usually on wall centre lines.
+    pub polygon: Vec<WorldPoint>,
+}
+
+/// A straight wall from floor to ceiling.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wall {
+    /// One end of the centre line.
+    pub from: WorldPoint,
+    /// The other end.
+    pub to: WorldPoint,
+    /// Thickness, metres; the scene's `wall_thickness` when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thickness: Option<f64>,
+}
+
+/// An opening in a wall, from the floor to `height`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Door {
+    /// Centre of the opening, on a wall's centre line.
+    pub center: WorldPoint,
+    /// Width along the wall, metres.
+    pub width: f64,
+    /// Height of the opening, metres.
+    #[serde(default = "default_door_height")]
+    pub height: f64,
+}
+
+/// One object instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    /// Instance id, unique in the scene, at least 1 (0 means "no object" in semantic images).
+    pub id: u32,
+    /// What it is.
+    pub category: Category,
+    /// Its shape as one or more boxes.
+    pub boxes: Vec<ObjectBox>,
+}
+
+/// A box standing upright: an oriented rectangle on the floor plane, lifted and extruded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectBox {
+    /// Centre of the footprint, metres.
+    pub center: WorldPoint,
+    /// Size along the box's own x, its own y, and up, metres.
+    pub size: [f64; 3],
+    /// Rotation of the box's x axis from +x, radians counter-clockwise.
+    #[serde(default)]
+    pub yaw: f64,
+    /// Height of the box's bottom above the floor, metres.
+    #[serde(default)]
+    pub elevation: f64,
+}
+
+impl ObjectBox {
+    /// The footprint on the floor plane.
+    pub fn footprint(&self) -> OrientedRect {
+        OrientedRect::new(self.center, (self.size[0], self.size[1]), self.yaw)
+    }
+
+    /// Bottom and top heights above the floor.
+    pub fn z_range(&self) -> (f64, f64) {
+        (self.elevation, self.elevation + self.size[2])
+    }
+}
+
+impl Wall {
+    /// Length of the centre line.
+    pub fn length(&self) -> f64 {
+        self.from.distance(self.to)
+    }
+}
+
+/// A scene that could not be read, parsed or validated: which file, which field, what.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {field}: {message}")]
+pub struct SceneError {
+    /// The file (or `<memory>` for a scene built in code).
+    pub file: String,
+    /// The offending field as a path, e.g. `objects[3].boxes[0].size`.
+    pub field: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+impl Scene {
+    /// Reads, parses and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError { file: file.clone(), field: "(file)".into(), message: e.to_string() })?;
+        Self::from_json(&text, &file)
+    }
+
+    /// Parses and validates scene JSON; `file` names the source in errors.
+    pub fn from_json(text: &str, file: &str) -> Result<Scene, SceneError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            SceneError {
+                file: file.to_string(),
+                field: if path == "." { "(document)".into() } else { path },
+                message: e.into_inner().to_string(),
+            }
+        })?;
+        scene.validate().map_err(|(field, message)| SceneError { file: file.to_string(), field, message })?;
+        Ok(scene)
+    }
+
+    /// The scene as pretty JSON (deterministic: same scene, same bytes).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Thickness of wall `i`.
+    pub fn thickness_of(&self, wall: &Wall) -> f64 {
+        wall.thickness.unwrap_or(self.wall_thickness)
+    }
+
+    /// The index of the wall a door lies in, if any: its centre on the wall's centre line
+    /// (within half the thickness) and its whole width inside the wall's length.
+    pub fn wall_of_door(&self, door: &Door) -> Option<usize> {
+        self.walls.iter().position(|w| {
+            let len = w.length();
+            if len <= 0.0 {
+                return false;
+            }
+            let t = (door.center - w.from).dot(w.to - w.from) / len;
+            segment_distance(door.center, w.from, w.to) <= self.thickness_of(w) / 2.0 + 1e-3
+                && t - door.width / 2.0 >= -1e-6
+                && t + door.width / 2.0 <= len + 1e-6
+        })
+    }
+
+    /// The index of the room containing `p`, if any.
+    pub fn room_at(&self, p: WorldPoint) -> Option<usize> {
+        self.rooms.iter().position(|r| polygon_contains(&r.polygon, p))
+    }
+
+    /// Checks every invariant the simulator relies on; the error is `(field, message)`.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let bad = |field: String, msg: &str| Err((field, msg.to_string()));
+        if self.format != SCENE_FORMAT {
+            return bad("format".into(), &format!("expected \"{SCENE_FORMAT}\", found \"{}\"", self.format));
+        }
+        positive("wall_height", self.wall_height)?;
+        positive("wall_thickness", self.wall_thickness)?;
+        if self.rooms.is_empty() {
+            return bad("rooms".into(), "a scene needs at least one room");
+        }
+        for (i, room) in self.rooms.iter().enumerate() {
+            let field = format!("rooms[{i}].polygon");
+            if room.polygon.len() < 3 {
+                return bad(field, "a polygon needs at least 3 corners");
+            }
+            for (k, p) in room.polygon.iter().enumerate() {
+                finite_point(&format!("{field}[{k}]"), *p)?;
+            }
+            if signed_area2(&room.polygon).abs() < 1e-6 {
+                return bad(field, "the polygon has no area");
+            }
+            if let Some((a, b)) = self_intersection(&room.polygon) {
+                return Err((field, format!("the polygon is self-intersecting: edges {a} and {b} touch")));
+            }
+        }
+        for (i, w) in self.walls.iter().enumerate() {
+            finite_point(&format!("walls[{i}].from"), w.from)?;
+            finite_point(&format!("walls[{i}].to"), w.to)?;
+            if let Some(t) = w.thickness {
+                positive(&format!("walls[{i}].thickness"), t)?;
+            }
+            if w.length() < 1e-6 {
+                return bad(format!("walls[{i}]"), "the wall has zero length");
+            }
+        }
+        for (i, d) in self.doors.iter().enumerate() {
+            finite_point(&format!("doors[{i}].center"), d.center)?;
+            positive(&format!("doors[{i}].width"), d.width)?;
+            positive(&format!("doors[{i}].height"), d.height)?;
+            if d.height > self.wall_height {
+                return bad(format!("doors[{i}].height"), "the door is taller than the walls");
+            }
+            if self.wall_of_door(d).is_none() {
+                return bad(
+                    format!("doors[{i}].center"),
+                    "the door lies in no wall (its centre must be on a wall's centre line and its width inside the wall)",
+                );
+            }
+        }
+        let mut ids = std::collections::BTreeSet::new();
+        for (i, o) in self.objects.iter().enumerate() {
+            if o.id == 0 {
+                return bad(format!("objects[{i}].id"), "instance id 0 is reserved for \"no object\"");
+            }
+            if !ids.insert(o.id) {
+                return Err((format!("objects[{i}].id"), format!("instance id {} is used twice", o.id)));
+            }
+            if o.boxes.is_empty() {
+                return bad(format!("objects[{i}].boxes"), "an object needs at least one box");
+            }
+            for (k, b) in o.boxes.iter().enumerate() {
+                let f = format!("objects[{i}].boxes[{k}]");
+                finite_point(&format!("{f}.center"), b.center)?;
+                for (j, s) in b.size.iter().enumerate() {
+                    positive(&format!("{f}.size[{j}]"), *s)?;
+                }
+                finite(&format!("{f}.yaw"), b.yaw)?;
+                finite(&format!("{f}.elevation"), b.elevation)?;
+                if b.elevation < 0.0 {
+                    return bad(format!("{f}.elevation"), "boxes cannot start below the floor");
+                }
+                if self.room_at(b.center).is_none() {
+                    return bad(format!("{f}.center"), "the object lies outside every room");
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<(), (String, String)> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err((field.to_string(), format!("expected a finite number, found {v}")))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), (String, String)> {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err((field.to_string(), format!("expected a positive number, found {v}")))
+    }
+}
+
+fn finite_point(field: &str, p: WorldPoint) -> Result<(), (String, String)> {
+    finite(field, p.x)?;
+    finite(field, p.y)
+}

@@ -1,0 +1,205 @@
+//! A scene compiled for simulation: every wall piece and object box as an upright prism
+//! in one spatial index, plus a raster of which room each floor point belongs to.
+
+use crate::bvh::Bvh;
+use crate::geom2d::{polygon_contains, Aabb, OrientedRect};
+use crate::scene::{RoomType, Scene};
+use topvnav_core::{Category, WorldPoint};
+
+/// What a prism is part of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Surface {
+    /// A wall piece (beside a door, or the lintel above one).
+    Wall,
+    /// A box of an object: its index in `Scene::objects`.
+    Object(usize),
+}
+
+/// A rectangle on the floor plane extruded from `z0` to `z1` above the floor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prism {
+    /// The footprint.
+    pub rect: OrientedRect,
+    /// Bottom height, metres.
+    pub z0: f64,
+    /// Top height, metres.
+    pub z1: f64,
+    /// What it belongs to.
+    pub surface: Surface,
+}
+
+/// Resolution of the room raster, metres per cell.
+const ROOM_RASTER: f64 = 0.1;
+const NO_ROOM: u16 = u16::MAX;
+
+/// A [`Scene`] ready for rendering, collision and geodesics.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// The source scene.
+    pub scene: Scene,
+    /// Every wall piece and object box.
+    pub prisms: Vec<Prism>,
+    bvh: Bvh,
+    /// Bounding box of all rooms.
+    pub bounds: Aabb,
+    room_raster: Vec<u16>,
+    raster_dims: (usize, usize),
+}
+
+impl World {
+    /// Compiles a validated scene.
+    pub fn new(scene: Scene) -> Self {
+        let mut prisms = Vec::new();
+        let h = scene.wall_height;
+        for (wi, wall) in scene.walls.iter().enumerate() {
+            let t = scene.thickness_of(wall);
+            let len = wall.length();
+            let dir = (wall.to - wall.from) * (1.0 / len);
+            // Openings along this wall, as (start, end, height) in metres from `from`.
+            let mut openings: Vec<(f64, f64, f64)> = scene
+                .doors
+                .iter()
+                .filter(|d| scene.wall_of_door(d) == Some(wi))
+                .map(|d| {
+                    let c = (d.center - wall.from).dot(dir);
+                    (c - d.width / 2.0, c + d.width / 2.0, d.height)
+                })
+                .collect();
+            openings.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let at = |s: f64| wall.from + dir * s;
+            let mut cursor = 0.0;
+            for &(s0, s1, dh) in &openings {
+                if s0 > cursor + 1e-6 {
+                    let ext0 = if cursor == 0.0 { t / 2.0 } else { 0.0 };
+                    prisms.push(wall_piece(at(cursor - ext0), at(s0), t, 0.0, h));
+                }
+                if s1 > s0 && dh < h {
+                    prisms.push(wall_piece(at(s0), at(s1), t, dh, h));
+                }
+                cursor = cursor.max(s1);
+            }
+            if len > cursor + 1e-6 {
+                let ext0 = if cursor == 0.0 { t / 2.0 } else { 0.0 };
+                prisms.push(wall_piece(at(cursor - ext0), at(len + t / 2.0), t, 0.0, h));
+            }
+        }
+        for (oi, obj) in scene.objects.iter().enumerate() {
+            for b in &obj.boxes {
+                let (z0, z1) = b.z_range();
+                prisms.push(Prism { rect: b.footprint(), z0, z1, surface: Surface::Object(oi) });
+            }
+        }
+        let bvh = Bvh::build(&prisms.iter().map(|p| p.rect.aabb()).collect::<Vec<_>>());
+        let bounds = Aabb::of_points(scene.rooms.iter().flat_map(|r| r.polygon.iter().copied()));
+        let nx = (bounds.size().x / ROOM_RASTER).ceil() as usize + 1;
+        let ny = (bounds.size().y / ROOM_RASTER).ceil() as usize + 1;
+        let mut room_raster = vec![NO_ROOM; nx * ny];
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = bounds.min + WorldPoint::new((i as f64 + 0.5) * ROOM_RASTER, (j as f64 + 0.5) * ROOM_RASTER);
+                if let Some(r) = scene.rooms.iter().position(|r| polygon_contains(&r.polygon, p)) {
+                    room_raster[j * nx + i] = r as u16;
+                }
+            }
+        }
+        Self { scene, prisms, bvh, bounds, room_raster, raster_dims: (nx, ny) }
+    }
+
+    /// The index of the room under `p`, to 10 cm (a raster lookup, for shading and
+    /// statistics; use [`Scene::room_at`] for the exact answer).
+    #[inline]
+    pub fn room_index_at(&self, p: WorldPoint) -> Option<usize> {
+        let i = ((p.x - self.bounds.min.x) / ROOM_RASTER).floor();
+        let j = ((p.y - self.bounds.min.y) / ROOM_RASTER).floor();
+        if i < 0.0 || j < 0.0 {
+            return None;
+        }
+        let (i, j) = (i as usize, j as usize);
+        if i >= self.raster_dims.0 || j >= self.raster_dims.1 {
+            return None;
+        }
+        match self.room_raster[j * self.raster_dims.0 + i] {
+            NO_ROOM => None,
+            r => Some(r as usize),
+        }
+    }
+
+    /// The type of the room under `p`.
+    pub fn room_type_at(&self, p: WorldPoint) -> Option<RoomType> {
+        self.room_index_at(p).map(|r| self.scene.rooms[r].room_type)
+    }
+
+    /// The category of object index `oi`.
+    pub fn category(&self, oi: usize) -> Category {
+        self.scene.objects[oi].category
+    }
+
+    /// Whether a disc of radius `r` at `p` touches any prism that starts below `height`
+    /// (a wall, or furniture the agent's body would hit).
+    pub fn disc_collides(&self, p: WorldPoint, r: f64, height: f64) -> bool {
+        self.bvh.any_within(p, r, |i| {
+            let pr = &self.prisms[i];
+            pr.z0 < height && pr.rect.distance(p) < r
+        })
+    }
+
+    /// Distance from `p` to the nearest prism starting below `height`, up to `limit`
+    /// (`limit` when nothing is nearer).
+    pub fn clearance(&self, p: WorldPoint, height: f64, limit: f64) -> f64 {
+        let mut best = limit;
+        self.bvh.any_within(p, limit, |i| {
+            let pr = &self.prisms[i];
+            if pr.z0 < height {
+                best = best.min(pr.rect.distance(p));
+            }
+            false
+        });
+        best
+    }
+
+    /// Whether the segment `a`–`b` on the floor plane crosses a wall piece that reaches
+    /// down to `height` (walls block sight; furniture does not, it is lower than the eye).
+    pub fn wall_between(&self, a: WorldPoint, b: WorldPoint, height: f64) -> bool {
+        let d = b - a;
+        let mut blocked = false;
+        self.bvh.ray(a, d, 1.0, |i, s| {
+            let pr = &self.prisms[i];
+            if pr.surface == Surface::Wall && pr.z0 <= height && pr.z1 >= height {
+                if let Some((s_in, _, _)) = pr.rect.ray_interval(a, d) {
+                    if s_in <= 1.0 {
+                        blocked = true;
+                        return -1.0;
+                    }
+                }
+            }
+            s
+        });
+        blocked
+    }
+
+    /// Calls `visit(prism index, s_max)` for the prisms the floor-plane ray `o + s·d` crosses,
+    /// nearest first; `visit` returns the new `s_max`.
+    #[inline]
+    pub fn ray_prisms(&self, o: WorldPoint, d: WorldPoint, s_max: f64, visit: impl FnMut(usize, f64) -> f64) {
+        self.bvh.ray(o, d, s_max, visit);
+    }
+
+    /// The distance from `p` to object `oi`'s nearest box footprint, metres.
+    pub fn object_distance(&self, oi: usize, p: WorldPoint) -> f64 {
+        self.scene.objects[oi].boxes.iter().map(|b| b.footprint().distance(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The point of object `oi`'s footprint nearest to `p`.
+    pub fn object_nearest_point(&self, oi: usize, p: WorldPoint) -> WorldPoint {
+        self.scene.objects[oi]
+            .boxes
+            .iter()
+            .map(|b| b.footprint().nearest_point(p))
+            .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+            .unwrap_or(p)
+    }
+}
+
+fn wall_piece(a: WorldPoint, b: WorldPoint, t: f64, z0: f64, z1: f64) -> Prism {
+    Prism { rect: OrientedRect::from_segment(a, b, t, 0.0), z0, z1, surface: Surface::Wall }
+}
