@@ -6,13 +6,24 @@
 //! (success, SPL, soft SPL, distance to goal), so the agent never knows the difference.
 
 pub mod bvh;
+pub mod dynamics;
+pub mod env;
+pub mod episode;
 pub mod geom2d;
+pub mod goal;
+pub mod metrics;
 pub mod navgrid;
+pub mod oracle;
 pub mod procgen;
 pub mod render;
 pub mod scene;
 pub mod world;
 
+pub use dynamics::{AgentConfig, AgentState};
+pub use env::{Env, House, SimConfig};
+pub use episode::{Episode, SceneRef, Split};
+pub use goal::{GoalRegion, SuccessRule};
+pub use metrics::EpisodeMetrics;
 pub use navgrid::{DistanceField, GridCell, NavGrid};
 pub use render::{render, Frame, SensorConfig};
 pub use scene::{RoomType, Scene, SceneError};

@@ -12,6 +12,9 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use topvnav_core::WorldPoint;
 
+/// Extra clearance navigable cells keep beyond the agent's radius, metres.
+pub const NAV_MARGIN: f64 = 0.005;
+
 /// A cell of a [`NavGrid`]: column `x` (east), row `y` (north).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct GridCell {
@@ -109,7 +112,11 @@ pub struct DistanceField {
 impl NavGrid {
     /// Builds the grid for an agent of `radius` whose body reaches `height` above the floor,
     /// with cells of `resolution` metres.
+    ///
+    /// Cells need [`NAV_MARGIN`] more clearance than the radius, so that a start pose
+    /// rounded to the millimetre in a split file never starts in contact.
     pub fn build(world: &World, radius: f64, height: f64, resolution: f64) -> Self {
+        let radius = radius + NAV_MARGIN;
         let b = world.bounds.grown(resolution);
         let nx = (b.size().x / resolution).ceil() as u32;
         let ny = (b.size().y / resolution).ceil() as u32;

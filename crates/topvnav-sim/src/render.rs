@@ -132,6 +132,57 @@ struct Crossing {
     prism: u32,
 }
 
+/// The camera's basis, computed once per frame so the per-pixel work is multiply-adds.
+struct Basis {
+    forward: WorldPoint,
+    right: WorldPoint,
+    sin_pitch: f64,
+    cos_pitch: f64,
+}
+
+impl Basis {
+    fn new(camera: &CameraPose) -> Self {
+        let forward = camera.pose.forward();
+        let (sin_pitch, cos_pitch) = camera.pitch.sin_cos();
+        Self { forward, right: WorldPoint::new(forward.y, -forward.x), sin_pitch, cos_pitch }
+    }
+
+    /// Same as [`CameraPose::ray_direction`].
+    #[inline]
+    fn ray(&self, a: f64, b: f64) -> [f64; 3] {
+        let along = self.cos_pitch + b * self.sin_pitch;
+        [
+            along * self.forward.x + a * self.right.x,
+            along * self.forward.y + a * self.right.y,
+            self.sin_pitch - b * self.cos_pitch,
+        ]
+    }
+}
+
+/// Columns per tile of the render loop.
+const TILE: usize = 16;
+
+/// The prism crossings of the floor-plane ray `o + s·d`, sorted by entry, up to the first
+/// floor-to-ceiling wall (which hides everything behind it).
+fn column_crossings(world: &World, o: WorldPoint, d: WorldPoint, ceiling: f64, out: &mut Vec<Crossing>) {
+    out.clear();
+    world.ray_prisms(o, d, FAR, |pi, s_max| {
+        let pr = &world.prisms[pi];
+        match pr.rect.ray_interval(o, d) {
+            Some((s_in, s_out, n_in)) if s_in <= s_max => {
+                out.push(Crossing { s_in, s_out, n_in, prism: pi as u32 });
+                if pr.surface == Surface::Wall && pr.z0 <= 0.0 && pr.z1 >= ceiling && s_in >= 0.0 {
+                    s_in
+                } else {
+                    s_max
+                }
+            }
+            _ => s_max,
+        }
+    });
+    out.sort_unstable_by(|x, y| x.s_in.total_cmp(&y.s_in));
+}
+
 /// Renders the RGB, depth and semantic images seen from `camera`.
 pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Frame {
     let k = sensors.intrinsics();
@@ -143,88 +194,78 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
     let h = camera.height;
     let ceiling = world.scene.wall_height;
     let level = camera.pitch.abs() < 1e-9;
-    let mut crossings: Vec<Crossing> = Vec::with_capacity(64);
+    let basis = Basis::new(camera);
+    let focal = k.focal();
+    let col_a: Vec<f64> = (0..w).map(|u| (u as f64 + 0.5 - w as f64 / 2.0) / focal).collect();
+    let row_b: Vec<f64> = (0..hgt).map(|v| (v as f64 + 0.5 - hgt as f64 / 2.0) / focal).collect();
+    let mut seen = vec![false; world.scene.objects.len()];
     let mut write = |u: usize, v: usize, dir: [f64; 3], hit: Hit| {
         let i = v * w + u;
+        if let Hit3::Object(oi) = hit.what {
+            seen[oi] = true;
+        }
         depth[i] = (hit.s as f32).clamp(sensors.min_depth, sensors.max_depth);
         let p = WorldPoint::new(o.x + hit.s * dir[0], o.y + hit.s * dir[1]);
         let (c, id) = shade(world, &hit, p, h + hit.s * dir[2]);
         rgb[i * 3..i * 3 + 3].copy_from_slice(&c);
         ids[i] = id;
     };
-    for u in 0..k.width {
-        let (a, _) = k.ray(u, 0);
+    // Columns are processed in tiles, rows outer within a tile, so the three output images
+    // are written a cache line at a time rather than one column (480 lines) at a time.
+    let mut tile_crossings: Vec<Vec<Crossing>> = (0..TILE).map(|_| Vec::with_capacity(64)).collect();
+    for tile in (0..w).step_by(TILE) {
+        let cols = tile..(tile + TILE).min(w);
         if level {
-            // One floor-plane ray for the whole column.
-            let d = camera.ray_direction(a, 0.0);
-            let d2 = WorldPoint::new(d[0], d[1]);
-            crossings.clear();
-            world.ray_prisms(o, d2, FAR, |pi, s_max| {
-                let pr = &world.prisms[pi];
-                match pr.rect.ray_interval(o, d2) {
-                    Some((s_in, s_out, n_in)) if s_in <= s_max => {
-                        crossings.push(Crossing { s_in, s_out, n_in, prism: pi as u32 });
-                        // A floor-to-ceiling wall hides everything behind it.
-                        if pr.surface == Surface::Wall && pr.z0 <= 0.0 && pr.z1 >= ceiling && s_in >= 0.0 {
-                            s_in
-                        } else {
-                            s_max
-                        }
-                    }
-                    _ => s_max,
-                }
-            });
-            crossings.sort_unstable_by(|x, y| x.s_in.total_cmp(&y.s_in));
-            for v in 0..k.height {
-                let (_, b) = k.ray(u, v);
-                let dir = camera.ray_direction(a, b);
-                let mut best = floor_or_ceiling(h, dir[2], ceiling);
-                for c in &crossings {
-                    if c.s_in > best.s {
-                        break;
-                    }
-                    let pr = &world.prisms[c.prism as usize];
-                    if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, c.s_in, c.s_out, c.n_in, h, dir[2]) {
-                        if s < best.s {
-                            best = Hit { s, normal, what: surface_hit(pr.surface) };
-                        }
-                    }
-                }
-                write(u as usize, v as usize, dir, best);
+            // One floor-plane ray for each whole column.
+            for (u, crossings) in cols.clone().zip(tile_crossings.iter_mut()) {
+                let d = basis.ray(col_a[u], 0.0);
+                column_crossings(world, o, WorldPoint::new(d[0], d[1]), ceiling, crossings);
             }
-        } else {
-            for v in 0..k.height {
-                let (_, b) = k.ray(u, v);
-                let dir = camera.ray_direction(a, b);
-                let d2 = WorldPoint::new(dir[0], dir[1]);
+        }
+        for (v, &b) in row_b.iter().enumerate() {
+            for (u, crossings) in cols.clone().zip(tile_crossings.iter()) {
+                let dir = basis.ray(col_a[u], b);
                 let mut best = floor_or_ceiling(h, dir[2], ceiling);
-                world.ray_prisms(o, d2, best.s.min(FAR), |pi, s_max| {
-                    let pr = &world.prisms[pi];
-                    if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
-                        if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
+                if level {
+                    for c in crossings {
+                        if c.s_in > best.s {
+                            break;
+                        }
+                        let pr = &world.prisms[c.prism as usize];
+                        if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, c.s_in, c.s_out, c.n_in, h, dir[2]) {
                             if s < best.s {
                                 best = Hit { s, normal, what: surface_hit(pr.surface) };
-                                return s;
                             }
                         }
                     }
-                    s_max
-                });
-                write(u as usize, v as usize, dir, best);
+                } else {
+                    let d2 = WorldPoint::new(dir[0], dir[1]);
+                    world.ray_prisms(o, d2, best.s.min(FAR), |pi, s_max| {
+                        let pr = &world.prisms[pi];
+                        if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
+                            if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
+                                if s < best.s {
+                                    best = Hit { s, normal, what: surface_hit(pr.surface) };
+                                    return s;
+                                }
+                            }
+                        }
+                        s_max
+                    });
+                }
+                write(u, v, dir, best);
             }
         }
     }
-    let mut categories: Vec<(u32, Category)> = Vec::new();
-    {
-        let mut seen: Vec<u32> = ids.iter().copied().filter(|&i| i != 0).collect();
-        seen.sort_unstable();
-        seen.dedup();
-        for id in seen {
-            if let Some(obj) = world.scene.objects.iter().find(|o| o.id == id) {
-                categories.push((id, obj.category));
-            }
-        }
-    }
+    let mut categories: Vec<(u32, Category)> = world
+        .scene
+        .objects
+        .iter()
+        .zip(&seen)
+        .filter(|(_, s)| **s)
+        .map(|(o, _)| (o.id, o.category))
+        .collect();
+    categories.sort_unstable_by_key(|(id, _)| *id);
     Frame {
         rgb: RgbImage { width: k.width, height: k.height, data: rgb },
         depth: DepthImage {
@@ -294,8 +335,15 @@ pub fn room_colour(t: RoomType) -> [f64; 3] {
 
 /// The colour objects of a category are painted with: saturated hues spread by the
 /// golden angle, so neighbouring categories differ.
+#[inline]
 pub fn category_colour(c: Category) -> [u8; 3] {
-    let i = Category::ALL.iter().position(|x| *x == c).unwrap_or(0) as f64;
+    static TABLE: std::sync::OnceLock<Vec<[u8; 3]>> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| (0..Category::ALL.len()).map(hue_colour).collect());
+    table[c as usize]
+}
+
+fn hue_colour(i: usize) -> [u8; 3] {
+    let i = i as f64;
     let hue = (i * 0.618_033_988_75).fract() * 6.0;
     let (s, v) = (0.65, if (i as usize) % 2 == 0 { 0.85 } else { 0.65 });
     let x = 1.0 - (hue % 2.0 - 1.0).abs();

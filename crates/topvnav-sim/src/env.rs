@@ -1,0 +1,235 @@
+//! An ObjectNav environment: one episode in one house, stepped with discrete actions,
+//! observed through the RGB-D-semantic camera, scored with Habitat's metrics.
+
+use crate::dynamics::{apply, AgentConfig, AgentState, StepOutcome};
+use crate::episode::Episode;
+use crate::goal::{GoalRegion, SuccessRule};
+use crate::metrics::{soft_spl, spl, EpisodeMetrics};
+use crate::navgrid::NavGrid;
+use crate::render::{render, SensorConfig};
+use crate::scene::{Scene, SceneError};
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use topvnav_core::{Action, CameraPose, Observation, WorldPoint};
+
+/// Everything that configures the simulator, with Habitat ObjectNav's values as defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// The camera.
+    pub sensors: SensorConfig,
+    /// The body and its actions.
+    pub agent: AgentConfig,
+    /// When a stop succeeds.
+    pub success: SuccessRule,
+}
+
+/// Cell size of the navigability grid used for geodesics, metres (at most 5 cm, as promised).
+pub const GRID_RESOLUTION: f64 = 0.05;
+
+/// A house ready for episodes: the compiled world and its navigability grid. Build it
+/// once per scene and share it (it is immutable) across that scene's episodes.
+#[derive(Debug)]
+pub struct House {
+    /// The compiled scene.
+    pub world: World,
+    /// Where the agent can stand.
+    pub grid: NavGrid,
+}
+
+impl House {
+    /// Compiles a scene for an agent with `agent`'s body.
+    pub fn new(scene: Scene, agent: &AgentConfig) -> Self {
+        let world = World::new(scene);
+        let grid = NavGrid::build(&world, agent.radius, agent.height, GRID_RESOLUTION);
+        Self { world, grid }
+    }
+}
+
+/// Why an episode cannot be played.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// The scene could not be loaded.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The episode does not fit its scene.
+    #[error("episode {id}: {field}: {message}")]
+    Episode {
+        /// Episode id.
+        id: String,
+        /// Offending field.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Why an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// The agent called stop.
+    Stop,
+    /// The step limit forced a stop.
+    StepLimit,
+}
+
+/// One episode being played.
+#[derive(Debug)]
+pub struct Env {
+    house: Arc<House>,
+    cfg: SimConfig,
+    episode: Episode,
+    region: GoalRegion,
+    state: AgentState,
+    steps: usize,
+    path_length: f64,
+    collisions: usize,
+    end: Option<EndReason>,
+    success: bool,
+    last: Observation,
+}
+
+/// What [`Env::step`] returns.
+#[derive(Debug, Clone)]
+pub struct StepResult {
+    /// What the agent sees after the action.
+    pub observation: Observation,
+    /// What the action did.
+    pub outcome: StepOutcome,
+    /// Set when the episode is over.
+    pub end: Option<EndReason>,
+}
+
+impl Env {
+    /// Starts `episode` in `house` (which must be the episode's scene).
+    pub fn new(house: Arc<House>, cfg: SimConfig, episode: Episode) -> Result<Env, EnvError> {
+        let bad = |field, message: String| EnvError::Episode { id: episode.id.clone(), field, message };
+        if !house.world.scene.objects.iter().any(|o| o.category == episode.goal) {
+            return Err(bad("goal", format!("the scene has no {}", episode.goal)));
+        }
+        let start = episode.start.position;
+        if house.world.disc_collides(start, cfg.agent.radius, cfg.agent.height) || house.world.room_index_at(start).is_none() {
+            return Err(bad("start", format!("({:.3}, {:.3}) is not navigable floor", start.x, start.y)));
+        }
+        let region = GoalRegion::new(&house.world, &house.grid, episode.goal, &cfg.success, cfg.sensors.camera_height);
+        let state = AgentState { pose: episode.start, pitch: 0.0 };
+        let last = observe(&house.world, &cfg.sensors, &state);
+        Ok(Env { house, cfg, episode, region, state, steps: 0, path_length: 0.0, collisions: 0, end: None, success: false, last })
+    }
+
+    /// The latest observation.
+    pub fn observation(&self) -> &Observation {
+        &self.last
+    }
+
+    /// Applies one action and renders what the agent then sees. After the episode has
+    /// ended, further actions change nothing.
+    pub fn step(&mut self, action: Action) -> StepResult {
+        if self.end.is_some() {
+            return StepResult {
+                observation: self.last.clone(),
+                outcome: StepOutcome { moved: 0.0, collided: false },
+                end: self.end,
+            };
+        }
+        self.steps += 1;
+        let outcome = apply(&self.house.world, &self.cfg.agent, &mut self.state, action);
+        self.path_length += outcome.moved;
+        self.collisions += usize::from(outcome.collided);
+        if action != Action::Stop {
+            self.last = observe(&self.house.world, &self.cfg.sensors, &self.state);
+        }
+        let judge = |env: &Env| {
+            env.region.is_success(&env.house.grid, &env.cfg.success, env.state.pose.position, env.last.semantic.as_ref())
+        };
+        if action == Action::Stop {
+            self.end = Some(EndReason::Stop);
+            self.success = judge(self);
+        } else if self.steps >= self.cfg.agent.max_steps {
+            self.end = Some(EndReason::StepLimit);
+            self.success = self.cfg.success.forced_stop_counts && judge(self);
+        }
+        StepResult { observation: self.last.clone(), outcome, end: self.end }
+    }
+
+    /// The metrics so far (final once the episode has ended).
+    pub fn metrics(&self) -> EpisodeMetrics {
+        let d0 = self.region.distance(&self.house.grid, self.episode.start.position);
+        let dt = self.distance_to_goal();
+        EpisodeMetrics {
+            success: self.success,
+            spl: spl(self.success, d0, self.path_length),
+            soft_spl: soft_spl(dt, d0, self.path_length),
+            distance_to_goal: dt,
+            path_length: self.path_length,
+            steps: self.steps,
+            geodesic_distance: d0,
+        }
+    }
+
+    /// Geodesic distance from the agent to the goal region now, metres.
+    pub fn distance_to_goal(&self) -> f64 {
+        self.region.distance(&self.house.grid, self.state.pose.position)
+    }
+
+    /// The agent's state.
+    pub fn state(&self) -> &AgentState {
+        &self.state
+    }
+
+    /// The episode being played.
+    pub fn episode(&self) -> &Episode {
+        &self.episode
+    }
+
+    /// Why the episode ended, once it has.
+    pub fn end(&self) -> Option<EndReason> {
+        self.end
+    }
+
+    /// Forward steps cut short by obstacles so far.
+    pub fn collisions(&self) -> usize {
+        self.collisions
+    }
+
+    /// The house (privileged: for oracles, plots and tests, never for the agent).
+    pub fn house(&self) -> &House {
+        &self.house
+    }
+
+    /// The goal region (privileged).
+    pub fn goal_region(&self) -> &GoalRegion {
+        &self.region
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// Moves the agent to a pose without stepping (for `render --poses` and tests).
+    pub fn teleport(&mut self, state: AgentState) {
+        self.state = state;
+        self.last = observe(&self.house.world, &self.cfg.sensors, &self.state);
+    }
+
+    /// The agent's position.
+    pub fn position(&self) -> WorldPoint {
+        self.state.pose.position
+    }
+}
+
+/// Renders the observation of an agent state.
+pub fn observe(world: &World, sensors: &SensorConfig, state: &AgentState) -> Observation {
+    let camera = CameraPose { pose: state.pose, height: sensors.camera_height, pitch: state.pitch };
+    let frame = render(world, &camera, sensors);
+    Observation {
+        rgb: frame.rgb,
+        depth: frame.depth,
+        semantic: Some(frame.semantic),
+        camera,
+        intrinsics: sensors.intrinsics(),
+    }
+}

@@ -1,0 +1,216 @@
+//! Episodes and splits: a scene, a start pose and a goal category, and named built-in
+//! splits generated deterministically from their names.
+
+use crate::goal::{GoalRegion, SuccessRule};
+use crate::navgrid::NavGrid;
+use crate::procgen::generate_house;
+use crate::scene::{Scene, SceneError};
+use crate::world::World;
+use crate::{AgentConfig, SensorConfig};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use topvnav_core::category::{HM3D_GOALS, MP3D_GOALS};
+use topvnav_core::rng::fnv1a;
+use topvnav_core::{Category, Pose, Rng, WorldPoint};
+
+/// Which house an episode plays in.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum SceneRef {
+    /// A procedurally generated house.
+    Seed(u64),
+    /// A scene file, relative to the split file's folder when not absolute.
+    File(PathBuf),
+}
+
+impl SceneRef {
+    /// Loads or generates the scene.
+    pub fn load(&self, base: &Path) -> Result<Scene, SceneError> {
+        match self {
+            SceneRef::Seed(s) => Ok(generate_house(*s)),
+            SceneRef::File(p) => Scene::load(&if p.is_absolute() { p.clone() } else { base.join(p) }),
+        }
+    }
+}
+
+impl std::fmt::Display for SceneRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SceneRef::Seed(s) => write!(f, "seed:{s}"),
+            SceneRef::File(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
+/// One ObjectNav episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Episode {
+    /// Unique within its split.
+    pub id: String,
+    /// The house.
+    pub scene: SceneRef,
+    /// Where the agent starts.
+    pub start: Pose,
+    /// What it must find.
+    pub goal: Category,
+    /// Geodesic distance from the start to the goal region when the split was made, metres.
+    pub geodesic_distance: f64,
+}
+
+/// A named list of episodes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Split {
+    /// The split's name.
+    pub name: String,
+    /// Its episodes, in order.
+    pub episodes: Vec<Episode>,
+}
+
+/// A split file that could not be read or is malformed: which file, which field, what.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {field}: {message}")]
+pub struct SplitError {
+    /// The file.
+    pub file: String,
+    /// The offending field, e.g. `episodes[4].goal`.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// The built-in splits and how they are made.
+#[derive(Debug, Clone, Copy)]
+pub struct SplitSpec {
+    /// Name, as given to `--split`.
+    pub name: &'static str,
+    /// Number of houses.
+    pub houses: usize,
+    /// Episodes per house.
+    pub per_house: usize,
+    /// Goal categories.
+    pub goals: &'static [Category],
+}
+
+/// The named built-in splits.
+pub const BUILTIN_SPLITS: [SplitSpec; 3] = [
+    SplitSpec { name: "val-mini", houses: 10, per_house: 3, goals: &HM3D_GOALS },
+    SplitSpec { name: "val", houses: 50, per_house: 10, goals: &HM3D_GOALS },
+    SplitSpec { name: "val-mp3d", houses: 50, per_house: 10, goals: &MP3D_GOALS },
+];
+
+/// Shortest start-to-goal geodesic an episode may have, metres (Habitat uses 1 m too).
+const MIN_GEODESIC: f64 = 1.0;
+
+impl Split {
+    /// A built-in split by name, or a split file by path.
+    pub fn named_or_file(name: &str) -> Result<Split, SplitError> {
+        match BUILTIN_SPLITS.iter().find(|s| s.name == name) {
+            Some(spec) => Ok(Self::generate(spec)),
+            None => Self::load(Path::new(name)),
+        }
+    }
+
+    /// Reads and checks a split file.
+    pub fn load(path: &Path) -> Result<Split, SplitError> {
+        let file = path.display().to_string();
+        let err = |field: &str, message: String| SplitError { file: file.clone(), field: field.into(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            err("(file)", format!("{e} (built-in splits: val-mini, val, val-mp3d)"))
+        })?;
+        let de = &mut serde_json::Deserializer::from_str(&text);
+        let split: Split = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            err(if path == "." { "(document)" } else { &path }, e.into_inner().to_string())
+        })?;
+        let mut ids = std::collections::BTreeSet::new();
+        for (i, ep) in split.episodes.iter().enumerate() {
+            if !ids.insert(ep.id.clone()) {
+                return Err(err(&format!("episodes[{i}].id"), format!("episode id `{}` is used twice", ep.id)));
+            }
+            if !ep.start.position.is_finite() || !ep.start.heading.is_finite() {
+                return Err(err(&format!("episodes[{i}].start"), "expected finite numbers".into()));
+            }
+            if !ep.geodesic_distance.is_finite() || ep.geodesic_distance < 0.0 {
+                return Err(err(&format!("episodes[{i}].geodesic_distance"), "expected a finite, non-negative number".into()));
+            }
+        }
+        Ok(split)
+    }
+
+    /// The split as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Generates a built-in split; the same spec always gives the same episodes.
+    pub fn generate(spec: &SplitSpec) -> Split {
+        let base = fnv1a(spec.name.as_bytes());
+        let agent = AgentConfig::default();
+        let sensors = SensorConfig::default();
+        let rule = SuccessRule::default();
+        let mut episodes = Vec::with_capacity(spec.houses * spec.per_house);
+        for h in 0..spec.houses {
+            let seed = base.wrapping_add(h as u64 * 0x9E37_79B9) % 1_000_000_007;
+            let world = World::new(generate_house(seed));
+            let grid = NavGrid::build(&world, agent.radius, agent.height, 0.05);
+            let mut rng = Rng::derive(seed, spec.name);
+            for (k, (start, goal, d)) in sample_episodes(&world, &grid, spec.goals, &rule, &sensors, spec.per_house, &mut rng)
+                .into_iter()
+                .enumerate()
+            {
+                episodes.push(Episode {
+                    id: format!("{}/{h:03}-{k}", spec.name),
+                    scene: SceneRef::Seed(seed),
+                    start,
+                    goal,
+                    geodesic_distance: (d * 1000.0).round() / 1000.0,
+                });
+            }
+        }
+        Split { name: spec.name.to_string(), episodes }
+    }
+}
+
+/// Samples up to `n` episodes in one house: starts on the largest navigable component,
+/// goals spread over the categories present whose region is reachable.
+pub fn sample_episodes(
+    world: &World,
+    grid: &NavGrid,
+    goals: &[Category],
+    rule: &SuccessRule,
+    sensors: &SensorConfig,
+    n: usize,
+    rng: &mut Rng,
+) -> Vec<(Pose, Category, f64)> {
+    let (labels, sizes) = grid.components();
+    let Some(main) = (1..sizes.len()).max_by_key(|&l| sizes[l]) else { return vec![] };
+    let cells: Vec<_> = grid.navigable_cells().filter(|c| labels[grid.index(*c)] == main as u32).collect();
+    let mut regions: Vec<GoalRegion> = goals
+        .iter()
+        .filter(|g| world.scene.objects.iter().any(|o| o.category == **g))
+        .map(|&g| GoalRegion::new(world, grid, g, rule, sensors.camera_height))
+        .filter(|r| r.cells.iter().any(|c| labels[grid.index(*c)] == main as u32))
+        .collect();
+    if regions.is_empty() || cells.is_empty() {
+        return vec![];
+    }
+    rng.shuffle(&mut regions);
+    let mut out = Vec::new();
+    for k in 0..n {
+        let region = &regions[k % regions.len()];
+        for _ in 0..100 {
+            let c = cells[rng.below(cells.len())];
+            let p = grid.center(c);
+            let d = f64::from(region.field.at(grid, c));
+            if d.is_finite() && d >= MIN_GEODESIC {
+                let heading = (rng.range(-180.0, 180.0_f64) * 10.0).round() / 10.0;
+                let pos = WorldPoint::new((p.x * 1000.0).round() / 1000.0, (p.y * 1000.0).round() / 1000.0);
+                out.push((Pose::new(pos, heading.to_radians()), region.category, d));
+                break;
+            }
+        }
+    }
+    out
+}

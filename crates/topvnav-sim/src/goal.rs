@@ -1,0 +1,146 @@
+//! The goal of an ObjectNav episode: where the agent must stop, and the rule that says
+//! whether it stopped well.
+//!
+//! The *goal region* is the set of navigable cells within `view_distance` of the nearest
+//! surface (footprint) of some instance of the goal category, with a line of sight to it
+//! that no wall blocks: Habitat's "view points", computed on our grid. Two rules are
+//! configuration, not code:
+//! * the paper's (default): stopped inside the region (within 1.0 m of the object) with
+//!   the object visible in the last frame;
+//! * Habitat's: stopped within 0.1 m (geodesic) of a view point, visibility not checked.
+
+use crate::navgrid::{DistanceField, GridCell, NavGrid};
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+use topvnav_core::{Category, SemanticImage, WorldPoint};
+
+/// When a stop counts as a success.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SuccessRule {
+    /// Radius around the goal object's surface that forms the goal region, metres.
+    pub view_distance: f64,
+    /// How far (geodesic) outside the goal region a stop still counts, metres.
+    pub tolerance: f64,
+    /// Whether the goal object must be visible in the last frame.
+    pub require_visible: bool,
+    /// Pixels of the goal in the last frame that count as "visible".
+    pub min_visible_pixels: usize,
+    /// Whether the forced stop at the step limit is judged like a stop the agent called
+    /// (habitat-lab: no).
+    pub forced_stop_counts: bool,
+}
+
+impl Default for SuccessRule {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl SuccessRule {
+    /// The paper's rule: within 1.0 m of the goal's surface, goal visible.
+    pub fn paper() -> Self {
+        Self { view_distance: 1.0, tolerance: 0.0, require_visible: true, min_visible_pixels: 10, forced_stop_counts: false }
+    }
+
+    /// habitat-lab's ObjectNav rule: within 0.1 m of a view point (view points within 1.0 m).
+    pub fn habitat() -> Self {
+        Self { view_distance: 1.0, tolerance: 0.1, require_visible: false, min_visible_pixels: 1, forced_stop_counts: false }
+    }
+}
+
+/// The goal region of a category in one house, with its geodesic distance field.
+#[derive(Debug, Clone)]
+pub struct GoalRegion {
+    /// The goal category.
+    pub category: Category,
+    /// Indices (into `Scene::objects`) of its instances.
+    pub objects: Vec<usize>,
+    /// Instance ids of those objects.
+    pub instance_ids: Vec<u32>,
+    /// `mask[grid.index(c)]` is true for the region's cells.
+    pub mask: Vec<bool>,
+    /// The region's cells.
+    pub cells: Vec<GridCell>,
+    /// Geodesic distance from every cell to the region.
+    pub field: DistanceField,
+}
+
+impl GoalRegion {
+    /// The region of `category` in `world` under `rule`'s view distance; `camera_height` is
+    /// the height of the sight lines that walls may block.
+    pub fn new(world: &World, grid: &NavGrid, category: Category, rule: &SuccessRule, camera_height: f64) -> Self {
+        let objects: Vec<usize> =
+            world.scene.objects.iter().enumerate().filter(|(_, o)| o.category == category).map(|(i, _)| i).collect();
+        let mut mask = vec![false; grid.nx as usize * grid.ny as usize];
+        let mut cells = Vec::new();
+        let reach = rule.view_distance;
+        for &oi in &objects {
+            let bb = world.scene.objects[oi]
+                .boxes
+                .iter()
+                .fold(crate::geom2d::Aabb::EMPTY, |b, x| b.union(x.footprint().aabb()))
+                .grown(reach);
+            let (Some(lo), Some(hi)) = (grid.cell_of(bb.min.clamp_to(grid)), grid.cell_of(bb.max.clamp_to(grid))) else {
+                continue;
+            };
+            for y in lo.y..=hi.y {
+                for x in lo.x..=hi.x {
+                    let c = GridCell { x, y };
+                    let i = grid.index(c);
+                    if mask[i] || !grid.is_navigable(c) {
+                        continue;
+                    }
+                    let p = grid.center(c);
+                    if world.object_distance(oi, p) <= reach {
+                        let q = world.object_nearest_point(oi, p);
+                        if !world.wall_between(p, q, camera_height.min(world.scene.wall_height)) {
+                            mask[i] = true;
+                            cells.push(c);
+                        }
+                    }
+                }
+            }
+        }
+        let field = grid.distance_field(&cells);
+        let instance_ids = objects.iter().map(|&oi| world.scene.objects[oi].id).collect();
+        Self { category, objects, instance_ids, mask, cells, field }
+    }
+
+    /// Geodesic distance from `p` to the region, metres (infinite when unreachable).
+    pub fn distance(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
+        f64::from(self.field.at_point(grid, p))
+    }
+
+    /// An admissible A* heuristic towards the region: straight-line distance to the nearest
+    /// instance, less the view distance.
+    pub fn heuristic<'a>(&'a self, world: &'a World, reach: f64) -> impl Fn(WorldPoint) -> f64 + 'a {
+        move |p| {
+            self.objects.iter().map(|&oi| world.object_distance(oi, p)).fold(f64::INFINITY, f64::min) - reach - 0.05
+        }
+    }
+
+    /// How many pixels of the last frame show an instance of the goal.
+    pub fn visible_pixels(&self, semantic: &SemanticImage) -> usize {
+        semantic.ids.iter().filter(|id| self.instance_ids.contains(id)).count()
+    }
+
+    /// Whether a stop at `p` with this last frame succeeds under `rule`.
+    pub fn is_success(&self, grid: &NavGrid, rule: &SuccessRule, p: WorldPoint, semantic: Option<&SemanticImage>) -> bool {
+        let near = self.distance(grid, p) <= rule.tolerance + 1e-9;
+        let seen = !rule.require_visible || semantic.is_some_and(|s| self.visible_pixels(s) >= rule.min_visible_pixels);
+        near && seen
+    }
+}
+
+trait ClampTo {
+    fn clamp_to(self, grid: &NavGrid) -> Self;
+}
+
+impl ClampTo for WorldPoint {
+    fn clamp_to(self, grid: &NavGrid) -> Self {
+        let max = grid.origin
+            + WorldPoint::new(f64::from(grid.nx) * grid.resolution - 1e-9, f64::from(grid.ny) * grid.resolution - 1e-9);
+        WorldPoint::new(self.x.clamp(grid.origin.x, max.x), self.y.clamp(grid.origin.y, max.y))
+    }
+}
