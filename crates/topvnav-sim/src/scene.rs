@@ -284,11 +284,11 @@ impl Scene {
             for (k, p) in room.polygon.iter().enumerate() {
                 finite_point(&format!("{field}[{k}]"), *p)?;
             }
-            if signed_area2(&room.polygon).abs() < 1e-6 {
-                return bad(field, "the polygon has no area");
-            }
             if let Some((a, b)) = self_intersection(&room.polygon) {
                 return Err((field, format!("the polygon is self-intersecting: edges {a} and {b} touch")));
+            }
+            if signed_area2(&room.polygon).abs() < 1e-6 {
+                return bad(field, "the polygon has no area");
             }
         }
         for (i, w) in self.walls.iter().enumerate() {

@@ -1,0 +1,33 @@
+//! Hand-made scenes for the tests.
+#![allow(dead_code)]
+
+use topvnav_core::{Category, WorldPoint};
+use topvnav_sim::scene::{Object, ObjectBox, Room, Wall, SCENE_FORMAT};
+use topvnav_sim::{RoomType, Scene};
+
+pub fn p(x: f64, y: f64) -> WorldPoint {
+    WorldPoint::new(x, y)
+}
+
+/// A closed room whose polygon is `corners`, with a wall along every edge.
+pub fn closed_room(corners: &[(f64, f64)], objects: Vec<Object>) -> Scene {
+    let polygon: Vec<WorldPoint> = corners.iter().map(|&(x, y)| p(x, y)).collect();
+    let walls = (0..polygon.len())
+        .map(|i| Wall { from: polygon[i], to: polygon[(i + 1) % polygon.len()], thickness: None })
+        .collect();
+    Scene {
+        format: SCENE_FORMAT.into(),
+        name: "test".into(),
+        wall_height: 2.6,
+        wall_thickness: 0.1,
+        rooms: vec![Room { room_type: RoomType::LivingRoom, polygon }],
+        walls,
+        doors: vec![],
+        objects,
+    }
+}
+
+/// A single-box object.
+pub fn block(id: u32, category: Category, center: (f64, f64), size: [f64; 3]) -> Object {
+    Object { id, category, boxes: vec![ObjectBox { center: p(center.0, center.1), size, yaw: 0.0, elevation: 0.0 }] }
+}

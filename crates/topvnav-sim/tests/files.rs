@@ -1,0 +1,143 @@
+//! Scene and split files: the example loads; malformed files get an error naming the
+//! file and the field, never a panic.
+
+use proptest::prelude::*;
+use std::path::Path;
+use topvnav_sim::{render, Scene, SensorConfig, Split, World};
+
+fn example() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/house.json")).unwrap()
+}
+
+/// Parses `text` as a scene and returns the error's field and message.
+fn scene_error(text: &str) -> (String, String) {
+    let e = Scene::from_json(text, "bad.json").expect_err("should be rejected");
+    assert_eq!(e.file, "bad.json");
+    assert!(e.to_string().starts_with("bad.json: "), "{e}");
+    (e.field, e.message)
+}
+
+fn edited(f: impl FnOnce(&mut serde_json::Value)) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(&example()).unwrap();
+    f(&mut v);
+    v.to_string()
+}
+
+#[test]
+fn the_example_house_loads_and_renders_its_l_shaped_room() {
+    let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/house.json")).unwrap();
+    assert_eq!(scene.rooms[0].polygon.len(), 6);
+    let world = World::new(scene);
+    // Standing in the L's south-west arm looking north up its west arm: the plant at
+    // (0.4, 5.6) is visible, the bedroom's west wall (x = 3) bounds the view on the right.
+    let cam = topvnav_core::CameraPose {
+        pose: topvnav_core::Pose::new(topvnav_core::WorldPoint::new(1.0, 1.6), 100f64.to_radians()),
+        height: 0.88,
+        pitch: 0.0,
+    };
+    let f = render(&world, &cam, &SensorConfig::default());
+    assert!(f.semantic.pixel_count(3) > 200, "plant pixels: {}", f.semantic.pixel_count(3));
+    assert!(f.semantic.pixel_count(4) > 200, "chair pixels: {}", f.semantic.pixel_count(4));
+}
+
+#[test]
+fn unknown_category_names_the_field() {
+    let (field, msg) = scene_error(&edited(|v| v["objects"][2]["category"] = "sofabed".into()));
+    assert_eq!(field, "objects[2].category");
+    assert!(msg.contains("sofabed"), "{msg}");
+}
+
+#[test]
+fn self_intersecting_room_names_the_polygon() {
+    let (field, msg) = scene_error(&edited(|v| {
+        v["rooms"][1]["polygon"] = serde_json::json!([[3, 3], [6, 6], [6, 3], [3, 6]]);
+    }));
+    assert_eq!(field, "rooms[1].polygon");
+    assert!(msg.contains("self-intersecting"), "{msg}");
+}
+
+#[test]
+fn object_outside_every_room_is_rejected() {
+    let (field, msg) = scene_error(&edited(|v| v["objects"][0]["boxes"][1]["center"] = serde_json::json!([20, 1])));
+    assert_eq!(field, "objects[0].boxes[1].center");
+    assert!(msg.contains("outside every room"), "{msg}");
+}
+
+#[test]
+fn door_in_no_wall_is_rejected() {
+    let (field, msg) = scene_error(&edited(|v| v["doors"][1]["center"] = serde_json::json!([4.5, 2.5])));
+    assert_eq!(field, "doors[1].center");
+    assert!(msg.contains("no wall"), "{msg}");
+    // A door wider than its wall is in no wall either.
+    let (field, _) = scene_error(&edited(|v| v["doors"][0]["width"] = serde_json::json!(3.5)));
+    assert_eq!(field, "doors[0].center");
+}
+
+#[test]
+fn non_finite_and_non_positive_numbers_are_rejected() {
+    // JSON has no NaN; an overflowing literal is the way a non-finite number arrives.
+    let text = example().replacen("\"wall_height\": 2.6", "\"wall_height\": 1e999", 1);
+    let (field, _) = scene_error(&text);
+    assert_eq!(field, "wall_height");
+    let (field, msg) = scene_error(&edited(|v| v["objects"][3]["boxes"][0]["size"][2] = serde_json::json!(-0.4)));
+    assert_eq!(field, "objects[3].boxes[0].size[2]");
+    assert!(msg.contains("positive"), "{msg}");
+    let (field, _) = scene_error(&edited(|v| v["walls"][2]["thickness"] = serde_json::json!(0)));
+    assert_eq!(field, "walls[2].thickness");
+}
+
+#[test]
+fn structural_mistakes_name_their_place() {
+    assert_eq!(scene_error(&edited(|v| v["objects"][1]["id"] = 1.into())).0, "objects[1].id");
+    assert_eq!(scene_error(&edited(|v| v["rooms"][0]["type"] = "garage".into())).0, "rooms[0].type");
+    assert_eq!(scene_error(&edited(|v| v["rooms"][0]["colour"] = "red".into())).0, "rooms[0].colour");
+    assert_eq!(scene_error(&edited(|v| v["format"] = "other/2".into())).0, "format");
+    let (field, _) = scene_error("{\"name\": \"x\", \"rooms\": [}");
+    assert!(!field.is_empty());
+}
+
+#[test]
+fn malformed_split_files_name_the_field() {
+    let dir = std::env::temp_dir().join(format!("topvnav-split-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = Split::named_or_file("val-mini").unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    // A good file round-trips.
+    let p = write("good.json", &good.to_json());
+    assert_eq!(Split::load(&p).unwrap(), good);
+    let mut v: serde_json::Value = serde_json::from_str(&good.to_json()).unwrap();
+    v["episodes"][4]["goal"] = "unicorn".into();
+    let e = Split::load(&write("goal.json", &v.to_string())).unwrap_err();
+    assert_eq!(e.field, "episodes[4].goal");
+    assert!(e.to_string().contains("goal.json"), "{e}");
+    let mut v: serde_json::Value = serde_json::from_str(&good.to_json()).unwrap();
+    v["episodes"][2]["id"] = v["episodes"][1]["id"].clone();
+    assert_eq!(Split::load(&write("dup.json", &v.to_string())).unwrap_err().field, "episodes[2].id");
+    let mut v: serde_json::Value = serde_json::from_str(&good.to_json()).unwrap();
+    v["episodes"][0]["start"]["heading"] = "north".into();
+    assert_eq!(Split::load(&write("heading.json", &v.to_string())).unwrap_err().field, "episodes[0].start.heading");
+    let e = Split::load(&dir.join("missing.json")).unwrap_err();
+    assert_eq!(e.field, "(file)");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Truncating or corrupting a valid scene file at any byte gives an error or a valid
+    /// scene, never a panic.
+    #[test]
+    fn corrupted_scene_files_never_panic(cut in 0usize..3000, byte in 0u8..128) {
+        let mut text = example().into_bytes();
+        let i = cut % text.len();
+        text[i] = byte;
+        let text = String::from_utf8_lossy(&text[..(cut % (text.len() + 1)).max(i + 1)]).into_owned();
+        if let Ok(s) = Scene::from_json(&text, "fuzz.json") {
+            World::new(s);
+        }
+    }
+}
