@@ -1,1 +1,39 @@
-fn main() {}
+//! `topvnav`: evaluate, render and make episodes on the built-in simulator.
+
+mod eval;
+mod images;
+mod render_cmd;
+mod split_cmd;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+/// TopV-Nav: zero-shot object navigation by reasoning on a top-view map.
+///
+/// Everything runs offline on the built-in simulator (procedurally generated houses with
+/// Habitat's sensors, actions and metrics). Start with `topvnav eval --split val-mini`.
+#[derive(Debug, Parser)]
+#[command(name = "topvnav", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run an agent over a split of episodes and report SR, SPL, soft SPL and distance to goal.
+    Eval(eval::EvalArgs),
+    /// Render RGB, depth and semantic images (and a top-down plan) of a scene from given poses.
+    Render(render_cmd::RenderArgs),
+    /// Write or summarise a split of episodes, or the oracle's walk through one episode.
+    Episodes(split_cmd::EpisodesArgs),
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Eval(a) => eval::run(a),
+        Command::Render(a) => render_cmd::run(a),
+        Command::Episodes(a) => split_cmd::run(a),
+    }
+}

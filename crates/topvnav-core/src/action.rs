@@ -22,14 +22,8 @@ pub enum Action {
 
 impl Action {
     /// Every action, in Habitat's index order (0 = stop … 5 = look_down).
-    pub const ALL: [Action; 6] = [
-        Action::Stop,
-        Action::MoveForward,
-        Action::TurnLeft,
-        Action::TurnRight,
-        Action::LookUp,
-        Action::LookDown,
-    ];
+    pub const ALL: [Action; 6] =
+        [Action::Stop, Action::MoveForward, Action::TurnLeft, Action::TurnRight, Action::LookUp, Action::LookDown];
 
     /// Habitat's integer id for this action.
     pub fn index(self) -> usize {

@@ -79,14 +79,8 @@ categories! {
 }
 
 /// The six goal categories of HM3D ObjectNav.
-pub const HM3D_GOALS: [Category; 6] = [
-    Category::Chair,
-    Category::Bed,
-    Category::Plant,
-    Category::Toilet,
-    Category::TvMonitor,
-    Category::Sofa,
-];
+pub const HM3D_GOALS: [Category; 6] =
+    [Category::Chair, Category::Bed, Category::Plant, Category::Toilet, Category::TvMonitor, Category::Sofa];
 
 /// The twenty-one goal categories of MP3D ObjectNav, in the dataset's index order.
 pub const MP3D_GOALS: [Category; 21] = [

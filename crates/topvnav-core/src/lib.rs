@@ -7,6 +7,7 @@
 //! Habitat and the built-in simulator feed it the same way.
 
 pub mod action;
+pub mod canvas;
 pub mod category;
 pub mod geometry;
 pub mod observation;

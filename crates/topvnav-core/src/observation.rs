@@ -79,11 +79,7 @@ impl CameraPose {
     pub fn unproject(&self, intrinsics: &Intrinsics, u: u32, v: u32, depth: f64) -> [f64; 3] {
         let (a, b) = intrinsics.ray(u, v);
         let d = self.ray_direction(a, b);
-        [
-            self.pose.position.x + depth * d[0],
-            self.pose.position.y + depth * d[1],
-            self.height + depth * d[2],
-        ]
+        [self.pose.position.x + depth * d[0], self.pose.position.y + depth * d[1], self.height + depth * d[2]]
     }
 }
 
@@ -154,10 +150,7 @@ impl SemanticImage {
 
     /// The category of an instance id, if the image shows it.
     pub fn category_of(&self, id: u32) -> Option<Category> {
-        self.categories
-            .binary_search_by_key(&id, |(i, _)| *i)
-            .ok()
-            .map(|k| self.categories[k].1)
+        self.categories.binary_search_by_key(&id, |(i, _)| *i).ok().map(|k| self.categories[k].1)
     }
 
     /// How many pixels show instance `id`.

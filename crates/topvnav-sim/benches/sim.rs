@@ -59,9 +59,7 @@ fn geodesic_one_episode(b: Bencher) {
     let rule = SimConfig::default().success;
     let region = GoalRegion::new(&house.world, &house.grid, goal, &rule, 0.88);
     let start = house.grid.cell_of(cam.pose.position).unwrap();
-    b.bench(|| {
-        house.grid.geodesic(start, &region.mask, region.heuristic(&house.world, rule.view_distance)).unwrap()
-    });
+    b.bench(|| house.grid.geodesic(start, &region.mask, region.heuristic(&house.world, rule.view_distance)).unwrap());
 }
 
 /// The goal region with its full distance field (what an environment builds at reset).

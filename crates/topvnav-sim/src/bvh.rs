@@ -41,7 +41,8 @@ impl Bvh {
     }
 
     /// Calls `visit(item, s_max)` for every item whose box the ray `o + s·d`, `0 ≤ s ≤ s_max`,
-    /// crosses, nearest node first. `visit` returns the new `s_max` (pass the old one to keep
+    /// crosses (and possibly for other items of the same leaf: the visitor does the exact
+    /// test), nearest node first. `visit` returns the new `s_max` (pass the old one to keep
     /// it), which prunes what lies beyond.
     #[inline]
     pub fn ray(&self, o: WorldPoint, d: WorldPoint, mut s_max: f64, mut visit: impl FnMut(usize, f64) -> f64) {
@@ -99,7 +100,8 @@ impl Bvh {
         }
     }
 
-    /// Calls `visit(item)` for every item whose box lies within `r` of `p`; stops early
+    /// Calls `visit(item)` for every item whose box lies within `r` of `p` (and possibly for
+    /// other items of the same leaf: the visitor does the exact test); stops early
     /// when `visit` returns `true`, and then returns `true`.
     pub fn any_within(&self, p: WorldPoint, r: f64, mut visit: impl FnMut(usize) -> bool) -> bool {
         if self.nodes.is_empty() {
@@ -178,7 +180,9 @@ mod tests {
             got.sort();
             let inv = WorldPoint::new(1.0 / d.x, 1.0 / d.y);
             let want: Vec<usize> = (0..boxes.len()).filter(|&i| boxes[i].ray_hit(o, inv, 8.0).is_some()).collect();
-            assert_eq!(got, want);
+            assert!(want.iter().all(|i| got.contains(i)), "missed: {want:?} not all in {got:?}");
+            // Leaves are small, so the candidates stay few.
+            assert!(got.len() <= want.len() * 3 + 6, "{} candidates for {} hits", got.len(), want.len());
             let r = rng.range(0.0, 2.0);
             let mut near = vec![];
             bvh.any_within(o, r, |i| {
@@ -187,7 +191,8 @@ mod tests {
             });
             near.sort();
             let want: Vec<usize> = (0..boxes.len()).filter(|&i| boxes[i].distance(o) <= r).collect();
-            assert_eq!(near, want);
+            assert!(want.iter().all(|i| near.contains(i)), "missed: {want:?} not all in {near:?}");
+            assert!(near.len() <= want.len() * 3 + 6);
         }
     }
 }

@@ -3,6 +3,7 @@
 
 use crate::dynamics::{apply, AgentConfig, AgentState, StepOutcome};
 use crate::episode::Episode;
+use crate::episode::SceneRef;
 use crate::goal::{GoalRegion, SuccessRule};
 use crate::metrics::{soft_spl, spl, EpisodeMetrics};
 use crate::navgrid::NavGrid;
@@ -10,7 +11,9 @@ use crate::render::{render, SensorConfig};
 use crate::scene::{Scene, SceneError};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::{Arc, Mutex, OnceLock};
 use topvnav_core::{Action, CameraPose, Observation, WorldPoint};
 
 /// Everything that configures the simulator, with Habitat ObjectNav's values as defaults.
@@ -44,6 +47,27 @@ impl House {
         let world = World::new(scene);
         let grid = NavGrid::build(&world, agent.radius, agent.height, GRID_RESOLUTION);
         Self { world, grid }
+    }
+}
+
+/// Houses built once per scene and shared, safe to use from many threads: each scene is
+/// loaded and compiled by the first thread that asks; the others wait for it.
+#[derive(Debug, Default)]
+pub struct HouseCache {
+    slots: Mutex<HashMap<SceneRef, Arc<HouseSlot>>>,
+}
+
+/// A house being built or built (or the error that stopped it).
+type HouseSlot = OnceLock<Result<Arc<House>, String>>;
+
+impl HouseCache {
+    /// The house of `scene` (files relative to `base`), built for `agent`'s body.
+    pub fn get(&self, scene: &SceneRef, base: &Path, agent: &AgentConfig) -> Result<Arc<House>, String> {
+        let slot = {
+            let mut slots = self.slots.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+            slots.entry(scene.clone()).or_default().clone()
+        };
+        slot.get_or_init(|| scene.load(base).map(|s| Arc::new(House::new(s, agent))).map_err(|e| e.to_string())).clone()
     }
 }
 
@@ -110,13 +134,27 @@ impl Env {
             return Err(bad("goal", format!("the scene has no {}", episode.goal)));
         }
         let start = episode.start.position;
-        if house.world.disc_collides(start, cfg.agent.radius, cfg.agent.height) || house.world.room_index_at(start).is_none() {
+        if house.world.disc_collides(start, cfg.agent.radius, cfg.agent.height)
+            || house.world.room_index_at(start).is_none()
+        {
             return Err(bad("start", format!("({:.3}, {:.3}) is not navigable floor", start.x, start.y)));
         }
         let region = GoalRegion::new(&house.world, &house.grid, episode.goal, &cfg.success, cfg.sensors.camera_height);
         let state = AgentState { pose: episode.start, pitch: 0.0 };
         let last = observe(&house.world, &cfg.sensors, &state);
-        Ok(Env { house, cfg, episode, region, state, steps: 0, path_length: 0.0, collisions: 0, end: None, success: false, last })
+        Ok(Env {
+            house,
+            cfg,
+            episode,
+            region,
+            state,
+            steps: 0,
+            path_length: 0.0,
+            collisions: 0,
+            end: None,
+            success: false,
+            last,
+        })
     }
 
     /// The latest observation.
@@ -142,7 +180,12 @@ impl Env {
             self.last = observe(&self.house.world, &self.cfg.sensors, &self.state);
         }
         let judge = |env: &Env| {
-            env.region.is_success(&env.house.grid, &env.cfg.success, env.state.pose.position, env.last.semantic.as_ref())
+            env.region.is_success(
+                &env.house.grid,
+                &env.cfg.success,
+                env.state.pose.position,
+                env.last.semantic.as_ref(),
+            )
         };
         if action == Action::Stop {
             self.end = Some(EndReason::Stop);

@@ -116,9 +116,8 @@ impl Split {
     pub fn load(path: &Path) -> Result<Split, SplitError> {
         let file = path.display().to_string();
         let err = |field: &str, message: String| SplitError { file: file.clone(), field: field.into(), message };
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            err("(file)", format!("{e} (built-in splits: val-mini, val, val-mp3d)"))
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| err("(file)", format!("{e} (built-in splits: val-mini, val, val-mp3d)")))?;
         let de = &mut serde_json::Deserializer::from_str(&text);
         let split: Split = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
@@ -133,7 +132,10 @@ impl Split {
                 return Err(err(&format!("episodes[{i}].start"), "expected finite numbers".into()));
             }
             if !ep.geodesic_distance.is_finite() || ep.geodesic_distance < 0.0 {
-                return Err(err(&format!("episodes[{i}].geodesic_distance"), "expected a finite, non-negative number".into()));
+                return Err(err(
+                    &format!("episodes[{i}].geodesic_distance"),
+                    "expected a finite, non-negative number".into(),
+                ));
             }
         }
         Ok(split)
@@ -156,9 +158,10 @@ impl Split {
             let world = World::new(generate_house(seed));
             let grid = NavGrid::build(&world, agent.radius, agent.height, 0.05);
             let mut rng = Rng::derive(seed, spec.name);
-            for (k, (start, goal, d)) in sample_episodes(&world, &grid, spec.goals, &rule, &sensors, spec.per_house, &mut rng)
-                .into_iter()
-                .enumerate()
+            for (k, (start, goal, d)) in
+                sample_episodes(&world, &grid, spec.goals, &rule, &sensors, spec.per_house, &mut rng)
+                    .into_iter()
+                    .enumerate()
             {
                 episodes.push(Episode {
                     id: format!("{}/{h:03}-{k}", spec.name),

@@ -106,11 +106,7 @@ impl OrientedRect {
     pub fn from_segment(a: WorldPoint, b: WorldPoint, thickness: f64, extend: f64) -> Self {
         let d = b - a;
         let len = d.norm();
-        Self {
-            center: (a + b) * 0.5,
-            half: (len / 2.0 + extend, thickness / 2.0),
-            axis: d * (1.0 / len),
-        }
+        Self { center: (a + b) * 0.5, half: (len / 2.0 + extend, thickness / 2.0), axis: d * (1.0 / len) }
     }
 
     /// `p` in the rectangle's own frame (u, v), metres from the centre.
@@ -124,12 +120,7 @@ impl OrientedRect {
     pub fn corners(&self) -> [WorldPoint; 4] {
         let u = self.axis * self.half.0;
         let v = self.axis.perp() * self.half.1;
-        [
-            self.center - u - v,
-            self.center + u - v,
-            self.center + u + v,
-            self.center - u + v,
-        ]
+        [self.center - u - v, self.center + u - v, self.center + u + v, self.center - u + v]
     }
 
     /// Bounding box.
@@ -261,7 +252,10 @@ pub fn segments_intersect(a: WorldPoint, b: WorldPoint, c: WorldPoint, d: WorldP
         }
     };
     let on = |p: WorldPoint, q: WorldPoint, r: WorldPoint| {
-        r.x >= p.x.min(q.x) - 1e-12 && r.x <= p.x.max(q.x) + 1e-12 && r.y >= p.y.min(q.y) - 1e-12 && r.y <= p.y.max(q.y) + 1e-12
+        r.x >= p.x.min(q.x) - 1e-12
+            && r.x <= p.x.max(q.x) + 1e-12
+            && r.y >= p.y.min(q.y) - 1e-12
+            && r.y <= p.y.max(q.y) + 1e-12
     };
     let (o1, o2, o3, o4) = (o(a, b, c), o(a, b, d), o(c, d, a), o(c, d, b));
     if o1 != o2 && o3 != o4 && o1 != 0 && o2 != 0 && o3 != 0 && o4 != 0 {

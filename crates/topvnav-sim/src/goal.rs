@@ -40,12 +40,24 @@ impl Default for SuccessRule {
 impl SuccessRule {
     /// The paper's rule: within 1.0 m of the goal's surface, goal visible.
     pub fn paper() -> Self {
-        Self { view_distance: 1.0, tolerance: 0.0, require_visible: true, min_visible_pixels: 10, forced_stop_counts: false }
+        Self {
+            view_distance: 1.0,
+            tolerance: 0.0,
+            require_visible: true,
+            min_visible_pixels: 10,
+            forced_stop_counts: false,
+        }
     }
 
     /// habitat-lab's ObjectNav rule: within 0.1 m of a view point (view points within 1.0 m).
     pub fn habitat() -> Self {
-        Self { view_distance: 1.0, tolerance: 0.1, require_visible: false, min_visible_pixels: 1, forced_stop_counts: false }
+        Self {
+            view_distance: 1.0,
+            tolerance: 0.1,
+            require_visible: false,
+            min_visible_pixels: 1,
+            forced_stop_counts: false,
+        }
     }
 }
 
@@ -81,7 +93,8 @@ impl GoalRegion {
                 .iter()
                 .fold(crate::geom2d::Aabb::EMPTY, |b, x| b.union(x.footprint().aabb()))
                 .grown(reach);
-            let (Some(lo), Some(hi)) = (grid.cell_of(bb.min.clamp_to(grid)), grid.cell_of(bb.max.clamp_to(grid))) else {
+            let (Some(lo), Some(hi)) = (grid.cell_of(bb.min.clamp_to(grid)), grid.cell_of(bb.max.clamp_to(grid)))
+            else {
                 continue;
             };
             for y in lo.y..=hi.y {
@@ -126,7 +139,13 @@ impl GoalRegion {
     }
 
     /// Whether a stop at `p` with this last frame succeeds under `rule`.
-    pub fn is_success(&self, grid: &NavGrid, rule: &SuccessRule, p: WorldPoint, semantic: Option<&SemanticImage>) -> bool {
+    pub fn is_success(
+        &self,
+        grid: &NavGrid,
+        rule: &SuccessRule,
+        p: WorldPoint,
+        semantic: Option<&SemanticImage>,
+    ) -> bool {
         let near = self.distance(grid, p) <= rule.tolerance + 1e-9;
         let seen = !rule.require_visible || semantic.is_some_and(|s| self.visible_pixels(s) >= rule.min_visible_pixels);
         near && seen

@@ -14,13 +14,14 @@ pub mod goal;
 pub mod metrics;
 pub mod navgrid;
 pub mod oracle;
+pub mod plan;
 pub mod procgen;
 pub mod render;
 pub mod scene;
 pub mod world;
 
 pub use dynamics::{AgentConfig, AgentState};
-pub use env::{Env, House, SimConfig};
+pub use env::{Env, House, HouseCache, SimConfig};
 pub use episode::{Episode, SceneRef, Split};
 pub use goal::{GoalRegion, SuccessRule};
 pub use metrics::EpisodeMetrics;

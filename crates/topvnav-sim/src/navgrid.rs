@@ -142,7 +142,7 @@ impl NavGrid {
         let x = ((p.x - self.origin.x) / self.resolution).floor();
         let y = ((p.y - self.origin.y) / self.resolution).floor();
         (x >= 0.0 && y >= 0.0 && x < f64::from(self.nx) && y < f64::from(self.ny))
-            .then(|| GridCell { x: x as u32, y: y as u32 })
+            .then_some(GridCell { x: x as u32, y: y as u32 })
     }
 
     /// The centre of a cell.

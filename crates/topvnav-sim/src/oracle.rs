@@ -3,8 +3,8 @@
 //! goal. It uses privileged information (the goal region's distance field) and exists to
 //! validate dynamics, geodesics and metrics: on `val-mini` it must reach SR 100%.
 
-use crate::env::Env;
 use crate::dynamics::{apply, AgentState};
+use crate::env::Env;
 use topvnav_core::geometry::wrap_angle;
 use topvnav_core::{Action, WorldPoint};
 

@@ -196,7 +196,8 @@ fn outline(rects: &[Rect]) -> Vec<WorldPoint> {
         if i < 0 || j < 0 || i as usize + 1 >= xs.len() || j as usize + 1 >= ys.len() {
             return false;
         }
-        let c = WorldPoint::new((xs[i as usize] + xs[i as usize + 1]) / 2.0, (ys[j as usize] + ys[j as usize + 1]) / 2.0);
+        let c =
+            WorldPoint::new((xs[i as usize] + xs[i as usize + 1]) / 2.0, (ys[j as usize] + ys[j as usize + 1]) / 2.0);
         rects.iter().any(|r| r.contains(c))
     };
     // Directed boundary edges with the inside on the left, keyed by start vertex.
@@ -252,8 +253,13 @@ fn outline(rects: &[Rect]) -> Vec<WorldPoint> {
 #[derive(Debug, Clone)]
 struct PlanWall {
     wall: Wall,
-    sides: (Option<usize>, Option<usize>),
+    sides: Sides,
 }
+
+/// A run of wall along a line: from, to, and the rooms on its two sides.
+type Run = (f64, f64, Sides);
+/// The rooms on the two sides of a wall (`None` = outside).
+type Sides = (Option<usize>, Option<usize>);
 
 /// Walls along every edge between two different rooms or between a room and outside.
 fn walls_of(rects: &[Rect], room_of_rect: &[usize]) -> Vec<PlanWall> {
@@ -261,7 +267,8 @@ fn walls_of(rects: &[Rect], room_of_rect: &[usize]) -> Vec<PlanWall> {
     let mut out = Vec::new();
     for horizontal in [true, false] {
         // Lines: y = c for horizontal walls, x = c for vertical ones.
-        let mut lines: Vec<f64> = rects.iter().flat_map(|r| if horizontal { [r.y0, r.y1] } else { [r.x0, r.x1] }).collect();
+        let mut lines: Vec<f64> =
+            rects.iter().flat_map(|r| if horizontal { [r.y0, r.y1] } else { [r.x0, r.x1] }).collect();
         lines.sort_by(f64::total_cmp);
         lines.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
         for &c in &lines {
@@ -275,7 +282,7 @@ fn walls_of(rects: &[Rect], room_of_rect: &[usize]) -> Vec<PlanWall> {
                 .collect();
             cuts.sort_by(f64::total_cmp);
             cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-            let mut current: Option<(f64, f64, (Option<usize>, Option<usize>))> = None;
+            let mut current: Option<Run> = None;
             for k in 0..cuts.len().saturating_sub(1) {
                 let (a, b) = (cuts[k], cuts[k + 1]);
                 let m = (a + b) / 2.0;
@@ -306,7 +313,7 @@ fn walls_of(rects: &[Rect], room_of_rect: &[usize]) -> Vec<PlanWall> {
     out
 }
 
-fn plan_wall(horizontal: bool, c: f64, (a, b, sides): (f64, f64, (Option<usize>, Option<usize>))) -> PlanWall {
+fn plan_wall(horizontal: bool, c: f64, (a, b, sides): Run) -> PlanWall {
     let (from, to) = if horizontal {
         (WorldPoint::new(a, c), WorldPoint::new(b, c))
     } else {
@@ -572,10 +579,7 @@ fn shape_boxes(shape: Shape, [w, d, h]: [f64; 3], center: WorldPoint, yaw: f64, 
         Shape::Sofa | Shape::Chair => {
             let back = if shape == Shape::Sofa { 0.2 } else { 0.07 };
             let seat_h = if shape == Shape::Sofa { 0.45 } else { 0.46 };
-            vec![
-                b(at(0.0, back / 2.0), w, d - back, seat_h, 0.0),
-                b(at(0.0, -d / 2.0 + back / 2.0), w, back, h, 0.0),
-            ]
+            vec![b(at(0.0, back / 2.0), w, d - back, seat_h, 0.0), b(at(0.0, -d / 2.0 + back / 2.0), w, back, h, 0.0)]
         }
         Shape::Table => {
             let leg = 0.06;
@@ -616,7 +620,11 @@ fn furnish(scene: &mut Scene, rng: &mut Rng) {
             let count = rng.int_in(it.count.0, it.count.1);
             for _ in 0..count {
                 for _attempt in 0..60 {
-                    let size = [rng.range(it.size[0].0, it.size[0].1), rng.range(it.size[1].0, it.size[1].1), rng.range(it.size[2].0, it.size[2].1)];
+                    let size = [
+                        rng.range(it.size[0].0, it.size[0].1),
+                        rng.range(it.size[1].0, it.size[1].1),
+                        rng.range(it.size[2].0, it.size[2].1),
+                    ];
                     let Some((center, yaw, elevation)) = propose(rng, it, size, &room.polygon, &scene.objects) else {
                         break;
                     };
@@ -633,7 +641,13 @@ fn furnish(scene: &mut Scene, rng: &mut Rng) {
 }
 
 /// A candidate pose (centre, yaw, elevation) for an item; `None` when its anchor is absent.
-fn propose(rng: &mut Rng, it: &Item, [w, d, _h]: [f64; 3], poly: &[WorldPoint], placed: &[Object]) -> Option<(WorldPoint, f64, f64)> {
+fn propose(
+    rng: &mut Rng,
+    it: &Item,
+    [w, d, _h]: [f64; 3],
+    poly: &[WorldPoint],
+    placed: &[Object],
+) -> Option<(WorldPoint, f64, f64)> {
     let n = poly.len();
     let against_wall = |rng: &mut Rng, gap: f64| {
         let k = rng.below(n);
@@ -666,10 +680,8 @@ fn propose(rng: &mut Rng, it: &Item, [w, d, _h]: [f64; 3], poly: &[WorldPoint], 
             Some((c, rng.range(0.0, std::f64::consts::TAU), 0.0))
         }
         Placement::Around(anchor) | Placement::On(anchor) => {
-            let candidates: Vec<&Object> = placed
-                .iter()
-                .filter(|o| o.category == anchor && polygon_contains(poly, o.boxes[0].center))
-                .collect();
+            let candidates: Vec<&Object> =
+                placed.iter().filter(|o| o.category == anchor && polygon_contains(poly, o.boxes[0].center)).collect();
             let o = *rng.choose(&candidates)?;
             let base = &o.boxes[0];
             let ax = WorldPoint::from_heading(base.yaw);
@@ -698,7 +710,13 @@ fn propose(rng: &mut Rng, it: &Item, [w, d, _h]: [f64; 3], poly: &[WorldPoint], 
 }
 
 /// Whether boxes stay inside the room, clear of walls, doors and other objects (in 3-D).
-fn fits(boxes: &[ObjectBox], poly: &[WorldPoint], walls: &[OrientedRect], doors: &[OrientedRect], placed: &[Object]) -> bool {
+fn fits(
+    boxes: &[ObjectBox],
+    poly: &[WorldPoint],
+    walls: &[OrientedRect],
+    doors: &[OrientedRect],
+    placed: &[Object],
+) -> bool {
     boxes.iter().all(|b| {
         let f = b.footprint();
         let (z0, z1) = b.z_range();

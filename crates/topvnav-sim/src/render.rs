@@ -257,14 +257,8 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
             }
         }
     }
-    let mut categories: Vec<(u32, Category)> = world
-        .scene
-        .objects
-        .iter()
-        .zip(&seen)
-        .filter(|(_, s)| **s)
-        .map(|(o, _)| (o.id, o.category))
-        .collect();
+    let mut categories: Vec<(u32, Category)> =
+        world.scene.objects.iter().zip(&seen).filter(|(_, s)| **s).map(|(o, _)| (o.id, o.category)).collect();
     categories.sort_unstable_by_key(|(id, _)| *id);
     Frame {
         rgb: RgbImage { width: k.width, height: k.height, data: rgb },
@@ -310,11 +304,8 @@ fn shade(world: &World, hit: &Hit, p: WorldPoint, z: f64) -> ([u8; 3], u32) {
     let n = hit.normal;
     let lambert = (n[0] * LIGHT[0] + n[1] * LIGHT[1] + n[2] * LIGHT[2]).abs();
     let light = (0.55 + 0.45 * lambert) / (1.0 + 0.03 * hit.s);
-    let c = [
-        (base[0] * light).min(255.0) as u8,
-        (base[1] * light).min(255.0) as u8,
-        (base[2] * light).min(255.0) as u8,
-    ];
+    let c =
+        [(base[0] * light).min(255.0) as u8, (base[1] * light).min(255.0) as u8, (base[2] * light).min(255.0) as u8];
     (c, id)
 }
 
@@ -345,7 +336,7 @@ pub fn category_colour(c: Category) -> [u8; 3] {
 fn hue_colour(i: usize) -> [u8; 3] {
     let i = i as f64;
     let hue = (i * 0.618_033_988_75).fract() * 6.0;
-    let (s, v) = (0.65, if (i as usize) % 2 == 0 { 0.85 } else { 0.65 });
+    let (s, v) = (0.65, if (i as usize).is_multiple_of(2) { 0.85 } else { 0.65 });
     let x = 1.0 - (hue % 2.0 - 1.0).abs();
     let (r, g, b) = match hue as u32 {
         0 => (1.0, x, 0.0),

@@ -5,7 +5,7 @@
 //! validates everything a renderer and a navigator rely on, and every error names the
 //! file and the field, e.g. `house.json: rooms[2].polygon: edges 0 and 2 cross`.
 
-use crate::geom2d::{segment_distance, self_intersection, signed_area2, polygon_contains, OrientedRect};
+use crate::geom2d::{polygon_contains, segment_distance, self_intersection, signed_area2, OrientedRect};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
@@ -215,8 +215,11 @@ impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError { file: file.clone(), field: "(file)".into(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: file.clone(),
+            field: "(file)".into(),
+            message: e.to_string(),
+        })?;
         Self::from_json(&text, &file)
     }
 

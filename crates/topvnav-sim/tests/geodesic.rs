@@ -29,7 +29,8 @@ fn l_shaped_corridor_matches_the_hand_computed_length() {
     // are 0.1 m thick around their centre lines at y = 1.2 and x = 6.8); the agent's
     // centre keeps radius + margin from it, so the shortest path is tangent – arc – tangent
     // around a disc of that radius at the corner.
-    let world = World::new(closed_room(&[(0.0, 0.0), (8.0, 0.0), (8.0, 8.0), (6.8, 8.0), (6.8, 1.2), (0.0, 1.2)], vec![]));
+    let world =
+        World::new(closed_room(&[(0.0, 0.0), (8.0, 0.0), (8.0, 8.0), (6.8, 8.0), (6.8, 1.2), (0.0, 1.2)], vec![]));
     let radius = 0.18;
     let grid = NavGrid::build(&world, radius, 0.88, 0.05);
     let s = p(1.025, 0.575);
@@ -57,7 +58,7 @@ fn straight_line_distances_in_an_open_room_are_near_exact() {
     let c = grid.center(t);
     for (dx, dy) in [(3.0, 0.0), (2.0, 2.0), (3.0, 1.0), (1.0, 3.7), (-2.5, 3.9)] {
         let q = c + WorldPoint::new(dx, dy);
-        let want = (dx as f64).hypot(dy);
+        let want = f64::hypot(dx, dy);
         let got = f64::from(field.at_point(&grid, q));
         assert!((got - want).abs() / want < 0.014, "({dx}, {dy}): {got} vs {want}");
     }

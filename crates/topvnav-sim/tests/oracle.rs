@@ -25,7 +25,17 @@ fn oracle_solves_val_mini() {
             env.step(oracle_action(&env));
         }
         let m = env.metrics();
-        eprintln!("{} {:>12} d0 {:5.2} p {:5.2} spl {:.3} steps {} coll {} {:?}", ep.id, ep.goal.name(), m.geodesic_distance, m.path_length, m.spl, m.steps, env.collisions(), env.end());
+        eprintln!(
+            "{} {:>12} d0 {:5.2} p {:5.2} spl {:.3} steps {} coll {} {:?}",
+            ep.id,
+            ep.goal.name(),
+            m.geodesic_distance,
+            m.path_length,
+            m.spl,
+            m.steps,
+            env.collisions(),
+            env.end()
+        );
         successes += usize::from(m.success);
         spl_sum += m.spl;
     }

@@ -1,0 +1,102 @@
+//! `topvnav render`: images of a scene from given poses.
+
+use crate::images::{save_depth, save_rgb, save_semantic};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::path::PathBuf;
+use topvnav_core::{Pose, WorldPoint};
+use topvnav_sim::dynamics::AgentState;
+use topvnav_sim::env::observe;
+use topvnav_sim::plan::{draw_plan, PlanMarks};
+use topvnav_sim::procgen::generate_house;
+use topvnav_sim::{NavGrid, Scene, SensorConfig, World};
+
+/// Render RGB, depth (colour-mapped and raw 16-bit millimetres) and semantic PNGs from
+/// one or more poses, plus `plan.png`, the ground-truth top-down plan with the poses.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// A built-in house by seed (the houses of the built-in splits are `seed:N` in their files).
+    #[arg(long, conflicts_with = "scene")]
+    seed: Option<u64>,
+    /// A scene file (see docs/scene-format.md).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// One pose: x y heading (metres, metres, radians counter-clockwise from east).
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "HEADING"], allow_negative_numbers = true, conflicts_with = "poses")]
+    pose: Option<Vec<f64>>,
+    /// A JSON file of poses, `[[x, y, heading], ...]` (as written by `topvnav episodes --oracle-walk`).
+    #[arg(long)]
+    poses: Option<PathBuf>,
+    /// Camera tilt in degrees (positive looks up; the agent can reach ±60 in 30° steps).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pitch: f64,
+    /// Output folder.
+    #[arg(long, default_value = "out/render")]
+    out: PathBuf,
+    /// Also write the scene as JSON here (handy to turn a generated house into an editable file).
+    #[arg(long)]
+    write_scene: Option<PathBuf>,
+}
+
+pub fn run(a: RenderArgs) -> Result<()> {
+    let scene = match (&a.scene, a.seed) {
+        (Some(path), _) => Scene::load(path)?,
+        (None, Some(seed)) => generate_house(seed),
+        (None, None) => bail!("give a house: --seed N or --scene FILE"),
+    };
+    if let Some(path) = &a.write_scene {
+        std::fs::write(path, scene.to_json()).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let world = World::new(scene);
+    let poses: Vec<Pose> = if let Some(p) = &a.pose {
+        vec![Pose::new(WorldPoint::new(p[0], p[1]), p[2])]
+    } else if let Some(path) = &a.poses {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let raw: Vec<[f64; 3]> = serde_json::from_str(&text)
+            .with_context(|| format!("{}: expected a JSON list of [x, y, heading] triples", path.display()))?;
+        if raw.iter().flatten().any(|v| !v.is_finite()) {
+            bail!("{}: poses must be finite numbers", path.display());
+        }
+        raw.iter().map(|p| Pose::new(WorldPoint::new(p[0], p[1]), p[2])).collect()
+    } else {
+        vec![default_pose(&world)?]
+    };
+    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    let sensors = SensorConfig::default();
+    for (i, pose) in poses.iter().enumerate() {
+        let state = AgentState { pose: *pose, pitch: a.pitch.to_radians() };
+        let obs = observe(&world, &sensors, &state);
+        let stem = a.out.join(format!("{i:03}"));
+        save_rgb(&obs.rgb, &stem.with_extension("rgb.png"))?;
+        save_depth(&obs.depth, &stem.with_extension("depth.png"), &stem.with_extension("depth-mm.png"))?;
+        if let Some(sem) = &obs.semantic {
+            save_semantic(sem, &stem.with_extension("semantic.png"))?;
+        }
+    }
+    let marks = PlanMarks {
+        start: poses.first().copied(),
+        goal: None,
+        trajectory: if poses.len() > 1 { poses.iter().map(|p| p.position).collect() } else { vec![] },
+    };
+    let (plan, _) = draw_plan(&world, 60.0, &marks);
+    save_rgb(&plan.image, &a.out.join("plan.png"))?;
+    println!("wrote {} view(s) and plan.png to {}", poses.len(), a.out.display());
+    Ok(())
+}
+
+/// A navigable pose in the largest room, facing its longer axis.
+fn default_pose(world: &World) -> Result<Pose> {
+    let grid = NavGrid::build(world, 0.18, 0.88, 0.05);
+    let room = world
+        .scene
+        .rooms
+        .iter()
+        .max_by(|a, b| {
+            let area = |r: &topvnav_sim::scene::Room| topvnav_sim::geom2d::signed_area2(&r.polygon).abs();
+            area(a).total_cmp(&area(b))
+        })
+        .context("the scene has no rooms")?;
+    let c = topvnav_sim::geom2d::polygon_centroid(&room.polygon);
+    let cell = grid.nearest_navigable(c, 5.0).context("no navigable floor near the largest room's centre")?;
+    Ok(Pose::new(grid.center(cell), 0.0))
+}

@@ -1,0 +1,127 @@
+//! The `topvnav` binary end to end.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn topvnav(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_topvnav")).args(args).output().expect("run topvnav");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.success(), text)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("topvnav-cli-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn lines(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+#[test]
+fn eval_writes_results_and_resumes_without_repeating() {
+    let dir = tmp("eval");
+    let out = dir.to_str().unwrap();
+    let (ok, text) = topvnav(&["eval", "--split", "val-mini", "--limit", "2", "--out", out, "--quiet"]);
+    assert!(ok, "{text}");
+    assert!(text.contains("SPL"), "{text}");
+    assert_eq!(lines(&dir.join("episodes.jsonl")).len(), 2);
+    // Simulate a run killed mid-write: a torn last line.
+    let mut body = std::fs::read_to_string(dir.join("episodes.jsonl")).unwrap();
+    body.push_str("{\"episode_id\": \"val-mini/001-");
+    std::fs::write(dir.join("episodes.jsonl"), body).unwrap();
+    let (ok, text) = topvnav(&["eval", "--split", "val-mini", "--limit", "4", "--out", out, "--quiet"]);
+    assert!(ok, "{text}");
+    assert!(text.contains("resuming: 2 of 4"), "{text}");
+    let recs = lines(&dir.join("episodes.jsonl"));
+    let ids: std::collections::BTreeSet<_> =
+        recs.iter().map(|r| r["episode_id"].as_str().unwrap().to_string()).collect();
+    assert_eq!(recs.len(), 4);
+    assert_eq!(ids.len(), 4);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["episodes"], 4);
+    let sr = recs.iter().filter(|r| r["success"] == true).count() as f64 / 4.0;
+    assert!((summary["sr"].as_f64().unwrap() - sr).abs() < 1e-12);
+    let spl = recs.iter().map(|r| r["spl"].as_f64().unwrap()).sum::<f64>() / 4.0;
+    assert!((summary["spl"].as_f64().unwrap() - spl).abs() < 1e-12);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn render_writes_readable_images() {
+    let dir = tmp("render");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let scene = root.join("examples/house.json");
+    let (ok, text) = topvnav(&[
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--pose",
+        "5.0",
+        "1.5",
+        "0.0",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    for f in ["000.rgb.png", "000.depth.png", "000.semantic.png", "plan.png"] {
+        let img = image::open(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        if f != "plan.png" {
+            assert_eq!((img.width(), img.height()), (640, 480), "{f}");
+        }
+    }
+    // Facing east through the bathroom door at x = 6: the far bathroom wall's inner face is
+    // at x = 8.45, 3.45 m ahead, so the raw depth at the centre reads 3450 mm.
+    let raw = image::open(dir.join("000.depth-mm.png")).unwrap().into_luma16();
+    let mm = raw.get_pixel(320, 240)[0];
+    assert!((i32::from(mm) - 3450).abs() <= 1, "{mm} mm");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_inputs_get_clear_errors() {
+    let dir = tmp("bad");
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, r#"{"name": "x", "rooms": [{"type": "attic", "polygon": [[0,0],[1,0],[1,1]]}], "walls": []}"#)
+        .unwrap();
+    let (ok, text) = topvnav(&["render", "--scene", bad.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(text.contains("bad.json: rooms[0].type"), "{text}");
+    assert!(!text.contains("panicked"), "{text}");
+    let (ok, text) = topvnav(&["eval", "--split", "no-such-split", "--out", dir.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(text.contains("no-such-split") && text.contains("val-mini"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn oracle_walk_round_trips_through_render() {
+    let dir = tmp("walk");
+    let poses = dir.join("poses.json");
+    let (ok, text) = topvnav(&[
+        "episodes",
+        "--split",
+        "val-mini",
+        "--oracle-walk",
+        "val-mini/000-0",
+        "--poses-out",
+        poses.to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    assert!(text.contains("success true"), "{text}");
+    let walk: Vec<[f64; 3]> = serde_json::from_str(&std::fs::read_to_string(&poses).unwrap()).unwrap();
+    assert!(walk.len() > 5);
+    let split = dir.join("split.json");
+    let (ok, text) = topvnav(&["episodes", "--split", "val-mini", "--out", split.to_str().unwrap()]);
+    assert!(ok, "{text}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&split).unwrap()).unwrap();
+    let seed = v["episodes"][0]["scene"]["seed"].as_u64().unwrap().to_string();
+    let (ok, text) =
+        topvnav(&["render", "--seed", &seed, "--poses", poses.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    assert!(ok, "{text}");
+    assert!(dir.join(format!("{:03}.rgb.png", walk.len() - 1)).exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
