@@ -9,7 +9,10 @@
 pub mod action;
 pub mod canvas;
 pub mod category;
+pub mod frontier;
 pub mod geometry;
+pub mod key_area;
+pub mod map;
 pub mod observation;
 pub mod rng;
 

@@ -1,0 +1,125 @@
+//! Frontiers: the boundary between explored free space and the unknown, where
+//! exploration can continue (paper, "Key Area Markers Generation").
+
+use crate::geometry::WorldPoint;
+use crate::map::{Cell, TopViewMap};
+use serde::{Deserialize, Serialize};
+
+/// One frontier: an 8-connected group of frontier cells.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Frontier {
+    /// Its cells.
+    pub cells: Vec<Cell>,
+    /// The frontier cell nearest to the group's centroid: a point on the frontier itself,
+    /// even when the frontier is curved (the paper's midpoint f_i).
+    pub midpoint: Cell,
+    /// `midpoint` in world metres.
+    pub midpoint_world: WorldPoint,
+}
+
+/// Whether `c` is a frontier cell: explored free floor with an unknown 4-neighbour.
+#[inline]
+pub fn is_frontier_cell(map: &TopViewMap, c: Cell) -> bool {
+    map.is_free(c)
+        && [(0, 1), (1, 0), (0, -1), (-1, 0)].iter().any(|(dr, dc)| map.flags(Cell::new(c.row + dr, c.col + dc)) == 0)
+}
+
+/// All frontiers with at least `min_cells` cells, largest first (ties by midpoint).
+pub fn frontiers(map: &TopViewMap, min_cells: usize) -> Vec<Frontier> {
+    let Some((r0, c0, r1, c1)) = map.explored_cell_bounds() else { return vec![] };
+    let (rows, cols) = ((r1 - r0 + 1) as usize, (c1 - c0 + 1) as usize);
+    let local = |c: Cell| (c.row - r0) as usize * cols + (c.col - c0) as usize;
+    let mut is_f = vec![false; rows * cols];
+    for row in r0..=r1 {
+        for col in c0..=c1 {
+            let c = Cell::new(row, col);
+            is_f[local(c)] = is_frontier_cell(map, c);
+        }
+    }
+    let mut seen = vec![false; rows * cols];
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    for row in r0..=r1 {
+        for col in c0..=c1 {
+            let start = Cell::new(row, col);
+            if !is_f[local(start)] || seen[local(start)] {
+                continue;
+            }
+            let mut cells = Vec::new();
+            seen[local(start)] = true;
+            stack.push(start);
+            while let Some(c) = stack.pop() {
+                cells.push(c);
+                for dr in -1..=1 {
+                    for dc in -1..=1 {
+                        let n = Cell::new(c.row + dr, c.col + dc);
+                        if n.row >= r0 && n.row <= r1 && n.col >= c0 && n.col <= c1 && is_f[local(n)] && !seen[local(n)]
+                        {
+                            seen[local(n)] = true;
+                            stack.push(n);
+                        }
+                    }
+                }
+            }
+            if cells.len() >= min_cells {
+                cells.sort();
+                let n = cells.len() as f64;
+                let (sr, sc) = cells.iter().fold((0.0, 0.0), |(a, b), c| (a + f64::from(c.row), b + f64::from(c.col)));
+                let (mr, mc) = (sr / n, sc / n);
+                let midpoint = *cells
+                    .iter()
+                    .min_by(|a, b| {
+                        let da = (f64::from(a.row) - mr).powi(2) + (f64::from(a.col) - mc).powi(2);
+                        let db = (f64::from(b.row) - mr).powi(2) + (f64::from(b.col) - mc).powi(2);
+                        da.total_cmp(&db).then(a.cmp(b))
+                    })
+                    .unwrap_or(&cells[0]);
+                out.push(Frontier { midpoint_world: map.geometry.center(midpoint), midpoint, cells });
+            }
+        }
+    }
+    out.sort_by(|a, b| b.cells.len().cmp(&a.cells.len()).then(a.midpoint.cmp(&b.midpoint)));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::{cell_flags, MapConfig};
+
+    /// A 3 m × 3 m room of free cells walled by obstacles, with a gap of `door` cells in
+    /// its east wall; everything outside is unknown.
+    fn room_with_door(door: i32) -> TopViewMap {
+        let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(0.0, 0.0));
+        let (lo, hi) = (80, 140);
+        for row in lo..=hi {
+            for col in lo..=hi {
+                let c = Cell::new(row, col);
+                let wall = row == lo || row == hi || col == lo || col == hi;
+                let gap = col == hi && (110..110 + door).contains(&row);
+                if wall && !gap {
+                    map.mark(c, cell_flags::EXPLORED | cell_flags::OBSTACLE);
+                } else {
+                    map.mark(c, cell_flags::EXPLORED | cell_flags::FREE);
+                }
+            }
+        }
+        map
+    }
+
+    #[test]
+    fn a_closed_room_with_one_door_has_one_frontier_at_the_door() {
+        let map = room_with_door(18);
+        let f = frontiers(&map, 3);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert_eq!(f[0].cells.len(), 18);
+        assert!(f[0].cells.iter().all(|c| c.col == 140 && (110..128).contains(&c.row)));
+        // The midpoint lies on the frontier, in the middle of the door.
+        assert!(f[0].cells.contains(&f[0].midpoint));
+        assert!((f[0].midpoint.row - 119).abs() <= 1);
+        // A closed room has none.
+        assert!(frontiers(&room_with_door(0), 1).is_empty());
+        // Tiny frontiers are dropped.
+        assert!(frontiers(&room_with_door(2), 3).is_empty());
+    }
+}
