@@ -7,12 +7,15 @@
 //! Habitat and the built-in simulator feed it the same way.
 
 pub mod action;
+pub mod avpg;
 pub mod canvas;
 pub mod category;
+pub mod detection;
 pub mod frontier;
 pub mod geometry;
 pub mod key_area;
 pub mod map;
+pub mod objects;
 pub mod observation;
 pub mod rng;
 

@@ -1,0 +1,270 @@
+//! Top-view mapping and AVPG (issue 3), on synthetic depth and on the simulator's frames.
+
+use topvnav_core::avpg::{self, iou, palette, AvpgOptions, View};
+use topvnav_core::detection::{Detector, GroundTruthDetector};
+use topvnav_core::frontier::frontiers;
+use topvnav_core::key_area::{key_areas, KeyAreaConfig};
+use topvnav_core::map::{Cell, MapConfig, TopViewMap};
+use topvnav_core::objects::{ObjectConfig, ObjectInstance, ObjectMap};
+use topvnav_core::{Action, CameraPose, Category, DepthImage, Intrinsics, Observation, Pose, RgbImage, WorldPoint};
+use topvnav_sim::dynamics::AgentState;
+use topvnav_sim::env::observe;
+use topvnav_sim::{SensorConfig, World};
+
+/// A level camera 0.88 m high at the origin facing east, seeing a flat wall at x = 2 m
+/// (floor below it), as planar depth computed by hand.
+fn wall_two_metres_ahead() -> Observation {
+    let k = Intrinsics::habitat_objectnav();
+    let mut data = vec![0f32; k.pixels()];
+    for v in 0..k.height {
+        for u in 0..k.width {
+            let (_, b) = k.ray(u, v);
+            // The ray drops b metres per metre of depth: it meets the floor at 0.88 / b,
+            // unless the wall at depth 2 comes first.
+            let d = if b > 0.0 && 0.88 / b < 2.0 { 0.88 / b } else { 2.0 };
+            data[(v * k.width + u) as usize] = d.clamp(0.5, 5.0) as f32;
+        }
+    }
+    Observation {
+        rgb: RgbImage::new(k.width, k.height),
+        depth: DepthImage { width: k.width, height: k.height, data, min: 0.5, max: 5.0 },
+        semantic: None,
+        camera: CameraPose { pose: Pose::new(WorldPoint::new(0.0, 0.0), 0.0), height: 0.88, pitch: 0.0 },
+        intrinsics: k,
+    }
+}
+
+#[test]
+fn a_wall_two_metres_ahead_becomes_a_line_of_obstacles_with_floor_before_it() {
+    let obs = wall_two_metres_ahead();
+    let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
+    map.integrate(&obs);
+    let g = map.geometry;
+    // Every obstacle cell lies within one cell of x = 2.0.
+    let obstacles: Vec<Cell> =
+        (0..g.size as usize * g.size as usize).map(|i| g.cell_at(i)).filter(|c| map.is_obstacle(*c)).collect();
+    assert!(obstacles.len() > 40, "{} obstacle cells", obstacles.len());
+    for c in &obstacles {
+        let x = g.center(*c).x;
+        assert!((x - 2.0).abs() <= 0.05 + 0.025, "obstacle at x = {x}");
+    }
+    // The wall spans the field of view: at 2 m, HFOV 79° covers y ∈ ±1.65 m.
+    let ys: Vec<f64> = obstacles.iter().map(|c| g.center(*c).y).collect();
+    assert!(ys.iter().cloned().fold(f64::INFINITY, f64::min) < -1.5);
+    assert!(ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max) > 1.5);
+    // Floor straight ahead, between the agent and the wall, is navigable.
+    for x in [0.3, 0.8, 1.2, 1.6, 1.9] {
+        let c = g.cell_of(WorldPoint::new(x, 0.0)).unwrap();
+        assert!(map.is_free(c), "floor at x = {x} should be free");
+    }
+    // Behind the wall and behind the agent: unknown.
+    assert!(!map.is_explored(g.cell_of(WorldPoint::new(2.5, 0.0)).unwrap()));
+    assert!(!map.is_explored(g.cell_of(WorldPoint::new(-1.0, 0.0)).unwrap()));
+}
+
+fn instance(id: u32, category: Category, x: f64, y: f64) -> ObjectInstance {
+    let c = WorldPoint::new(x, y);
+    ObjectInstance {
+        id,
+        category,
+        centroid: c,
+        min: c,
+        max: c,
+        observations: 1,
+        best_score: 1.0,
+        points: 10,
+        last_seen: 0,
+    }
+}
+
+fn explored_map() -> TopViewMap {
+    let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
+    map.integrate(&wall_two_metres_ahead());
+    map
+}
+
+#[test]
+fn pixel_and_world_round_trip_at_several_zooms() {
+    let map = explored_map();
+    let objects = [instance(1, Category::Chair, 1.0, 0.5)];
+    let scene = avpg::Scene {
+        map: &map,
+        objects: &objects,
+        frontiers: &[],
+        markers: &[],
+        agent: Pose::default(),
+        history: &[],
+    };
+    let half_cell = 0.5 / map.geometry.cells_per_meter;
+    for (w, h) in [(10.0, 10.0), (4.0, 4.0), (1.0, 1.0), (30.0, 12.0)] {
+        let opts = AvpgOptions { width: 640, height: 480, ..AvpgOptions::default() };
+        let (_, layout) = avpg::render(&scene, View::centered(WorldPoint::new(1.0, 0.2), w, h), &opts);
+        for p in [WorldPoint::new(0.0, 0.0), WorldPoint::new(1.3, -0.7), WorldPoint::new(-0.4, 0.9)] {
+            let q = layout.pixel_to_world(layout.world_to_pixel(p));
+            assert!(q.distance(p) < 1e-9);
+            // A pixel names a place to within half a cell even at the coarsest zoom shown.
+            let px = layout.world_to_pixel(p);
+            let rounded = (px.0.floor() + 0.5, px.1.floor() + 0.5);
+            let back = layout.pixel_to_world(rounded);
+            assert!(back.distance(p) <= half_cell.max(0.71 / layout.scale), "{w}×{h}: {p:?} → {back:?}");
+        }
+        // The map coordinates are the same numbers at every zoom.
+        let m = layout.map.to_map_coords(WorldPoint::new(1.3, -0.7));
+        assert!((m.x - 26.3).abs() < 1e-9 && (m.y - 24.3).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn text_boxes_are_drawn_where_the_layout_says_and_switch_off_exactly_there() {
+    let map = explored_map();
+    let objects = [instance(1, Category::Chair, 1.0, 0.5), instance(2, Category::TvMonitor, 1.5, -0.8)];
+    let scene = avpg::Scene {
+        map: &map,
+        objects: &objects,
+        frontiers: &[],
+        markers: &[],
+        agent: Pose::default(),
+        history: &[],
+    };
+    let opts = AvpgOptions::default();
+    let view = avpg::default_view(&scene, &opts);
+    let (img, layout) = avpg::render(&scene, view, &opts);
+    assert_eq!(layout.text_boxes.len(), 2);
+    let mut inside = std::collections::HashSet::new();
+    for tb in &layout.text_boxes {
+        let [x0, y0, x1, y1] = tb.rect;
+        let mut box_colour = 0;
+        for y in y0 as u32..y1 as u32 {
+            for x in x0 as u32..x1 as u32 {
+                inside.insert((x, y));
+                box_colour += usize::from(img.get(x, y) == palette::TEXT_BOX);
+            }
+        }
+        // Most of the box is its fill (the rest is text and border).
+        let area = ((x1 - x0) * (y1 - y0)) as usize;
+        assert!(box_colour * 2 > area, "{box_colour} of {area}");
+    }
+    let (off, layout_off) = avpg::render(&scene, view, &AvpgOptions { text_boxes: false, ..opts });
+    assert!(layout_off.text_boxes.is_empty());
+    let mut differing = 0;
+    for y in 0..img.height {
+        for x in 0..img.width {
+            if img.get(x, y) != off.get(x, y) {
+                differing += 1;
+                assert!(inside.contains(&(x, y)), "pixel ({x}, {y}) changed outside every text box");
+            }
+        }
+    }
+    assert!(differing > 500);
+    // The same holds for the grid: switching it off changes pixels, and the layout says so.
+    let (nogrid, l) = avpg::render(&scene, view, &AvpgOptions { grid: false, ..opts });
+    assert_eq!(l.grid_spacing, 0.0);
+    assert!(layout.grid_spacing > 0.0);
+    assert_ne!(nogrid.data, img.data);
+    // And the default view frames the explored area, not the whole 50 m map.
+    assert!(view.width() < 10.0, "{view:?}");
+}
+
+#[test]
+fn zooming_in_pulls_overlapping_text_boxes_apart() {
+    let map = explored_map();
+    // Two objects 8 cm apart: at the default view their boxes overlap heavily.
+    let objects = [instance(1, Category::Chair, 1.0, 0.0), instance(2, Category::Table, 1.08, 0.0)];
+    let scene = avpg::Scene {
+        map: &map,
+        objects: &objects,
+        frontiers: &[],
+        markers: &[],
+        agent: Pose::default(),
+        history: &[],
+    };
+    let opts = AvpgOptions::default();
+    let full = avpg::default_view(&scene, &opts);
+    let (_, a) = avpg::render(&scene, full, &opts);
+    let iou_full = iou(&a.text_boxes[0].rect, &a.text_boxes[1].rect);
+    assert!(iou_full > 0.3, "{iou_full}");
+    for f in [2.0, 3.0, 5.0] {
+        let zoomed = View::centered(WorldPoint::new(1.04, 0.0), full.width() / f, full.height() / f);
+        let (_, b) = avpg::render(&scene, zoomed, &opts);
+        let iou_zoom = iou(&b.text_boxes[0].rect, &b.text_boxes[1].rect);
+        assert!(iou_zoom < iou_full, "zoom {f}: {iou_zoom} vs {iou_full}");
+        // Text keeps its pixel size.
+        let wa = a.text_boxes[0].rect[2] - a.text_boxes[0].rect[0];
+        let wb = b.text_boxes[0].rect[2] - b.text_boxes[0].rect[0];
+        assert!((wa - wb).abs() <= 1.0);
+    }
+}
+
+#[test]
+fn the_simulator_feeds_the_map_detector_frontiers_and_markers() {
+    // The example house: stand in the living room and look around.
+    let scene =
+        topvnav_sim::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/house.json"))
+            .unwrap();
+    let world = World::new(scene);
+    let sensors = SensorConfig::default();
+    let start = WorldPoint::new(1.5, 1.8);
+    let mut map = TopViewMap::new(MapConfig::default(), start);
+    let mut objects = ObjectMap::default();
+    let mut det = GroundTruthDetector::default();
+    let cfg = topvnav_sim::AgentConfig::default();
+    let mut state = AgentState { pose: Pose::new(start, 0.0), pitch: 0.0 };
+    for step in 0..12 {
+        let obs = observe(&world, &sensors, &state);
+        map.integrate(&obs);
+        let d = det.detect(&obs, &[]).unwrap();
+        objects.integrate(&obs, &d, &ObjectConfig::default(), step);
+        topvnav_sim::dynamics::apply(&world, &cfg, &mut state, Action::TurnLeft);
+    }
+    // Every obstacle cell is within a cell of a real wall or object (no phantom obstacles).
+    let g = map.geometry;
+    let mut n = 0;
+    for i in 0..g.size as usize * g.size as usize {
+        let c = g.cell_at(i);
+        if map.is_obstacle(c) {
+            n += 1;
+            let p = g.center(c);
+            let clearance = world.clearance(p, 0.95, 1.0);
+            assert!(clearance <= 0.08, "obstacle cell at {p:?} is {clearance} m from anything");
+        }
+    }
+    assert!(n > 200);
+    // The sofa, chair and plant of the living room are found, and every instance found
+    // lies on (within 0.3 m of) a real object of its category.
+    for cat in [Category::Sofa, Category::Chair, Category::Plant] {
+        assert!(objects.of_category(cat).next().is_some(), "no {cat} found");
+    }
+    for o in &objects.instances {
+        let real = world
+            .scene
+            .objects
+            .iter()
+            .filter(|s| s.category == o.category)
+            .flat_map(|s| s.boxes.iter())
+            .map(|b| b.footprint().distance(o.centroid))
+            .fold(f64::INFINITY, f64::min);
+        assert!(real < 0.3, "{} instance at {:?} is {real} m from any real {}", o.category, o.centroid, o.category);
+    }
+    let f = frontiers(&map, 5);
+    assert!(!f.is_empty());
+    for fr in &f {
+        assert!(fr.cells.contains(&fr.midpoint));
+    }
+    let mut pts: Vec<WorldPoint> = f.iter().map(|x| x.midpoint_world).collect();
+    let nf = pts.len();
+    pts.extend(objects.instances.iter().map(|o| o.centroid));
+    let k = key_areas(&pts, nf, &KeyAreaConfig::default());
+    assert!(!k.areas.is_empty());
+    let opts = AvpgOptions::default();
+    let sc = avpg::Scene {
+        map: &map,
+        objects: &objects.instances,
+        frontiers: &f,
+        markers: &k.areas,
+        agent: state.pose,
+        history: &[start],
+    };
+    let (img, layout) = avpg::render(&sc, avpg::default_view(&sc, &opts), &opts);
+    assert_eq!(layout.markers.len(), k.areas.len());
+    assert_eq!((img.width, img.height), (1000, 1000));
+}
