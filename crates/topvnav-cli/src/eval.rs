@@ -18,6 +18,9 @@ use topvnav_sim::{Env, Episode, House, HouseCache, SimConfig, Split};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AgentKind {
+    /// Nearest-frontier exploration with the local policy and ground-truth detection: the
+    /// paper's FBE baseline, a real agent (it sees only RGB-D, semantics and pose).
+    Frontier,
     /// The oracle shortest-path follower (privileged: knows the goal region). An upper bound
     /// that validates the simulator and the metrics; not a navigation method.
     Oracle,
@@ -35,7 +38,7 @@ pub struct EvalArgs {
     #[arg(long)]
     limit: Option<usize>,
     /// The agent.
-    #[arg(long, value_enum, default_value_t = AgentKind::Oracle)]
+    #[arg(long, value_enum, default_value_t = AgentKind::Frontier)]
     agent: AgentKind,
     /// Episodes run in parallel (default: all cores).
     #[arg(long)]
@@ -235,9 +238,18 @@ pub fn run(a: EvalArgs) -> Result<()> {
 fn run_episode(house: Arc<House>, cfg: SimConfig, ep: &Episode, agent: AgentKind) -> Result<EpisodeRecord> {
     let t0 = Instant::now();
     let mut env = Env::new(house, cfg, ep.clone())?;
+    let mut nav = (agent == AgentKind::Frontier).then(|| {
+        topvnav_core::agent::Agent::new(
+            topvnav_core::agent::AgentConfig::default(),
+            ep.goal,
+            Box::new(topvnav_core::agent::NearestFrontier),
+            Box::new(topvnav_core::detection::GroundTruthDetector::default()),
+        )
+    });
     while env.end().is_none() {
-        let action = match agent {
-            AgentKind::Oracle => oracle_action(&env),
+        let action = match nav.as_mut() {
+            Some(a) => a.act(env.observation()),
+            None => oracle_action(&env),
         };
         env.step(action);
     }

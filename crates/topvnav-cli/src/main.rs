@@ -2,6 +2,7 @@
 
 mod eval;
 mod images;
+mod map_cmd;
 mod render_cmd;
 mod split_cmd;
 
@@ -27,6 +28,8 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// Write or summarise a split of episodes, or the oracle's walk through one episode.
     Episodes(split_cmd::EpisodesArgs),
+    /// Explore one episode and write the AVPG map image and layout at every decision.
+    Map(map_cmd::MapArgs),
 }
 
 fn main() -> Result<()> {
@@ -35,5 +38,6 @@ fn main() -> Result<()> {
         Command::Eval(a) => eval::run(a),
         Command::Render(a) => render_cmd::run(a),
         Command::Episodes(a) => split_cmd::run(a),
+        Command::Map(a) => map_cmd::run(a),
     }
 }

@@ -7,6 +7,7 @@
 //! Habitat and the built-in simulator feed it the same way.
 
 pub mod action;
+pub mod agent;
 pub mod avpg;
 pub mod canvas;
 pub mod category;
@@ -17,6 +18,7 @@ pub mod key_area;
 pub mod map;
 pub mod objects;
 pub mod observation;
+pub mod policy;
 pub mod rng;
 
 pub use action::Action;

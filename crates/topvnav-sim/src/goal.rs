@@ -121,8 +121,32 @@ impl GoalRegion {
     }
 
     /// Geodesic distance from `p` to the region, metres (infinite when unreachable).
+    ///
+    /// The agent's body may touch obstacles where the grid (which keeps a few millimetres
+    /// of margin) has no navigable cell; there the distance is taken through the nearest
+    /// navigable cell within 15 cm.
     pub fn distance(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
-        f64::from(self.field.at_point(grid, p))
+        let d = f64::from(self.field.at_point(grid, p));
+        if d.is_finite() {
+            return d;
+        }
+        let Some(c) = grid.cell_of(p) else { return f64::INFINITY };
+        let r = (0.15 / grid.resolution).ceil() as i64;
+        let mut best = f64::INFINITY;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (i64::from(c.x) + dx, i64::from(c.y) + dy);
+                if x < 0 || y < 0 || x >= i64::from(grid.nx) || y >= i64::from(grid.ny) {
+                    continue;
+                }
+                let n = GridCell { x: x as u32, y: y as u32 };
+                let v = f64::from(self.field.at(grid, n));
+                if v.is_finite() {
+                    best = best.min(v + grid.center(n).distance(p));
+                }
+            }
+        }
+        best
     }
 
     /// An admissible A* heuristic towards the region: straight-line distance to the nearest

@@ -1,0 +1,345 @@
+//! The navigation agent's step loop: map, detect, decide where to go, and walk there with
+//! the local policy; once the goal category is confirmed, go to it and stop.
+//!
+//! Where to go is a [`GoalSelector`]'s decision, made when the previous goal is reached,
+//! becomes unreachable, or after a fixed number of steps. The selectors of this module
+//! are the nearest-frontier baseline; TopV-Nav's MLLM-driven decision (AVPG, DMS, PTD) is
+//! another selector behind the same trait.
+
+use crate::action::Action;
+use crate::category::Category;
+use crate::detection::Detector;
+use crate::frontier::{frontiers, Frontier};
+use crate::geometry::{wrap_angle, Pose, WorldPoint};
+use crate::map::{cell_flags, MapConfig, TopViewMap};
+use crate::objects::{ObjectConfig, ObjectInstance, ObjectMap};
+use crate::observation::Observation;
+use crate::policy::{Plan, Planner, PlannerConfig};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the agent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AgentConfig {
+    /// The top-view map.
+    pub map: MapConfig,
+    /// Object fusion.
+    pub objects: ObjectConfig,
+    /// The local policy.
+    pub planner: PlannerConfig,
+    /// A new decision is made at the latest after this many steps.
+    pub decision_interval: u32,
+    /// Frontiers smaller than this many cells are ignored.
+    pub min_frontier_cells: usize,
+    /// The agent stops when this close to the goal object's observed extent, metres
+    /// (inside the success distance of 1 m, with room for the map's error).
+    pub stop_distance: f64,
+    /// Frames a goal instance must be seen in before the agent believes it.
+    pub confirm_observations: u32,
+    /// Forward steps that move less than this count as collisions, metres.
+    pub collision_move: f64,
+    /// The action budget; the agent stops itself at this step.
+    pub max_steps: u32,
+    /// Turns in place at the start of an episode, to see all around before deciding
+    /// (12 × 30° is a full turn).
+    pub initial_turns: u32,
+    /// When no decision is possible (no reachable frontier), turn in place this many times
+    /// looking for one before giving up with a stop.
+    pub search_turns: u32,
+}
+
+impl Default for AgentConfig {
+    fn default() -> Self {
+        Self {
+            map: MapConfig::default(),
+            objects: ObjectConfig::default(),
+            planner: PlannerConfig::default(),
+            decision_interval: 40,
+            min_frontier_cells: 6,
+            stop_distance: 0.6,
+            confirm_observations: 2,
+            collision_move: 0.05,
+            max_steps: 500,
+            initial_turns: 12,
+            search_turns: 12,
+        }
+    }
+}
+
+/// What a goal selector sees when it decides.
+#[derive(Debug, Clone, Copy)]
+pub struct DecisionContext<'a> {
+    /// The map.
+    pub map: &'a TopViewMap,
+    /// Objects seen so far.
+    pub objects: &'a [ObjectInstance],
+    /// Current frontiers.
+    pub frontiers: &'a [Frontier],
+    /// The agent's pose.
+    pub pose: Pose,
+    /// Where the agent has been.
+    pub history: &'a [WorldPoint],
+    /// What it looks for.
+    pub goal: Category,
+    /// The planner, to test reachability.
+    pub planner: &'a Planner,
+    /// The step number.
+    pub step: u32,
+}
+
+/// A moving location chosen by a decision.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Decision {
+    /// Where to go, world metres.
+    pub goal: WorldPoint,
+    /// How close counts as arrived, metres.
+    pub tolerance: f64,
+}
+
+/// Chooses where the agent goes next (the agent's "decision").
+pub trait GoalSelector: Send {
+    /// A new moving location, or `None` when there is nothing left to explore.
+    fn select(&mut self, ctx: &DecisionContext) -> Option<Decision>;
+    /// A short name for logs.
+    fn name(&self) -> &'static str;
+}
+
+/// Nearest-frontier exploration: go to the frontier with the shortest planned path
+/// (the classic FBE baseline, no reasoning).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NearestFrontier;
+
+impl GoalSelector for NearestFrontier {
+    fn select(&mut self, ctx: &DecisionContext) -> Option<Decision> {
+        let p = ctx.pose.position;
+        let mut by_distance: Vec<&Frontier> = ctx.frontiers.iter().collect();
+        by_distance.sort_by(|a, b| a.midpoint_world.distance(p).total_cmp(&b.midpoint_world.distance(p)));
+        by_distance
+            .into_iter()
+            .filter(|f| f.midpoint_world.distance(p) > 0.5)
+            .take(6)
+            .filter_map(|f| ctx.planner.plan(ctx.map, p, f.midpoint_world, 0.3).map(|plan| (plan.cost, f)))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, f)| Decision { goal: f.midpoint_world, tolerance: 0.3 })
+    }
+
+    fn name(&self) -> &'static str {
+        "frontier"
+    }
+}
+
+/// Why the agent does what it does this step (for logs and tests).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Walking to a decision's moving location.
+    Explore,
+    /// Walking to a confirmed goal instance.
+    ApproachGoal,
+    /// Stopped.
+    Done,
+}
+
+/// The agent of one episode.
+pub struct Agent {
+    config: AgentConfig,
+    goal: Category,
+    selector: Box<dyn GoalSelector>,
+    detector: Box<dyn Detector>,
+    planner: Planner,
+    map: Option<TopViewMap>,
+    objects: ObjectMap,
+    history: Vec<WorldPoint>,
+    step: u32,
+    current: Option<Decision>,
+    since_decision: u32,
+    last_action: Option<Action>,
+    mode: Mode,
+    /// Decisions made so far.
+    pub decisions: u32,
+    /// Forward steps that hit something.
+    pub collisions: u32,
+    last_frontiers: Vec<Frontier>,
+    searching: u32,
+}
+
+impl Agent {
+    /// An agent looking for `goal`, deciding with `selector`, seeing with `detector`.
+    pub fn new(
+        config: AgentConfig,
+        goal: Category,
+        selector: Box<dyn GoalSelector>,
+        detector: Box<dyn Detector>,
+    ) -> Self {
+        Self {
+            planner: Planner::new(config.planner),
+            config,
+            goal,
+            selector,
+            detector,
+            map: None,
+            objects: ObjectMap::default(),
+            history: Vec::new(),
+            step: 0,
+            current: None,
+            since_decision: 0,
+            last_action: None,
+            mode: Mode::Explore,
+            decisions: 0,
+            collisions: 0,
+            last_frontiers: Vec::new(),
+            searching: 0,
+        }
+    }
+
+    /// The map so far (none before the first observation).
+    pub fn map(&self) -> Option<&TopViewMap> {
+        self.map.as_ref()
+    }
+
+    /// Objects seen so far.
+    pub fn objects(&self) -> &[ObjectInstance] {
+        &self.objects.instances
+    }
+
+    /// Positions visited, oldest first.
+    pub fn history(&self) -> &[WorldPoint] {
+        &self.history
+    }
+
+    /// The frontiers found at the latest step.
+    pub fn frontiers(&self) -> &[Frontier] {
+        &self.last_frontiers
+    }
+
+    /// The current moving location.
+    pub fn current_goal(&self) -> Option<&Decision> {
+        self.current.as_ref()
+    }
+
+    /// What the agent is doing.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Whether the agent has just made a decision this step.
+    pub fn decided_this_step(&self) -> bool {
+        self.since_decision == 0 && self.decisions > 0
+    }
+
+    /// The next action for this observation.
+    pub fn act(&mut self, obs: &Observation) -> Action {
+        let pose = obs.camera.pose;
+        let cfg = self.config;
+        let map = self.map.get_or_insert_with(|| TopViewMap::new(cfg.map, pose.position));
+        // A forward step that barely moved hit something: block the cells in front.
+        if self.last_action == Some(Action::MoveForward) {
+            if let Some(prev) = self.history.last() {
+                if prev.distance(pose.position) < cfg.collision_move {
+                    self.collisions += 1;
+                    let ahead = pose.position + pose.forward() * (cfg.planner.agent_radius + 0.05);
+                    for side in [-0.1, 0.0, 0.1] {
+                        let q = ahead + pose.forward().perp() * side;
+                        if let Some(c) = map.geometry.cell_of(q) {
+                            map.mark(c, cell_flags::BLOCKED | cell_flags::EXPLORED);
+                        }
+                    }
+                    self.current = None;
+                }
+            }
+        }
+        map.integrate(obs);
+        if let Ok(dets) = self.detector.detect(obs, &[]) {
+            self.objects.integrate(obs, &dets, &cfg.objects, self.step);
+        }
+        self.history.push(pose.position);
+        self.step += 1;
+        let action = self.choose(pose);
+        self.last_action = Some(action);
+        if action == Action::Stop {
+            self.mode = Mode::Done;
+        }
+        action
+    }
+
+    fn choose(&mut self, pose: Pose) -> Action {
+        if self.step >= self.config.max_steps {
+            return Action::Stop;
+        }
+        let Some(map) = self.map.as_ref() else { return Action::TurnLeft };
+        // 1. A confirmed goal instance: go to it, face it, stop.
+        let p = pose.position;
+        let target = self
+            .objects
+            .of_category(self.goal)
+            .filter(|o| o.observations >= self.config.confirm_observations)
+            .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+            .cloned();
+        if let Some(o) = target {
+            self.mode = Mode::ApproachGoal;
+            let near = WorldPoint::new(p.x.clamp(o.min.x, o.max.x), p.y.clamp(o.min.y, o.max.y));
+            if o.distance(p) <= self.config.stop_distance {
+                let d = o.centroid - p;
+                let err = wrap_angle(d.y.atan2(d.x) - pose.heading);
+                let half = self.config.planner.turn_deg.to_radians() / 2.0;
+                return if err > half {
+                    Action::TurnLeft
+                } else if err < -half {
+                    Action::TurnRight
+                } else {
+                    Action::Stop
+                };
+            }
+            if let Some(plan) = self.planner.plan(map, p, near, self.config.stop_distance * 0.8) {
+                if let Some(a) = self.planner.action(pose, &plan) {
+                    return a;
+                }
+            }
+            // Unreachable as seen: keep exploring (the map may open a way).
+        } else {
+            self.mode = Mode::Explore;
+            if self.step <= self.config.initial_turns {
+                return Action::TurnLeft;
+            }
+        }
+        // 2. Explore: decide when needed, then follow the plan.
+        self.last_frontiers = frontiers(map, self.config.min_frontier_cells);
+        for attempt in 0..2 {
+            let arrived = self.current.as_ref().is_some_and(|d| d.goal.distance(p) <= d.tolerance + 0.1);
+            if self.current.is_none() || arrived || self.since_decision >= self.config.decision_interval || attempt == 1
+            {
+                let ctx = DecisionContext {
+                    map,
+                    objects: &self.objects.instances,
+                    frontiers: &self.last_frontiers,
+                    pose,
+                    history: &self.history,
+                    goal: self.goal,
+                    planner: &self.planner,
+                    step: self.step,
+                };
+                self.current = self.selector.select(&ctx);
+                self.decisions += 1;
+                self.since_decision = 0;
+            }
+            let Some(goal) = self.current.clone() else {
+                // No reachable frontier: look around, then give up.
+                self.searching += 1;
+                return if self.searching <= self.config.search_turns { Action::TurnLeft } else { Action::Stop };
+            };
+            self.searching = 0;
+            if let Some(plan) = self.planner.plan(map, p, goal.goal, goal.tolerance) {
+                if let Some(a) = self.follow(pose, &plan) {
+                    self.since_decision += 1;
+                    return a;
+                }
+            }
+            self.current = None;
+        }
+        Action::TurnLeft
+    }
+
+    fn follow(&self, pose: Pose, plan: &Plan) -> Option<Action> {
+        self.planner.action(pose, plan)
+    }
+}

@@ -1,0 +1,323 @@
+//! The local policy (paper, "Local Policy"): a shortest path on the top-view map, with
+//! obstacles inflated by the agent's radius, turned into discrete actions.
+//!
+//! Unknown cells are traversable at a higher cost (the map grows as the agent moves),
+//! obstacles are not, and cells near obstacles cost more so paths keep off walls. The
+//! planner runs A* on a window around the explored area, so a step stays cheap on the
+//! paper's 1000 × 1000 map.
+
+use crate::action::Action;
+use crate::geometry::{wrap_angle, Pose, WorldPoint};
+use crate::map::{Cell, TopViewMap};
+use serde::{Deserialize, Serialize};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Settings of the local policy.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerConfig {
+    /// The agent's radius: cells closer than this to an obstacle are impassable, metres.
+    pub agent_radius: f64,
+    /// Cells within this much more are passable at `near_obstacle_cost`, metres.
+    pub clearance: f64,
+    /// Cost multiplier of cells within the clearance band.
+    pub near_obstacle_cost: f64,
+    /// Cost multiplier of unknown cells.
+    pub unknown_cost: f64,
+    /// The policy aims this far along the path, metres.
+    pub lookahead: f64,
+    /// One turn, degrees (the policy turns while the heading error exceeds half of it).
+    pub turn_deg: f64,
+    /// The window planned over extends this far beyond the explored area, metres.
+    pub window_margin: f64,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            agent_radius: 0.18,
+            clearance: 0.15,
+            near_obstacle_cost: 4.0,
+            unknown_cost: 2.0,
+            lookahead: 0.45,
+            turn_deg: 30.0,
+            window_margin: 3.0,
+        }
+    }
+}
+
+/// A planned path from the agent to a goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Cell centres from the agent's cell to the goal, world metres.
+    pub path: Vec<WorldPoint>,
+    /// The path's cost-weighted length (metres times cell costs).
+    pub cost: f64,
+    /// Its geometric length, metres.
+    pub length: f64,
+}
+
+/// The local planner.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Planner {
+    /// Its settings.
+    pub config: PlannerConfig,
+}
+
+/// Per-cell traversal cost on the planning window; `f32::INFINITY` = impassable.
+struct CostWindow {
+    r0: i32,
+    c0: i32,
+    rows: i32,
+    cols: i32,
+    cost: Vec<f32>,
+}
+
+impl CostWindow {
+    #[inline]
+    fn idx(&self, c: Cell) -> Option<usize> {
+        let (r, k) = (c.row - self.r0, c.col - self.c0);
+        (r >= 0 && k >= 0 && r < self.rows && k < self.cols).then(|| (r * self.cols + k) as usize)
+    }
+
+    fn cell(&self, i: usize) -> Cell {
+        Cell::new(self.r0 + i as i32 / self.cols, self.c0 + i as i32 % self.cols)
+    }
+}
+
+impl Planner {
+    /// A planner with these settings.
+    pub fn new(config: PlannerConfig) -> Self {
+        Self { config }
+    }
+
+    fn window(&self, map: &TopViewMap, pts: &[WorldPoint]) -> CostWindow {
+        let g = map.geometry;
+        let m = (self.config.window_margin * g.cells_per_meter) as i32;
+        let (mut r0, mut c0, mut r1, mut c1) =
+            map.explored_cell_bounds().unwrap_or((i32::MAX, i32::MAX, i32::MIN, i32::MIN));
+        for p in pts {
+            let col = ((p.x - g.origin.x) * g.cells_per_meter).floor() as i32;
+            let row = ((p.y - g.origin.y) * g.cells_per_meter).floor() as i32;
+            r0 = r0.min(row);
+            c0 = c0.min(col);
+            r1 = r1.max(row);
+            c1 = c1.max(col);
+        }
+        let n = g.size as i32;
+        let (r0, c0) = ((r0 - m).max(0), (c0 - m).max(0));
+        let (r1, c1) = ((r1 + m).min(n - 1), (c1 + m).min(n - 1));
+        let (rows, cols) = ((r1 - r0 + 1).max(0), (c1 - c0 + 1).max(0));
+        let mut cost = vec![1f32; (rows * cols) as usize];
+        for r in 0..rows {
+            for k in 0..cols {
+                let c = Cell::new(r0 + r, c0 + k);
+                if !map.is_explored(c) {
+                    cost[(r * cols + k) as usize] = self.config.unknown_cost as f32;
+                }
+            }
+        }
+        // Inflate obstacles: impassable within the radius, expensive within the clearance.
+        let hard = self.config.agent_radius * g.cells_per_meter;
+        let soft = (self.config.agent_radius + self.config.clearance) * g.cells_per_meter;
+        let reach = soft.ceil() as i32;
+        let offsets: Vec<(i32, i32, bool)> = (-reach..=reach)
+            .flat_map(|dr| (-reach..=reach).map(move |dc| (dr, dc)))
+            .filter_map(|(dr, dc)| {
+                let d = f64::from(dr * dr + dc * dc).sqrt();
+                (d <= soft).then_some((dr, dc, d <= hard))
+            })
+            .collect();
+        let w = CostWindow { r0, c0, rows, cols, cost };
+        let mut cost = w.cost.clone();
+        for r in 0..rows {
+            for k in 0..cols {
+                let c = Cell::new(r0 + r, c0 + k);
+                if !map.is_obstacle(c) {
+                    continue;
+                }
+                for &(dr, dc, is_hard) in &offsets {
+                    if let Some(i) = w.idx(Cell::new(c.row + dr, c.col + dc)) {
+                        if is_hard {
+                            cost[i] = f32::INFINITY;
+                        } else if cost[i].is_finite() {
+                            cost[i] = cost[i].max(self.config.near_obstacle_cost as f32);
+                        }
+                    }
+                }
+            }
+        }
+        CostWindow { cost, ..w }
+    }
+
+    /// The cheapest path from `from` to any cell within `tolerance` metres of `goal`, or
+    /// `None` when no such cell is reachable. The agent's own cell is always passable
+    /// (it may stand inside the inflated band after a collision).
+    pub fn plan(&self, map: &TopViewMap, from: WorldPoint, goal: WorldPoint, tolerance: f64) -> Option<Plan> {
+        let g = map.geometry;
+        let w = self.window(map, &[from, goal]);
+        let start = g.cell_of(from)?;
+        let si = w.idx(start)?;
+        let mut cost = w.cost.clone();
+        // Escape hatch: the start and a small disc around it stay passable.
+        let esc = (self.config.agent_radius * g.cells_per_meter * 0.6).ceil() as i32;
+        for dr in -esc..=esc {
+            for dc in -esc..=esc {
+                if let Some(i) = w.idx(Cell::new(start.row + dr, start.col + dc)) {
+                    if !map.is_obstacle(w.cell(i)) && cost[i].is_infinite() {
+                        cost[i] = self.config.near_obstacle_cost as f32 * 2.0;
+                    }
+                }
+            }
+        }
+        cost[si] = cost[si].min(1.0);
+        let cell_m = g.cell_size() as f32;
+        let tol2 = (tolerance * g.cells_per_meter).powi(2);
+        let goal_c = ((goal.y - g.origin.y) * g.cells_per_meter - 0.5, (goal.x - g.origin.x) * g.cells_per_meter - 0.5);
+        let is_goal = |c: Cell| (f64::from(c.row) - goal_c.0).powi(2) + (f64::from(c.col) - goal_c.1).powi(2) <= tol2;
+        let h = |c: Cell| {
+            let d = ((f64::from(c.row) - goal_c.0).powi(2) + (f64::from(c.col) - goal_c.1).powi(2)).sqrt();
+            ((d - tolerance * g.cells_per_meter).max(0.0) as f32) * cell_m
+        };
+        let n = cost.len();
+        let mut dist = vec![f32::INFINITY; n];
+        let mut parent = vec![u32::MAX; n];
+        let mut heap = BinaryHeap::new();
+        dist[si] = 0.0;
+        heap.push(Reverse((h(start).to_bits(), si as u32)));
+        let mut found = None;
+        while let Some(Reverse((f_bits, i))) = heap.pop() {
+            let i = i as usize;
+            let c = w.cell(i);
+            if f32::from_bits(f_bits) > dist[i] + h(c) + 1e-4 {
+                continue;
+            }
+            if is_goal(c) && cost[i].is_finite() {
+                found = Some(i);
+                break;
+            }
+            for (dr, dc, len) in NEIGHBOURS {
+                let nc = Cell::new(c.row + dr, c.col + dc);
+                let Some(ni) = w.idx(nc) else { continue };
+                if cost[ni].is_infinite() {
+                    continue;
+                }
+                // Diagonals may not squeeze between two impassable cells.
+                if dr != 0 && dc != 0 {
+                    let a = w.idx(Cell::new(c.row + dr, c.col));
+                    let b = w.idx(Cell::new(c.row, c.col + dc));
+                    if a.is_none_or(|a| cost[a].is_infinite()) && b.is_none_or(|b| cost[b].is_infinite()) {
+                        continue;
+                    }
+                }
+                let nd = dist[i] + len * cell_m * 0.5 * (cost[i] + cost[ni]);
+                if nd < dist[ni] {
+                    dist[ni] = nd;
+                    parent[ni] = i as u32;
+                    heap.push(Reverse(((nd + h(nc)).to_bits(), ni as u32)));
+                }
+            }
+        }
+        let end = found?;
+        let mut path = vec![g.center(w.cell(end))];
+        let mut k = end;
+        while parent[k] != u32::MAX {
+            k = parent[k] as usize;
+            path.push(g.center(w.cell(k)));
+        }
+        path.reverse();
+        let length = path.windows(2).map(|s| s[0].distance(s[1])).sum();
+        Some(Plan { path, cost: f64::from(dist[end]), length })
+    }
+
+    /// The action that follows `plan` from `pose`: turn while the heading error to the
+    /// point `lookahead` metres along the path exceeds half a turn, else move forward.
+    /// `None` when the path ends where the agent stands.
+    pub fn action(&self, pose: Pose, plan: &Plan) -> Option<Action> {
+        let p = pose.position;
+        let mut target = None;
+        for q in &plan.path {
+            if q.distance(p) >= self.config.lookahead {
+                target = Some(*q);
+                break;
+            }
+        }
+        let target = target.or_else(|| plan.path.last().copied().filter(|q| q.distance(p) > 0.1))?;
+        let d = target - p;
+        let err = wrap_angle(d.y.atan2(d.x) - pose.heading);
+        let half = self.config.turn_deg.to_radians() / 2.0;
+        Some(if err > half {
+            Action::TurnLeft
+        } else if err < -half {
+            Action::TurnRight
+        } else {
+            Action::MoveForward
+        })
+    }
+}
+
+const NEIGHBOURS: [(i32, i32, f32); 8] = [
+    (0, 1, 1.0),
+    (1, 0, 1.0),
+    (0, -1, 1.0),
+    (-1, 0, 1.0),
+    (1, 1, std::f32::consts::SQRT_2),
+    (1, -1, std::f32::consts::SQRT_2),
+    (-1, 1, std::f32::consts::SQRT_2),
+    (-1, -1, std::f32::consts::SQRT_2),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::{cell_flags, MapConfig};
+
+    #[test]
+    fn the_path_goes_around_an_obstacle() {
+        // A free 6 m × 4 m area walled all round (else the planner could go around through
+        // unknown space), with a 0.2 m-thick wall across x ∈ [2.9, 3.1] for y < 3.0,
+        // leaving a gap at the top (y ∈ [3, 4]).
+        let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(3.0, 2.0));
+        let g = map.geometry;
+        for i in 0..(g.size * g.size) as usize {
+            let c = g.cell_at(i);
+            let p = g.center(c);
+            if (0.0..6.0).contains(&p.x) && (0.0..4.0).contains(&p.y) {
+                let wall = (2.9..3.1).contains(&p.x) && p.y < 3.0;
+                map.mark(c, cell_flags::EXPLORED | if wall { cell_flags::OBSTACLE } else { cell_flags::FREE });
+            } else {
+                map.mark(c, cell_flags::EXPLORED | cell_flags::OBSTACLE);
+            }
+        }
+        let planner = Planner::default();
+        let from = WorldPoint::new(1.0, 1.0);
+        let goal = WorldPoint::new(5.0, 1.0);
+        let plan = planner.plan(&map, from, goal, 0.1).unwrap();
+        // It must pass above the wall's end at (3, 3) with the agent's clearance.
+        assert!(plan.path.iter().any(|p| (p.x - 3.0).abs() < 0.1 && p.y > 3.0 + 0.18));
+        // No point is within the radius of the wall.
+        for p in &plan.path {
+            let dx = (p.x - 3.0).abs() - 0.1;
+            let dy = p.y - 3.0;
+            let d = if p.y <= 3.0 { dx.max(0.0) } else { dx.max(0.0).hypot(dy) };
+            assert!(d >= 0.18 - 0.03, "{p:?} is {d} m from the wall");
+        }
+        // By hand: up and over the wall end and down again, at least 2·hypot(2, 2.18) ≈ 5.92 m.
+        assert!(plan.length > 5.9 && plan.length < 7.0, "{}", plan.length);
+        // First action from facing east: the target is up and to the right, so turn left.
+        let a = planner.action(Pose::new(from, 0.0), &plan).unwrap();
+        assert_eq!(a, Action::TurnLeft);
+        let a = planner.action(Pose::new(from, 50f64.to_radians()), &plan).unwrap();
+        assert_eq!(a, Action::MoveForward);
+        // Closing the gap makes the goal unreachable.
+        for i in 0..(g.size * g.size) as usize {
+            let c = g.cell_at(i);
+            let p = g.center(c);
+            if (2.9..3.1).contains(&p.x) && (0.0..4.0).contains(&p.y) {
+                map.mark(c, cell_flags::OBSTACLE);
+            }
+        }
+        assert!(planner.plan(&map, from, goal, 0.1).is_none());
+    }
+}
