@@ -1,0 +1,101 @@
+//! Mapping and AVPG benchmarks on real simulator frames (the method lives in topvnav-core;
+//! the frames come from the simulator).
+//!
+//! `cargo bench -p topvnav-sim --bench mapping`
+
+use divan::{black_box, Bencher};
+use topvnav_core::agent::{Agent, AgentConfig, NearestFrontier};
+use topvnav_core::avpg::{self, AvpgOptions};
+use topvnav_core::detection::{Detector, GroundTruthDetector};
+use topvnav_core::frontier::frontiers;
+use topvnav_core::key_area::{key_areas, KeyAreaConfig};
+use topvnav_core::map::{MapConfig, TopViewMap};
+use topvnav_core::{Observation, WorldPoint};
+use topvnav_sim::{Env, HouseCache, SimConfig, Split};
+
+fn main() {
+    divan::main();
+}
+
+/// An episode of `val-mini` explored for 150 steps by the frontier agent: its last
+/// observation and the agent's state.
+fn explored() -> (Observation, Agent, Env) {
+    let split = Split::named_or_file("val-mini").unwrap();
+    let ep = split.episodes[3].clone();
+    let cfg = SimConfig::default();
+    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
+    let mut env = Env::new(house, cfg, ep.clone()).unwrap();
+    // No step limit, so the step benchmark keeps exploring however often it runs.
+    let cfg_agent = AgentConfig { max_steps: u32::MAX, ..AgentConfig::default() };
+    let mut agent = Agent::new(cfg_agent, ep.goal, Box::new(NearestFrontier), Box::new(GroundTruthDetector::default()));
+    for _ in 0..150 {
+        let a = agent.act(env.observation());
+        env.step(a);
+    }
+    (env.observation().clone(), agent, env)
+}
+
+#[divan::bench]
+fn map_update_one_frame(b: Bencher) {
+    let (obs, agent, _) = explored();
+    let mut map = agent.map().unwrap().clone();
+    b.bench_local(|| map.integrate(black_box(&obs)));
+}
+
+#[divan::bench]
+fn ground_truth_detection(b: Bencher) {
+    let (obs, _, _) = explored();
+    let mut det = GroundTruthDetector::default();
+    b.bench_local(|| det.detect(black_box(&obs), &[]).unwrap().len());
+}
+
+#[divan::bench]
+fn frontier_extraction(b: Bencher) {
+    let (_, agent, _) = explored();
+    let map = agent.map().unwrap();
+    b.bench(|| frontiers(black_box(map), 6).len());
+}
+
+#[divan::bench]
+fn key_area_clustering(b: Bencher) {
+    let (_, agent, _) = explored();
+    let mut pts: Vec<WorldPoint> = agent.frontiers().iter().map(|f| f.midpoint_world).collect();
+    let nf = pts.len();
+    pts.extend(agent.objects().iter().map(|o| o.centroid));
+    b.bench(|| key_areas(black_box(&pts), nf, &KeyAreaConfig::default()).areas.len());
+}
+
+#[divan::bench]
+fn avpg_render_1000x1000(b: Bencher) {
+    let (_, agent, env) = explored();
+    let map = agent.map().unwrap();
+    let mut pts: Vec<WorldPoint> = agent.frontiers().iter().map(|f| f.midpoint_world).collect();
+    let nf = pts.len();
+    pts.extend(agent.objects().iter().map(|o| o.centroid));
+    let markers = key_areas(&pts, nf, &KeyAreaConfig::default());
+    let scene = avpg::Scene {
+        map,
+        objects: agent.objects(),
+        frontiers: agent.frontiers(),
+        markers: &markers.areas,
+        agent: env.state().pose,
+        history: agent.history(),
+    };
+    let opts = AvpgOptions::default();
+    let view = avpg::default_view(&scene, &opts);
+    b.bench(|| avpg::render(black_box(&scene), view, &opts).1.text_boxes.len());
+}
+
+/// One agent step of the explored agent (150 steps into the episode) without rendering
+/// the simulator's frame: mapping, detection, object fusion, frontiers, planning, action.
+/// The agent keeps acting on the same frame, so its map stays the explored one.
+#[divan::bench]
+fn agent_step_without_render(b: Bencher) {
+    let (obs, mut agent, _) = explored();
+    b.bench_local(|| agent.act(black_box(&obs)));
+}
+
+#[divan::bench]
+fn empty_map_allocation(b: Bencher) {
+    b.bench(|| TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0)).raw().len());
+}
