@@ -19,6 +19,7 @@ pub mod map;
 pub mod objects;
 pub mod observation;
 pub mod policy;
+pub mod reasoner;
 pub mod rng;
 
 pub use action::Action;

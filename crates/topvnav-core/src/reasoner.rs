@@ -1,0 +1,140 @@
+//! The questions TopV-Nav asks a multimodal LLM about the map image (paper, DMS and PTD):
+//! which region to look at closer (p_center), where the target probably is (p_target),
+//! and how likely the target is near each key-area marker (α_i). Every answerer — a real
+//! MLLM over HTTP, the built-in commonsense reasoner, a text-only LLM baseline — sits
+//! behind [`Reasoner`], and answers in world metres or marker ids.
+
+use crate::avpg::Layout;
+use crate::category::Category;
+use crate::frontier::Frontier;
+use crate::geometry::{Pose, WorldPoint};
+use crate::key_area::KeyArea;
+use crate::objects::ObjectInstance;
+use crate::observation::RgbImage;
+use serde::{Deserialize, Serialize};
+
+/// What the agent knows at a decision, besides the image.
+#[derive(Debug, Clone, Copy)]
+pub struct StepContext<'a> {
+    /// Step number in the episode.
+    pub step: u32,
+    /// The agent's pose.
+    pub agent: Pose,
+    /// Objects on the map.
+    pub objects: &'a [ObjectInstance],
+    /// Frontiers on the map.
+    pub frontiers: &'a [Frontier],
+    /// The key areas (markers) drawn on the image.
+    pub markers: &'a [KeyArea],
+    /// Positions visited, oldest first.
+    pub history: &'a [WorldPoint],
+}
+
+/// One question's inputs: the rendered map image, its layout record, the goal and the
+/// step's context.
+#[derive(Debug, Clone, Copy)]
+pub struct Query<'a> {
+    /// The AVPG image.
+    pub image: &'a RgbImage,
+    /// Its layout (pixel ↔ world, text boxes, markers).
+    pub layout: &'a Layout,
+    /// What the agent looks for.
+    pub goal: Category,
+    /// The rest of what the agent knows.
+    pub context: StepContext<'a>,
+}
+
+/// DMS region selection: the centre p_center of the region to zoom into.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RegionAnswer {
+    /// World metres.
+    pub center: WorldPoint,
+}
+
+/// PTD target prediction: where the target probably is (possibly unexplored).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TargetAnswer {
+    /// World metres.
+    pub target: WorldPoint,
+}
+
+/// PTD marker scores α_i in [0, 1], by marker id.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MarkerScores {
+    /// `(marker id, α)`; markers the reply left out are absent.
+    pub scores: Vec<(u32, f64)>,
+}
+
+/// An answer with what produced it, for the decision log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reply<T> {
+    /// The parsed answer.
+    pub answer: T,
+    /// The prompt text sent, for a model.
+    pub prompt: Option<String>,
+    /// The model's raw reply.
+    pub raw: Option<String>,
+    /// Parts of the reply that were rejected, with the reason.
+    pub rejected: Vec<String>,
+}
+
+impl<T> Reply<T> {
+    /// An answer with nothing to log (the built-in reasoners).
+    pub fn plain(answer: T) -> Self {
+        Self { answer, prompt: None, raw: None, rejected: Vec::new() }
+    }
+}
+
+/// Why a reasoner gave no usable answer; `cause()` names the counter it increments.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReasonerError {
+    /// No reply in time.
+    #[error("the model did not answer in time")]
+    Timeout,
+    /// An HTTP error status (after retries).
+    #[error("HTTP status {0}")]
+    Http(u16),
+    /// The connection failed.
+    #[error("transport error: {0}")]
+    Transport(String),
+    /// The reply had no usable answer.
+    #[error("unusable reply: {0}")]
+    Unusable(String),
+    /// The question cannot be asked (e.g. no markers to score).
+    #[error("nothing to ask: {0}")]
+    NothingToAsk(&'static str),
+}
+
+impl ReasonerError {
+    /// The fallback counter this failure increments.
+    pub fn cause(&self) -> &'static str {
+        match self {
+            ReasonerError::Timeout => "timeout",
+            ReasonerError::Http(_) => "http_error",
+            ReasonerError::Transport(_) => "transport",
+            ReasonerError::Unusable(_) => "unusable_reply",
+            ReasonerError::NothingToAsk(_) => "nothing_to_ask",
+        }
+    }
+}
+
+/// Answers TopV-Nav's three questions.
+pub trait Reasoner: Send {
+    /// A short name for logs (`prior`, `openai:qwen2.5-vl-7b`, …).
+    fn name(&self) -> String;
+
+    /// DMS: the centre of the region that needs a closer look.
+    fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError>;
+
+    /// PTD: where the target probably is.
+    fn predict_target(&mut self, q: &Query) -> Result<Reply<TargetAnswer>, ReasonerError>;
+
+    /// PTD: how likely the target is near each marker.
+    fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError>;
+
+    /// PTD target and scores in one round trip (a model may answer both at once); by
+    /// default, the two questions one after the other.
+    fn target_and_scores(&mut self, q: &Query) -> Result<(Reply<TargetAnswer>, Reply<MarkerScores>), ReasonerError> {
+        Ok((self.predict_target(q)?, self.score_markers(q)?))
+    }
+}

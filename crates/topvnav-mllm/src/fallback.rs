@@ -1,0 +1,63 @@
+//! The failure policy: a timeout, an HTTP error or an unusable reply never stops an
+//! episode. The question goes to the built-in reasoner instead, and the fallback is
+//! counted by cause.
+
+use crate::prior::PriorReasoner;
+use std::collections::BTreeMap;
+use topvnav_core::reasoner::{MarkerScores, Query, Reasoner, ReasonerError, RegionAnswer, Reply, TargetAnswer};
+
+/// A reasoner backed by the prior reasoner.
+pub struct WithFallback {
+    primary: Box<dyn Reasoner>,
+    backup: PriorReasoner,
+    /// Questions asked of the primary.
+    pub calls: u32,
+    /// Fallbacks by cause (`timeout`, `http_error`, `transport`, `unusable_reply`, …).
+    pub fallbacks: BTreeMap<String, u32>,
+}
+
+impl WithFallback {
+    /// `primary`, falling back to the prior reasoner.
+    pub fn new(primary: Box<dyn Reasoner>) -> Self {
+        Self { primary, backup: PriorReasoner::default(), calls: 0, fallbacks: BTreeMap::new() }
+    }
+
+    fn note(&mut self, e: &ReasonerError) {
+        *self.fallbacks.entry(e.cause().to_string()).or_default() += 1;
+    }
+}
+
+macro_rules! fall_back {
+    ($self:ident, $method:ident, $q:ident) => {{
+        $self.calls += 1;
+        match $self.primary.$method($q) {
+            Ok(r) => Ok(r),
+            Err(e) => {
+                $self.note(&e);
+                $self.backup.$method($q)
+            }
+        }
+    }};
+}
+
+impl Reasoner for WithFallback {
+    fn name(&self) -> String {
+        self.primary.name()
+    }
+
+    fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
+        fall_back!(self, select_region, q)
+    }
+
+    fn predict_target(&mut self, q: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
+        fall_back!(self, predict_target, q)
+    }
+
+    fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
+        fall_back!(self, score_markers, q)
+    }
+
+    fn target_and_scores(&mut self, q: &Query) -> Result<(Reply<TargetAnswer>, Reply<MarkerScores>), ReasonerError> {
+        fall_back!(self, target_and_scores, q)
+    }
+}

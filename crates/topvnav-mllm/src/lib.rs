@@ -1,0 +1,21 @@
+//! TopV-Nav's reasoners: every answerer of the questions the agent asks about its map
+//! image, behind `topvnav_core::reasoner::Reasoner`.
+//!
+//! * [`openai::OpenAiReasoner`]: a real OpenAI-compatible MLLM client (vLLM, Ollama,
+//!   llama.cpp, OpenAI) with the paper's prompts, retries, an image cap and a reply cache;
+//!   in text mode, the paper's text-only LLM baseline.
+//! * [`prior::PriorReasoner`]: the built-in commonsense reasoner, offline and deterministic.
+//! * [`fallback::WithFallback`]: any reasoner backed by the prior one, failures counted.
+
+pub mod cache;
+pub mod fallback;
+pub mod openai;
+pub mod parse;
+pub mod prior;
+pub mod prompts;
+
+pub use cache::{CacheMode, ReplyCache};
+pub use fallback::WithFallback;
+pub use openai::{OpenAiConfig, OpenAiReasoner, Reasoning};
+pub use prior::PriorReasoner;
+pub use prompts::Prompts;

@@ -1,0 +1,277 @@
+//! The OpenAI-compatible chat-completions client (`--reasoner openai`): sends the AVPG map
+//! as a base64 PNG data URI with the paper's prompts, and parses the replies. Works
+//! unchanged against vLLM (e.g. serving Qwen2.5-VL-7B-Instruct), Ollama, llama.cpp's
+//! server and OpenAI's GPT-4o.
+
+use crate::cache::{CacheMode, ReplyCache};
+use crate::parse::{parse_point, parse_scores, Bounds};
+use crate::prompts::{Prompts, Question};
+use base64::Engine;
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Duration;
+use topvnav_core::reasoner::{MarkerScores, Query, Reasoner, ReasonerError, RegionAnswer, Reply, TargetAnswer};
+use topvnav_core::{RgbImage, WorldPoint};
+
+/// Whether the model sees the map image or a text description of it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reasoning {
+    /// The AVPG image (TopV-Nav).
+    #[default]
+    Image,
+    /// Objects, markers and frontiers listed in words: the paper's "LLM-based baseline".
+    Text,
+}
+
+/// How to reach the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OpenAiConfig {
+    /// API root, e.g. `http://localhost:8000/v1`.
+    pub base_url: String,
+    /// Model name as the server knows it.
+    pub model: String,
+    /// Bearer token (read from the environment by the caller), if any.
+    pub api_key: Option<String>,
+    /// Per-request timeout.
+    pub timeout: Duration,
+    /// Retries after a 429, a 5xx or a transport failure.
+    pub retries: u32,
+    /// First backoff; doubled after each retry.
+    pub backoff: Duration,
+    /// Images larger than this on their longer side are downscaled before sending, pixels.
+    pub max_image_side: u32,
+    /// Sampling temperature.
+    pub temperature: f64,
+    /// Reply length cap.
+    pub max_tokens: u32,
+    /// Image or text.
+    pub reasoning: Reasoning,
+    /// Reply cache folder and mode.
+    pub cache: Option<(PathBuf, CacheMode)>,
+}
+
+impl OpenAiConfig {
+    /// Defaults for a model at `base_url`: 60 s timeout, 3 retries from 1 s, images capped
+    /// at 1024 px, temperature 0, 1024 tokens.
+    pub fn new(base_url: &str, model: &str) -> Self {
+        Self {
+            base_url: base_url.trim_end_matches('/').to_string(),
+            model: model.to_string(),
+            api_key: None,
+            timeout: Duration::from_secs(60),
+            retries: 3,
+            backoff: Duration::from_secs(1),
+            max_image_side: 1024,
+            temperature: 0.0,
+            max_tokens: 1024,
+            reasoning: Reasoning::Image,
+            cache: None,
+        }
+    }
+}
+
+/// The client.
+pub struct OpenAiReasoner {
+    config: OpenAiConfig,
+    prompts: Prompts,
+    agent: ureq::Agent,
+    cache: Option<ReplyCache>,
+    /// Requests sent (cache hits excluded).
+    pub requests: u32,
+}
+
+impl OpenAiReasoner {
+    /// A client with these settings and prompts.
+    pub fn new(config: OpenAiConfig, prompts: Prompts) -> Self {
+        let agent = ureq::AgentBuilder::new().timeout(config.timeout).build();
+        let cache = config.cache.clone().map(|(dir, mode)| ReplyCache::new(dir, mode));
+        Self { config, prompts, agent, cache, requests: 0 }
+    }
+
+    /// The PNG actually sent: the map, downscaled if its longer side exceeds the cap.
+    pub fn encode_image(&self, img: &RgbImage) -> Vec<u8> {
+        let Some(buf) = image::RgbImage::from_raw(img.width, img.height, img.data.clone()) else { return Vec::new() };
+        let side = img.width.max(img.height);
+        let buf = if side > self.config.max_image_side {
+            let k = f64::from(self.config.max_image_side) / f64::from(side);
+            let (w, h) = (
+                ((f64::from(img.width) * k).round() as u32).max(1),
+                ((f64::from(img.height) * k).round() as u32).max(1),
+            );
+            image::imageops::resize(&buf, w, h, image::imageops::FilterType::Triangle)
+        } else {
+            buf
+        };
+        let mut out = Vec::new();
+        let _ =
+            image::DynamicImage::ImageRgb8(buf).write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png);
+        out
+    }
+
+    /// Asks one question; returns the prompt and the raw reply text.
+    fn ask(&mut self, question: Question, q: &Query) -> Result<(String, String), ReasonerError> {
+        let text_only = self.config.reasoning == Reasoning::Text;
+        let prompt = self.prompts.render(question, q, text_only);
+        let png = if text_only { Vec::new() } else { self.encode_image(q.image) };
+        let key = ReplyCache::key(&self.config.model, &prompt, &png);
+        if let Some(hit) = self.cache.as_ref().and_then(|c| c.get(&key)) {
+            return Ok((prompt, hit));
+        }
+        let user = if text_only {
+            json!(prompt)
+        } else {
+            let uri = format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(&png));
+            json!([{ "type": "text", "text": prompt }, { "type": "image_url", "image_url": { "url": uri } }])
+        };
+        let body = json!({
+            "model": self.config.model,
+            "messages": [
+                { "role": "system", "content": self.prompts.system.trim() },
+                { "role": "user", "content": user },
+            ],
+            "temperature": self.config.temperature,
+            "max_tokens": self.config.max_tokens,
+        })
+        .to_string();
+        let url = format!("{}/chat/completions", self.config.base_url);
+        let mut delay = self.config.backoff;
+        let mut attempt = 0;
+        let reply = loop {
+            self.requests += 1;
+            let mut req = self.agent.post(&url).set("Content-Type", "application/json");
+            if let Some(k) = &self.config.api_key {
+                req = req.set("Authorization", &format!("Bearer {k}"));
+            }
+            let err = match req.send_string(&body) {
+                Ok(resp) => match resp.into_string() {
+                    Ok(text) => break text,
+                    Err(e) => io_error(&e),
+                },
+                Err(ureq::Error::Status(code, _)) if code != 429 && code < 500 => {
+                    return Err(ReasonerError::Http(code))
+                }
+                Err(ureq::Error::Status(code, _)) => ReasonerError::Http(code),
+                Err(ureq::Error::Transport(t)) => transport_error(&t),
+            };
+            if attempt >= self.config.retries {
+                return Err(err);
+            }
+            attempt += 1;
+            std::thread::sleep(delay);
+            delay *= 2;
+        };
+        let content = content_of(&reply)?;
+        if let Some(c) = &self.cache {
+            c.put(&key, &self.config.model, &content);
+        }
+        Ok((prompt, content))
+    }
+
+    fn bounds(q: &Query) -> Bounds {
+        let (min, max) = q.layout.map_range();
+        Bounds { min, max }
+    }
+
+    fn point(
+        &mut self,
+        question: Question,
+        q: &Query,
+        keys: &[&str],
+    ) -> Result<(WorldPoint, Reply<()>), ReasonerError> {
+        let (prompt, raw) = self.ask(question, q)?;
+        let (p, notes) = parse_point(&raw, keys, &Self::bounds(q)).map_err(ReasonerError::Unusable)?;
+        Ok((
+            q.layout.map.from_map_coords(p),
+            Reply { answer: (), prompt: Some(prompt), raw: Some(raw), rejected: notes },
+        ))
+    }
+}
+
+fn io_error(e: &std::io::Error) -> ReasonerError {
+    match e.kind() {
+        std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock => ReasonerError::Timeout,
+        _ => ReasonerError::Transport(e.to_string()),
+    }
+}
+
+fn transport_error(t: &ureq::Transport) -> ReasonerError {
+    let text = t.to_string();
+    let timed_out = std::error::Error::source(t)
+        .and_then(|s| s.downcast_ref::<std::io::Error>())
+        .is_some_and(|io| matches!(io.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock))
+        || text.contains("timed out");
+    if timed_out {
+        ReasonerError::Timeout
+    } else {
+        ReasonerError::Transport(text)
+    }
+}
+
+/// The assistant's message text of a chat-completions response.
+fn content_of(body: &str) -> Result<String, ReasonerError> {
+    let v: serde_json::Value =
+        serde_json::from_str(body).map_err(|e| ReasonerError::Unusable(format!("response is not JSON: {e}")))?;
+    v.pointer("/choices/0/message/content")
+        .and_then(|c| c.as_str())
+        .map(str::to_string)
+        .ok_or_else(|| ReasonerError::Unusable("response has no choices[0].message.content".into()))
+}
+
+fn with<T>(answer: T, r: Reply<()>) -> Reply<T> {
+    Reply { answer, prompt: r.prompt, raw: r.raw, rejected: r.rejected }
+}
+
+impl Reasoner for OpenAiReasoner {
+    fn name(&self) -> String {
+        match self.config.reasoning {
+            Reasoning::Image => format!("openai:{}", self.config.model),
+            Reasoning::Text => format!("openai-text:{}", self.config.model),
+        }
+    }
+
+    fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
+        let (center, r) = self.point(Question::SelectRegion, q, &["center", "p_center", "region"])?;
+        Ok(with(RegionAnswer { center }, r))
+    }
+
+    fn predict_target(&mut self, q: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
+        let (target, r) = self.point(Question::PredictTarget, q, &["target", "p_target", "location"])?;
+        Ok(with(TargetAnswer { target }, r))
+    }
+
+    fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
+        let ids: Vec<u32> = q.layout.markers.iter().map(|m| m.id).collect();
+        if ids.is_empty() {
+            return Err(ReasonerError::NothingToAsk("no markers"));
+        }
+        let (prompt, raw) = self.ask(Question::ScoreMarkers, q)?;
+        let (scores, notes) = parse_scores(&raw, &ids).map_err(ReasonerError::Unusable)?;
+        Ok(Reply { answer: MarkerScores { scores }, prompt: Some(prompt), raw: Some(raw), rejected: notes })
+    }
+
+    fn target_and_scores(&mut self, q: &Query) -> Result<(Reply<TargetAnswer>, Reply<MarkerScores>), ReasonerError> {
+        let ids: Vec<u32> = q.layout.markers.iter().map(|m| m.id).collect();
+        let (prompt, raw) = self.ask(Question::TargetAndScores, q)?;
+        let (p, mut notes) =
+            parse_point(&raw, &["target", "p_target"], &Self::bounds(q)).map_err(ReasonerError::Unusable)?;
+        let scores = match parse_scores(&raw, &ids) {
+            Ok((s, n)) => {
+                notes.extend(n);
+                s
+            }
+            Err(e) if ids.is_empty() => {
+                notes.push(e);
+                Vec::new()
+            }
+            Err(e) => return Err(ReasonerError::Unusable(e)),
+        };
+        let target = Reply {
+            answer: TargetAnswer { target: q.layout.map.from_map_coords(p) },
+            prompt: Some(prompt.clone()),
+            raw: Some(raw.clone()),
+            rejected: notes.clone(),
+        };
+        let scores = Reply { answer: MarkerScores { scores }, prompt: Some(prompt), raw: Some(raw), rejected: notes };
+        Ok((target, scores))
+    }
+}

@@ -1,0 +1,224 @@
+//! The built-in commonsense reasoner (`--reasoner prior`): answers TopV-Nav's three
+//! questions from the layout record and the step's context (not from pixels) with an
+//! object–room co-occurrence table.
+//!
+//! It is a strong offline stand-in for an MLLM, not an MLLM: it knows that toilets are in
+//! bathrooms and that sinks suggest bathrooms or kitchens, infers which rooms the objects
+//! near each marker suggest, scores markers by how likely the goal is there (more when the
+//! area still has frontiers to explore), predicts the target just beyond the frontier of
+//! the most promising area, and picks the DMS region where text boxes crowd most.
+//! Deterministic: the same query always gets the same answer.
+
+use topvnav_core::avpg::iou;
+use topvnav_core::reasoner::{MarkerScores, Query, Reasoner, ReasonerError, RegionAnswer, Reply, TargetAnswer};
+use topvnav_core::{Category, WorldPoint};
+
+/// The room kinds of the commonsense table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Room {
+    /// Toilet, bath, shower.
+    Bathroom,
+    /// Bed.
+    Bedroom,
+    /// Sofa, tv, fireplace.
+    Living,
+    /// Stove, fridge, counter.
+    Kitchen,
+    /// Table and chairs.
+    Dining,
+    /// Desk.
+    Office,
+    /// Washing machine.
+    Laundry,
+    /// Gym equipment.
+    Gym,
+    /// Corridors.
+    Hallway,
+}
+
+const ROOMS: usize = 9;
+
+/// How strongly each category suggests each room (rows roughly sum to 1).
+pub fn rooms_of(c: Category) -> &'static [(Room, f64)] {
+    use Category as C;
+    use Room::*;
+    match c {
+        C::Toilet | C::Bathtub | C::Shower => &[(Bathroom, 1.0)],
+        C::Sink => &[(Bathroom, 0.6), (Kitchen, 0.35), (Laundry, 0.05)],
+        C::Towel => &[(Bathroom, 0.7), (Laundry, 0.2), (Gym, 0.1)],
+        C::Bed | C::Nightstand | C::Wardrobe => &[(Bedroom, 1.0)],
+        C::ChestOfDrawers => &[(Bedroom, 0.9), (Hallway, 0.1)],
+        C::Clothes => &[(Bedroom, 0.5), (Laundry, 0.3), (Hallway, 0.2)],
+        C::Sofa => &[(Living, 0.9), (Bedroom, 0.1)],
+        C::CoffeeTable | C::Fireplace => &[(Living, 1.0)],
+        C::Cushion => &[(Living, 0.7), (Bedroom, 0.3)],
+        C::TvMonitor => &[(Living, 0.6), (Office, 0.2), (Bedroom, 0.1), (Gym, 0.1)],
+        C::Seating => &[(Living, 0.6), (Hallway, 0.2), (Gym, 0.2)],
+        C::Counter | C::Stove | C::Refrigerator | C::Dishwasher => &[(Kitchen, 1.0)],
+        C::Stool => &[(Kitchen, 0.7), (Gym, 0.2), (Dining, 0.1)],
+        C::Table => &[(Dining, 0.7), (Kitchen, 0.3)],
+        C::Chair => &[(Dining, 0.6), (Office, 0.2), (Kitchen, 0.1), (Bedroom, 0.1)],
+        C::Desk => &[(Office, 1.0)],
+        C::Bookshelf => &[(Office, 0.7), (Living, 0.3)],
+        C::WashingMachine => &[(Laundry, 1.0)],
+        C::GymEquipment => &[(Gym, 1.0)],
+        C::Picture => &[(Living, 0.4), (Bedroom, 0.3), (Dining, 0.2), (Hallway, 0.1)],
+        C::Plant => &[(Living, 0.5), (Dining, 0.2), (Office, 0.15), (Hallway, 0.15)],
+        C::Lamp => &[(Living, 0.5), (Bedroom, 0.4), (Dining, 0.1)],
+        C::Cabinet => &[(Kitchen, 0.3), (Bathroom, 0.2), (Living, 0.2), (Office, 0.15), (Laundry, 0.15)],
+    }
+}
+
+/// Settings of the prior reasoner.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PriorConfig {
+    /// Objects within this distance of a marker are its evidence, metres.
+    pub evidence_radius: f64,
+    /// Width of the distance weighting, metres.
+    pub evidence_sigma: f64,
+    /// Evidence mass that stands for "no idea" (keeps one far object from deciding).
+    pub uncertainty: f64,
+    /// How far beyond a frontier the target is predicted, metres.
+    pub beyond: f64,
+    /// Text boxes whose centres are this close count as crowding, pixels.
+    pub crowd_px: f64,
+}
+
+impl Default for PriorConfig {
+    fn default() -> Self {
+        Self { evidence_radius: 3.0, evidence_sigma: 1.5, uncertainty: 0.3, beyond: 1.0, crowd_px: 120.0 }
+    }
+}
+
+/// The commonsense reasoner.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PriorReasoner {
+    /// Its settings.
+    pub config: PriorConfig,
+}
+
+impl PriorReasoner {
+    /// The probability mass of the goal's rooms in the evidence around `p`, in [0, 1].
+    pub fn likelihood_near(&self, q: &Query, p: WorldPoint) -> f64 {
+        let mut evidence = [0.0f64; ROOMS];
+        for o in q.context.objects {
+            let d = o.centroid.distance(p);
+            if d > self.config.evidence_radius || o.category == q.goal {
+                continue;
+            }
+            let w = (-(d * d) / (2.0 * self.config.evidence_sigma.powi(2))).exp();
+            for (room, share) in rooms_of(o.category) {
+                evidence[*room as usize] += w * share;
+            }
+        }
+        let total: f64 = evidence.iter().sum();
+        let goal_rooms = rooms_of(q.goal);
+        let hit: f64 = goal_rooms.iter().map(|(r, share)| evidence[*r as usize] * share).sum();
+        hit / (total + self.config.uncertainty)
+    }
+
+    /// α for every marker: likelihood of the goal's rooms around it, raised when the area
+    /// still has frontiers (the goal may be just out of sight there).
+    pub fn scores(&self, q: &Query) -> Vec<(u32, f64)> {
+        let nf = q.context.frontiers.len();
+        q.context
+            .markers
+            .iter()
+            .map(|m| {
+                let frontier_share =
+                    m.members.iter().filter(|&&i| i < nf).count() as f64 / m.members.len().max(1) as f64;
+                let l = self.likelihood_near(q, m.centroid);
+                let alpha = l * (0.5 + 0.5 * frontier_share) + 0.2 * frontier_share;
+                (m.id, alpha.clamp(0.0, 1.0))
+            })
+            .collect()
+    }
+}
+
+impl Reasoner for PriorReasoner {
+    fn name(&self) -> String {
+        "prior".into()
+    }
+
+    fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
+        let boxes = &q.layout.text_boxes;
+        let crowd = |i: usize| {
+            let (cx, cy) = boxes[i].center();
+            let near = boxes
+                .iter()
+                .enumerate()
+                .filter(|(j, b)| {
+                    *j != i && {
+                        let (x, y) = b.center();
+                        (x - cx).hypot(y - cy) <= self.config.crowd_px
+                    }
+                })
+                .count();
+            let overlap: f64 =
+                boxes.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, b)| iou(&boxes[i].rect, &b.rect)).sum();
+            (near, overlap)
+        };
+        let best = (0..boxes.len()).max_by(|&a, &b| {
+            let (na, oa) = crowd(a);
+            let (nb, ob) = crowd(b);
+            na.cmp(&nb).then(oa.total_cmp(&ob)).then(b.cmp(&a))
+        });
+        let center = match best {
+            Some(i) => boxes[i].world,
+            None => q.context.agent.position,
+        };
+        Ok(Reply::plain(RegionAnswer { center }))
+    }
+
+    fn predict_target(&mut self, q: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
+        let scores = self.scores(q);
+        let nf = q.context.frontiers.len();
+        // The most promising area that still has a frontier; else the most promising one.
+        let with_frontier = |id: u32| q.context.markers.iter().any(|m| m.id == id && m.members.iter().any(|&i| i < nf));
+        let pick = scores
+            .iter()
+            .filter(|(id, _)| with_frontier(*id))
+            .chain(scores.iter())
+            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+            .map(|(id, _)| *id);
+        let explored_centre = q.context.history.iter().fold(WorldPoint::default(), |s, p| s + *p)
+            * (1.0 / q.context.history.len().max(1) as f64);
+        let target = match pick.and_then(|id| q.context.markers.iter().find(|m| m.id == id)) {
+            Some(m) => {
+                // Beyond the area's frontier nearest its marker, away from where the agent has been.
+                let f = m
+                    .members
+                    .iter()
+                    .filter(|&&i| i < nf)
+                    .map(|&i| q.context.frontiers[i].midpoint_world)
+                    .min_by(|a, b| a.distance(m.centroid).total_cmp(&b.distance(m.centroid)));
+                match f {
+                    Some(f) => {
+                        let d = f - explored_centre;
+                        let n = d.norm();
+                        if n > 1e-6 {
+                            f + d * (self.config.beyond / n)
+                        } else {
+                            f
+                        }
+                    }
+                    None => m.centroid,
+                }
+            }
+            None => q
+                .context
+                .frontiers
+                .first()
+                .map(|f| f.midpoint_world)
+                .ok_or(ReasonerError::NothingToAsk("no markers and no frontiers"))?,
+        };
+        Ok(Reply::plain(TargetAnswer { target }))
+    }
+
+    fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
+        if q.context.markers.is_empty() {
+            return Err(ReasonerError::NothingToAsk("no markers"));
+        }
+        Ok(Reply::plain(MarkerScores { scores: self.scores(q) }))
+    }
+}

@@ -1,0 +1,318 @@
+//! The reasoners against a real HTTP server on 127.0.0.1, the prior reasoner's commonsense,
+//! the cache, and the parser under arbitrary input.
+
+use base64::Engine;
+use proptest::prelude::*;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpListener;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use topvnav_core::avpg::{self, AvpgOptions, Layout};
+use topvnav_core::key_area::KeyArea;
+use topvnav_core::map::{cell_flags, MapConfig, TopViewMap};
+use topvnav_core::objects::ObjectInstance;
+use topvnav_core::reasoner::{Query, Reasoner, ReasonerError, StepContext};
+use topvnav_core::{Category, Pose, RgbImage, WorldPoint};
+use topvnav_mllm::parse::{parse_point, parse_scores, Bounds};
+use topvnav_mllm::{CacheMode, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, WithFallback};
+
+/// A scripted chat-completions server: each request gets the next `(status, content,
+/// delay)`; the request bodies are recorded.
+struct Server {
+    url: String,
+    bodies: Arc<Mutex<Vec<String>>>,
+}
+
+fn chat(content: &str) -> String {
+    serde_json::json!({ "choices": [{ "message": { "role": "assistant", "content": content } }] }).to_string()
+}
+
+fn serve(script: Vec<(u16, String, Duration)>) -> Server {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let url = format!("http://{}/v1", listener.local_addr().unwrap());
+    let bodies = Arc::new(Mutex::new(Vec::new()));
+    let rec = bodies.clone();
+    std::thread::spawn(move || {
+        for (status, body, delay) in script {
+            let Ok((mut stream, _)) = listener.accept() else { return };
+            let mut reader = BufReader::new(stream.try_clone().unwrap());
+            let mut len = 0usize;
+            loop {
+                let mut line = String::new();
+                if reader.read_line(&mut line).unwrap_or(0) == 0 || line == "\r\n" {
+                    break;
+                }
+                if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
+                    len = v.trim().parse().unwrap_or(0);
+                }
+            }
+            let mut buf = vec![0u8; len];
+            let _ = reader.read_exact(&mut buf);
+            rec.lock().unwrap().push(String::from_utf8_lossy(&buf).into_owned());
+            std::thread::sleep(delay);
+            let reason = if status == 200 { "OK" } else { "Error" };
+            let _ = write!(
+                stream,
+                "HTTP/1.1 {status} {reason}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+                body.len()
+            );
+        }
+    });
+    Server { url, bodies }
+}
+
+/// A small explored map with a bathroom sink at (2, 1) next to marker 1 (with a frontier
+/// member) and a sofa at (-2, 1) next to marker 2 (with a frontier member too).
+struct Fixture {
+    map: TopViewMap,
+    objects: Vec<ObjectInstance>,
+    markers: Vec<KeyArea>,
+    frontiers: Vec<topvnav_core::frontier::Frontier>,
+    image: RgbImage,
+    layout: Layout,
+}
+
+fn object(id: u32, category: Category, x: f64, y: f64) -> ObjectInstance {
+    let c = WorldPoint::new(x, y);
+    ObjectInstance {
+        id,
+        category,
+        centroid: c,
+        min: c,
+        max: c,
+        observations: 2,
+        best_score: 1.0,
+        points: 20,
+        last_seen: 0,
+    }
+}
+
+fn fixture() -> Fixture {
+    let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
+    let g = map.geometry;
+    for i in 0..(g.size * g.size) as usize {
+        let c = g.cell_at(i);
+        let p = g.center(c);
+        if p.x.abs() < 3.0 && p.y.abs() < 2.0 {
+            map.mark(c, cell_flags::EXPLORED | cell_flags::FREE);
+        }
+    }
+    let objects = vec![object(1, Category::Sink, 2.0, 1.0), object(2, Category::Sofa, -2.0, 1.0)];
+    let cell = |x: f64, y: f64| g.cell_of(WorldPoint::new(x, y)).unwrap();
+    let frontiers = vec![
+        topvnav_core::frontier::Frontier {
+            cells: vec![cell(2.9, 1.5)],
+            midpoint: cell(2.9, 1.5),
+            midpoint_world: g.center(cell(2.9, 1.5)),
+        },
+        topvnav_core::frontier::Frontier {
+            cells: vec![cell(-2.9, 1.5)],
+            midpoint: cell(-2.9, 1.5),
+            midpoint_world: g.center(cell(-2.9, 1.5)),
+        },
+    ];
+    // Points: frontiers first (0, 1), then objects (2 = sink, 3 = sofa).
+    let markers = vec![
+        KeyArea { id: 1, centroid: WorldPoint::new(2.45, 1.25), members: vec![0, 2] },
+        KeyArea { id: 2, centroid: WorldPoint::new(-2.45, 1.25), members: vec![1, 3] },
+    ];
+    let scene = avpg::Scene {
+        map: &map,
+        objects: &objects,
+        frontiers: &frontiers,
+        markers: &markers,
+        agent: Pose::default(),
+        history: &[WorldPoint::new(0.0, 0.0)],
+    };
+    let opts = AvpgOptions::default();
+    let (image, layout) = avpg::render(&scene, avpg::default_view(&scene, &opts), &opts);
+    Fixture { map, objects, markers, frontiers, image, layout }
+}
+
+fn query<'a>(f: &'a Fixture, goal: Category, history: &'a [WorldPoint]) -> Query<'a> {
+    Query {
+        image: &f.image,
+        layout: &f.layout,
+        goal,
+        context: StepContext {
+            step: 10,
+            agent: Pose::default(),
+            objects: &f.objects,
+            frontiers: &f.frontiers,
+            markers: &f.markers,
+            history,
+        },
+    }
+}
+
+fn client(url: &str) -> OpenAiReasoner {
+    let mut cfg = OpenAiConfig::new(url, "qwen2.5-vl-7b-instruct");
+    cfg.timeout = Duration::from_millis(800);
+    cfg.backoff = Duration::from_millis(10);
+    cfg.retries = 2;
+    OpenAiReasoner::new(cfg, Prompts::default())
+}
+
+const H: &[WorldPoint] = &[WorldPoint::new(0.0, 0.0)];
+
+#[test]
+fn the_request_carries_model_prompt_and_a_decodable_png() {
+    let f = fixture();
+    let s = serve(vec![(200, chat("The bathroom is east. {\"target\": [27.0, 25.5]}"), Duration::ZERO)]);
+    let mut cfg = OpenAiConfig::new(&s.url, "qwen2.5-vl-7b-instruct");
+    cfg.max_image_side = 512;
+    let mut r = OpenAiReasoner::new(cfg, Prompts::default());
+    let reply = r.predict_target(&query(&f, Category::Toilet, H)).unwrap();
+    // Map coordinates (27.0, 25.5) are world (2.0, 0.5): the map's origin is (−25, −25).
+    assert!(reply.answer.target.distance(WorldPoint::new(2.0, 0.5)) < 1e-9, "{:?}", reply.answer.target);
+    let body: serde_json::Value = serde_json::from_str(&s.bodies.lock().unwrap()[0]).unwrap();
+    assert_eq!(body["model"], "qwen2.5-vl-7b-instruct");
+    let text = body["messages"][1]["content"][0]["text"].as_str().unwrap();
+    assert!(text.contains("looking for a toilet"), "{text}");
+    assert!(text.contains("x from"), "the prompt states the image's range");
+    let url = body["messages"][1]["content"][1]["image_url"]["url"].as_str().unwrap();
+    let b64 = url.strip_prefix("data:image/png;base64,").unwrap();
+    let png = base64::engine::general_purpose::STANDARD.decode(b64).unwrap();
+    let img = image::load_from_memory_with_format(&png, image::ImageFormat::Png).unwrap();
+    // 1000 × 1000 capped to 512 on the longer side.
+    assert_eq!((img.width(), img.height()), (512, 512));
+}
+
+#[test]
+fn canned_replies_in_every_format_become_world_points_and_scores() {
+    let f = fixture();
+    let replies = [
+        "```json\n{\"center\": [24.0, 26.0]}\n```",
+        "Looking at the layout... the region around (26.0, 24.5) is crowded.",
+        "{\"center\": {\"x\": \"25.5\", \"y\": \"25.5\"}}",
+    ];
+    let want = [WorldPoint::new(-1.0, 1.0), WorldPoint::new(1.0, -0.5), WorldPoint::new(0.5, 0.5)];
+    let s = serve(replies.iter().map(|r| (200, chat(r), Duration::ZERO)).collect());
+    let mut r = client(&s.url);
+    for w in want {
+        let got = r.select_region(&query(&f, Category::Bed, H)).unwrap().answer.center;
+        assert!(got.distance(w) < 1e-9, "{got:?} vs {w:?}");
+    }
+    let s = serve(vec![(
+        200,
+        chat("Area 1 is a bathroom. {\"scores\": {\"1\": \"9\", \"2\": 1, \"7\": 5}}"),
+        Duration::ZERO,
+    )]);
+    let reply = client(&s.url).score_markers(&query(&f, Category::Toilet, H)).unwrap();
+    assert_eq!(reply.answer.scores, vec![(1, 1.0), (2, 1.0 / 9.0)]);
+    assert!(reply.rejected.iter().any(|n| n.contains("marker 7")), "{:?}", reply.rejected);
+}
+
+#[test]
+fn a_server_error_is_retried_and_the_second_answer_used() {
+    let f = fixture();
+    let s = serve(vec![
+        (500, "{\"error\": \"overloaded\"}".into(), Duration::ZERO),
+        (200, chat("{\"target\": [26, 26]}"), Duration::ZERO),
+    ]);
+    let mut r = client(&s.url);
+    let got = r.predict_target(&query(&f, Category::Toilet, H)).unwrap();
+    assert!(got.answer.target.distance(WorldPoint::new(1.0, 1.0)) < 1e-9);
+    assert_eq!(s.bodies.lock().unwrap().len(), 2);
+    assert_eq!(r.requests, 2);
+}
+
+#[test]
+fn a_server_that_never_answers_times_out() {
+    let f = fixture();
+    let s = serve(vec![(200, chat("{}"), Duration::from_secs(5)); 3]);
+    let mut cfg = OpenAiConfig::new(&s.url, "m");
+    cfg.timeout = Duration::from_millis(300);
+    cfg.retries = 0;
+    let mut r = OpenAiReasoner::new(cfg, Prompts::default());
+    assert_eq!(r.predict_target(&query(&f, Category::Toilet, H)).unwrap_err(), ReasonerError::Timeout);
+}
+
+#[test]
+fn a_garbage_reply_falls_back_to_the_prior_and_is_counted() {
+    let f = fixture();
+    let s = serve(vec![
+        (200, chat("I am not sure what a toilet is."), Duration::ZERO),
+        (404, "nope".into(), Duration::ZERO),
+    ]);
+    let mut r = WithFallback::new(Box::new(client(&s.url)));
+    let q = query(&f, Category::Toilet, H);
+    let target = r.predict_target(&q).unwrap();
+    // The prior's answer: beyond the frontier of the sink's area, east.
+    assert!(target.answer.target.x > 2.5, "{:?}", target.answer.target);
+    assert_eq!(r.fallbacks.get("unusable_reply"), Some(&1));
+    let _ = r.select_region(&q).unwrap();
+    assert_eq!(r.fallbacks.get("http_error"), Some(&1));
+    assert_eq!(r.calls, 2);
+}
+
+#[test]
+fn a_second_run_with_the_cache_sends_no_request() {
+    let f = fixture();
+    let dir = std::env::temp_dir().join(format!("topvnav-cache-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let s = serve(vec![(200, chat("{\"target\": [26, 24]}"), Duration::ZERO)]);
+    let mut cfg = OpenAiConfig::new(&s.url, "m");
+    cfg.cache = Some((dir.clone(), CacheMode::ReadWrite));
+    let a =
+        OpenAiReasoner::new(cfg.clone(), Prompts::default()).predict_target(&query(&f, Category::Toilet, H)).unwrap();
+    cfg.cache = Some((dir.clone(), CacheMode::Read));
+    let mut second = OpenAiReasoner::new(cfg, Prompts::default());
+    let b = second.predict_target(&query(&f, Category::Toilet, H)).unwrap();
+    assert_eq!(a.answer, b.answer);
+    assert_eq!(second.requests, 0);
+    assert_eq!(s.bodies.lock().unwrap().len(), 1, "the server saw one request in all");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_text_baseline_sends_words_not_an_image() {
+    let f = fixture();
+    let s = serve(vec![(200, chat("{\"target\": [27, 26]}"), Duration::ZERO)]);
+    let mut cfg = OpenAiConfig::new(&s.url, "m");
+    cfg.reasoning = topvnav_mllm::Reasoning::Text;
+    OpenAiReasoner::new(cfg, Prompts::default()).predict_target(&query(&f, Category::Toilet, H)).unwrap();
+    let body: serde_json::Value = serde_json::from_str(&s.bodies.lock().unwrap()[0]).unwrap();
+    let content = body["messages"][1]["content"].as_str().expect("plain text content");
+    assert!(content.contains("sink at (27.0, 26.0)"), "{content}");
+    assert!(!content.contains("base64"));
+}
+
+#[test]
+fn the_prior_prefers_the_sink_for_a_toilet_and_the_sofa_for_a_tv() {
+    let f = fixture();
+    let mut prior = PriorReasoner::default();
+    let score = |p: &mut PriorReasoner, goal| {
+        let s = p.score_markers(&query(&f, goal, H)).unwrap().answer.scores;
+        (s[0].1, s[1].1)
+    };
+    let (sink, sofa) = score(&mut prior, Category::Toilet);
+    assert!(sink > sofa + 0.1, "toilet: sink area {sink}, sofa area {sofa}");
+    let (sink, sofa) = score(&mut prior, Category::TvMonitor);
+    assert!(sofa > sink + 0.1, "tv: sink area {sink}, sofa area {sofa}");
+    // Its target for a toilet lies beyond the sink area's frontier (east), for a tv beyond
+    // the sofa's (west); the same query always gets the same answer.
+    let t = prior.predict_target(&query(&f, Category::Toilet, H)).unwrap().answer.target;
+    assert!(t.x > 2.9, "{t:?}");
+    let t2 = prior.predict_target(&query(&f, Category::TvMonitor, H)).unwrap().answer.target;
+    assert!(t2.x < -2.9, "{t2:?}");
+    assert_eq!(prior.predict_target(&query(&f, Category::Toilet, H)).unwrap().answer.target, t);
+    let _ = f.map.geometry;
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn the_parser_never_panics_and_never_leaves_the_bounds(text in ".{0,200}", x in -100.0f64..100.0, y in -100.0f64..100.0) {
+        let b = Bounds { min: WorldPoint::new(10.0, 20.0), max: WorldPoint::new(30.0, 35.0) };
+        for t in [text.clone(), format!("{text} {{\"target\": [{x}, {y}]}}"), format!("({x}, {y}) {text}")] {
+            if let Ok((p, _)) = parse_point(&t, &["target"], &b) {
+                prop_assert!(p.x >= b.min.x && p.x <= b.max.x && p.y >= b.min.y && p.y <= b.max.y);
+            }
+            if let Ok((s, _)) = parse_scores(&t, &[1, 2, 3]) {
+                prop_assert!(s.iter().all(|(id, a)| [1, 2, 3].contains(id) && (0.0..=1.0).contains(a)));
+            }
+        }
+    }
+}
