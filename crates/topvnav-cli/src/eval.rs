@@ -1,57 +1,107 @@
-//! `topvnav eval`: run an agent over a split, in parallel, resumably, and report metrics.
+//! `topvnav eval`: run an agent over a split, in parallel, resumably, and report metrics;
+//! `topvnav merge` joins the results of shards; `topvnav demo` runs one episode with
+//! pictures.
 
+use crate::config::{EvalConfig, ReasonerKind, ReasoningMode, PRESETS};
+use crate::images::save_rgb;
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+use topvnav_core::agent::{Agent, GoalSelector, NearestFrontier};
+use topvnav_core::detection::GroundTruthDetector;
+use topvnav_core::ptd::Fusion;
+use topvnav_core::topv::{DecisionLog, TopVNav};
+use topvnav_core::WorldPoint;
+use topvnav_mllm::{CacheMode, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, Reasoning, WithFallback};
 use topvnav_sim::env::EndReason;
 use topvnav_sim::oracle::oracle_action;
-use topvnav_sim::{Env, Episode, House, HouseCache, SimConfig, Split};
+use topvnav_sim::plan::{draw_plan, PlanMarks};
+use topvnav_sim::{Env, Episode, HouseCache, Split};
 
-/// The agents `eval` can run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AgentKind {
-    /// Nearest-frontier exploration with the local policy and ground-truth detection: the
-    /// paper's FBE baseline, a real agent (it sees only RGB-D, semantics and pose).
-    Frontier,
-    /// The oracle shortest-path follower (privileged: knows the goal region). An upper bound
-    /// that validates the simulator and the metrics; not a navigation method.
-    Oracle,
+/// PTD fusion on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FusionArg {
+    /// Gaussian probability fusion.
+    Gaussian,
+    /// The best-scored marker.
+    Max,
 }
 
-/// Run an agent over a split of episodes: one JSON line per episode in `OUT/episodes.jsonl`,
-/// the summary in `OUT/summary.json` and on the terminal. An interrupted run resumes where
-/// it stopped: finished episodes are kept and never run twice.
-#[derive(Debug, Args)]
+/// Run an agent over a split: one JSON line per episode in `OUT/episodes.jsonl`, the summary
+/// in `OUT/summary.json` and on the terminal, the resolved configuration in
+/// `OUT/config.toml`. An interrupted run resumes where it stopped: finished episodes are kept
+/// and never run twice. Settings come from the defaults (the paper's), then `--config`, then
+/// `--preset`, then the flags.
+#[derive(Debug, Args, Clone)]
 pub struct EvalArgs {
     /// A built-in split (val-mini: 30 episodes, val: 500 HM3D-style, val-mp3d: 500 MP3D-style) or a split file.
     #[arg(long, default_value = "val-mini")]
-    split: String,
+    pub split: String,
     /// Only the first N episodes of the split.
     #[arg(long)]
-    limit: Option<usize>,
-    /// The agent.
-    #[arg(long, value_enum, default_value_t = AgentKind::Frontier)]
-    agent: AgentKind,
+    pub limit: Option<usize>,
+    /// Run only shard I of N (episodes I, I+N, I+2N, …), e.g. `--shard 3/8` for a batch array job.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Who decides: prior (TopV-Nav with the built-in reasoner), frontier, openai, oracle.
+    #[arg(long, value_enum)]
+    pub reasoner: Option<ReasonerKind>,
+    /// An ablation preset (`--list-presets` lists them).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// A TOML configuration file (see docs/config.md).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// OpenAI-compatible API root, e.g. http://localhost:8000/v1 (with --reasoner openai).
+    #[arg(long)]
+    pub base_url: Option<String>,
+    /// Model name (with --reasoner openai).
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Image (TopV-Nav) or text (the LLM baseline) for the model.
+    #[arg(long, value_enum)]
+    pub reasoning: Option<ReasoningMode>,
+    /// Reply cache: off, read or readwrite.
+    #[arg(long)]
+    pub cache: Option<String>,
+    /// Switch Dynamic Map Scaling off.
+    #[arg(long)]
+    pub no_dms: bool,
+    /// Switch Potential Target Driven off (go to the best-scored marker).
+    #[arg(long)]
+    pub no_ptd: bool,
+    /// PTD fusion.
+    #[arg(long, value_enum)]
+    pub fusion: Option<FusionArg>,
+    /// PTD's β (peak of the target's bump).
+    #[arg(long)]
+    pub beta: Option<f64>,
     /// Episodes run in parallel (default: all cores).
     #[arg(long)]
-    jobs: Option<usize>,
+    pub jobs: Option<usize>,
     /// Output folder.
     #[arg(long, default_value = "out/eval")]
-    out: PathBuf,
+    pub out: PathBuf,
     /// Start afresh: discard results already in OUT instead of resuming.
     #[arg(long)]
-    fresh: bool,
+    pub fresh: bool,
     /// No progress bar.
     #[arg(long)]
-    quiet: bool,
+    pub quiet: bool,
+    /// Keep every decision's AVPG image, DMS view, value map and answers, and each
+    /// episode's trajectory, under OUT/maps/.
+    #[arg(long)]
+    pub save_maps: bool,
+    /// List the presets and exit.
+    #[arg(long)]
+    pub list_presets: bool,
 }
 
 /// One finished episode, as written to `episodes.jsonl`.
@@ -81,6 +131,21 @@ pub struct EpisodeRecord {
     pub collisions: usize,
     /// Why it ended.
     pub end_reason: EndReason,
+    /// Decisions made.
+    #[serde(default)]
+    pub decisions: u32,
+    /// Questions asked of the reasoner.
+    #[serde(default)]
+    pub reasoner_calls: u32,
+    /// Fallbacks by cause.
+    #[serde(default)]
+    pub fallbacks: BTreeMap<String, u32>,
+    /// Seconds in the simulator (physics and rendering).
+    #[serde(default)]
+    pub seconds_sim: f64,
+    /// Seconds in the agent (mapping, detection, planning, decisions).
+    #[serde(default)]
+    pub seconds_agent: f64,
     /// Wall-clock seconds the episode took.
     pub seconds: f64,
 }
@@ -105,8 +170,8 @@ pub struct Means {
 pub struct Summary {
     /// The split evaluated.
     pub split: String,
-    /// The agent.
-    pub agent: AgentKind,
+    /// The reasoner (and preset).
+    pub agent: String,
     /// Over all episodes.
     #[serde(flatten)]
     pub overall: Means,
@@ -133,51 +198,209 @@ fn means<'a>(records: impl Iterator<Item = &'a EpisodeRecord>) -> Means {
     m
 }
 
-/// Reads the finished episodes of an earlier run; a torn last line (the run was killed
-/// mid-write) is dropped, and the file is rewritten with complete lines only.
-fn load_finished(path: &Path) -> Result<Vec<EpisodeRecord>> {
+/// Reads finished episodes; a torn last line (a run killed mid-write) is dropped, a
+/// repeated id kept once, and the file rewritten with complete lines only.
+pub fn load_finished(path: &Path) -> Result<Vec<EpisodeRecord>> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(vec![]) };
     let mut out: Vec<EpisodeRecord> = Vec::new();
+    let mut seen = HashSet::new();
     let mut dropped = 0;
     for line in text.lines().filter(|l| !l.trim().is_empty()) {
         match serde_json::from_str::<EpisodeRecord>(line) {
-            Ok(r) if !out.iter().any(|o| o.episode_id == r.episode_id) => out.push(r),
+            Ok(r) if seen.insert(r.episode_id.clone()) => out.push(r),
             _ => dropped += 1,
         }
     }
-    if dropped > 0 || !text.ends_with('\n') && !text.is_empty() {
-        let tmp = path.with_extension("jsonl.tmp");
-        let mut body = String::new();
-        for r in &out {
-            body.push_str(&serde_json::to_string(r)?);
-            body.push('\n');
-        }
-        std::fs::write(&tmp, body).with_context(|| format!("cannot write {}", tmp.display()))?;
-        std::fs::rename(&tmp, path).with_context(|| format!("cannot replace {}", path.display()))?;
+    if dropped > 0 || (!text.ends_with('\n') && !text.is_empty()) {
+        write_records(path, &out)?;
     }
     Ok(out)
 }
 
+fn write_records(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
+    let tmp = path.with_extension("jsonl.tmp");
+    let mut body = String::new();
+    for r in records {
+        body.push_str(&serde_json::to_string(r)?);
+        body.push('\n');
+    }
+    std::fs::write(&tmp, body).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot replace {}", path.display()))
+}
+
+/// The configuration of a run: defaults, then the file, the preset, the flags.
+pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
+    let mut cfg = match &a.config {
+        Some(p) => EvalConfig::load(p)?,
+        None => EvalConfig::default(),
+    };
+    if let Some(p) = &a.preset {
+        cfg.apply_preset(p)?;
+    }
+    let r = &mut cfg.reasoner;
+    if let Some(k) = a.reasoner {
+        r.kind = k;
+    }
+    if a.base_url.is_some() {
+        r.base_url = a.base_url.clone();
+    }
+    if a.model.is_some() {
+        r.model = a.model.clone();
+    }
+    if let Some(m) = a.reasoning {
+        r.reasoning = m;
+    }
+    if let Some(c) = &a.cache {
+        r.cache = c.clone();
+    }
+    r.cache.parse::<CacheMode>().map_err(anyhow::Error::msg)?;
+    let t = &mut cfg.topvnav;
+    if a.no_dms {
+        t.dms = false;
+    }
+    if a.no_ptd {
+        t.ptd = false;
+    }
+    if let Some(f) = a.fusion {
+        t.fusion.fusion = match f {
+            FusionArg::Gaussian => Fusion::Gaussian,
+            FusionArg::Max => Fusion::Max,
+        };
+    }
+    if let Some(b) = a.beta {
+        if !(b.is_finite() && b >= 0.0) {
+            bail!("--beta must be a non-negative number, got {b}");
+        }
+        t.fusion.beta = b;
+    }
+    if cfg.reasoner.kind == ReasonerKind::Openai && (cfg.reasoner.base_url.is_none() || cfg.reasoner.model.is_none()) {
+        bail!("--reasoner openai needs --base-url URL and --model NAME (e.g. --base-url http://localhost:8000/v1 --model Qwen/Qwen2.5-VL-7B-Instruct)");
+    }
+    Ok(cfg)
+}
+
+/// The agent of one episode.
+fn make_selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>> {
+    let r = &cfg.reasoner;
+    Ok(match r.kind {
+        ReasonerKind::Frontier | ReasonerKind::Oracle => Box::new(NearestFrontier),
+        ReasonerKind::Prior => Box::new(TopVNav::new(cfg.topvnav, Box::new(PriorReasoner::default()))),
+        ReasonerKind::Openai => {
+            let mut oc =
+                OpenAiConfig::new(r.base_url.as_deref().unwrap_or_default(), r.model.as_deref().unwrap_or_default());
+            oc.api_key = std::env::var(&r.api_key_env).ok().filter(|k| !k.is_empty());
+            oc.timeout = Duration::from_secs_f64(r.timeout_s.max(0.1));
+            oc.retries = r.retries;
+            oc.max_image_side = r.max_image_side;
+            oc.temperature = r.temperature;
+            oc.max_tokens = r.max_tokens;
+            oc.reasoning = match r.reasoning {
+                ReasoningMode::Image => Reasoning::Image,
+                ReasoningMode::Text => Reasoning::Text,
+            };
+            let mode: CacheMode = r.cache.parse().map_err(anyhow::Error::msg)?;
+            let dir = r.cache_dir.as_ref().map(PathBuf::from).unwrap_or_else(|| out.join("cache"));
+            oc.cache = (mode != CacheMode::Off).then_some((dir, mode));
+            let prompts = match &r.prompts_dir {
+                Some(d) => Prompts::load_dir(Path::new(d)).with_context(|| format!("cannot load prompts from {d}"))?,
+                None => Prompts::default(),
+            };
+            let client = OpenAiReasoner::new(oc, prompts);
+            Box::new(TopVNav::new(cfg.topvnav, Box::new(WithFallback::new(Box::new(client)))))
+        }
+    })
+}
+
+/// Parses `I/N`.
+fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (i, n) = s.split_once('/').context("--shard takes I/N, e.g. 0/4")?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().context("--shard: I is not a number")?,
+        n.trim().parse().context("--shard: N is not a number")?,
+    );
+    if n == 0 || i >= n {
+        bail!("--shard {s}: need 0 ≤ I < N");
+    }
+    Ok((i, n))
+}
+
+fn agent_label(cfg: &EvalConfig, preset: Option<&str>) -> String {
+    let base = match cfg.reasoner.kind {
+        ReasonerKind::Prior => "prior".to_string(),
+        ReasonerKind::Frontier => "frontier".to_string(),
+        ReasonerKind::Oracle => "oracle".to_string(),
+        ReasonerKind::Openai => format!("openai:{}", cfg.reasoner.model.as_deref().unwrap_or("?")),
+    };
+    match preset {
+        Some(p) => format!("{base} ({p})"),
+        None => base,
+    }
+}
+
 pub fn run(a: EvalArgs) -> Result<()> {
+    if a.list_presets {
+        for (name, what) in PRESETS {
+            println!("{name:<14} {what}");
+        }
+        return Ok(());
+    }
+    let cfg = resolve(&a)?;
     let split = Split::named_or_file(&a.split)?;
-    let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
     let mut episodes = split.episodes.clone();
     if let Some(n) = a.limit {
         episodes.truncate(n);
     }
+    if let Some(s) = &a.shard {
+        let (i, n) = parse_shard(s)?;
+        episodes = episodes.into_iter().enumerate().filter(|(k, _)| k % n == i).map(|(_, e)| e).collect();
+    }
     if episodes.is_empty() {
         bail!("split {} has no episodes to run", split.name);
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
-    let jsonl = a.out.join("episodes.jsonl");
-    if a.fresh {
+    let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
+    let opts = RunOptions { jobs: a.jobs, quiet: a.quiet, fresh: a.fresh, save_maps: a.save_maps };
+    let label = agent_label(&cfg, a.preset.as_deref());
+    let summary = run_episodes(&cfg, &split.name, &label, &episodes, &base, &a.out, &opts)?;
+    print_table(&summary);
+    println!("results: {} and {}", a.out.join("episodes.jsonl").display(), a.out.join("summary.json").display());
+    Ok(())
+}
+
+/// How `run_episodes` runs.
+pub struct RunOptions {
+    /// Parallel episodes.
+    pub jobs: Option<usize>,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Discard earlier results.
+    pub fresh: bool,
+    /// Keep decision pictures.
+    pub save_maps: bool,
+}
+
+/// Runs `episodes` (skipping those already finished in `out`), writes the records and
+/// the summary, and returns the summary.
+pub fn run_episodes(
+    cfg: &EvalConfig,
+    split: &str,
+    label: &str,
+    episodes: &[Episode],
+    base: &Path,
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<Summary> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    std::fs::write(out.join("config.toml"), toml::to_string(cfg).unwrap_or_default())
+        .with_context(|| format!("cannot write {}", out.join("config.toml").display()))?;
+    let jsonl = out.join("episodes.jsonl");
+    if opts.fresh {
         std::fs::remove_file(&jsonl).ok();
     }
     let finished = load_finished(&jsonl)?;
-    let wanted: std::collections::HashSet<&str> = episodes.iter().map(|e| e.id.as_str()).collect();
-    let done: std::collections::HashSet<String> =
+    let wanted: HashSet<&str> = episodes.iter().map(|e| e.id.as_str()).collect();
+    let done: HashSet<String> =
         finished.iter().filter(|r| wanted.contains(r.episode_id.as_str())).map(|r| r.episode_id.clone()).collect();
-    let todo: Vec<Episode> = episodes.iter().filter(|e| !done.contains(&e.id)).cloned().collect();
+    let todo: Vec<&Episode> = episodes.iter().filter(|e| !done.contains(&e.id)).collect();
     if !done.is_empty() {
         eprintln!("resuming: {} of {} episodes already in {}", done.len(), episodes.len(), jsonl.display());
     }
@@ -187,7 +410,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         .open(&jsonl)
         .with_context(|| format!("cannot open {}", jsonl.display()))?;
     let writer = Mutex::new(file);
-    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(episodes.len() as u64) };
+    let bar = if opts.quiet { ProgressBar::hidden() } else { ProgressBar::new(episodes.len() as u64) };
     bar.set_style(
         ProgressStyle::with_template(
             "{spinner} {pos}/{len} episodes [{elapsed_precise} < {eta_precise}] {wide_bar} {msg}",
@@ -195,14 +418,14 @@ pub fn run(a: EvalArgs) -> Result<()> {
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_position(done.len() as u64);
-    let cfg = SimConfig::default();
     let houses = HouseCache::default();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.jobs.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs.unwrap_or(0)).build()?;
     let results: Vec<Result<EpisodeRecord>> = pool.install(|| {
         todo.par_iter()
             .map(|ep| {
-                let house = houses.get(&ep.scene, &base, &cfg.agent).map_err(anyhow::Error::msg)?;
-                let record = run_episode(house, cfg, ep, a.agent)?;
+                let house = houses.get(&ep.scene, base, &cfg.sim.agent).map_err(anyhow::Error::msg)?;
+                let maps = opts.save_maps.then(|| out.join("maps").join(ep.id.replace('/', "_")));
+                let record = run_episode(house, cfg, ep, out, maps.as_deref())?;
                 let line = serde_json::to_string(&record)? + "\n";
                 {
                     let mut f = writer.lock().map_err(|_| anyhow::anyhow!("writer poisoned"))?;
@@ -222,38 +445,75 @@ pub fn run(a: EvalArgs) -> Result<()> {
     records.retain(|r| wanted.contains(r.episode_id.as_str()));
     let order: HashMap<&str, usize> = episodes.iter().enumerate().map(|(i, e)| (e.id.as_str(), i)).collect();
     records.sort_by_key(|r| order.get(r.episode_id.as_str()).copied().unwrap_or(usize::MAX));
+    let summary = summarise(split, label, &records);
+    let path = out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(summary)
+}
+
+/// The summary of a set of records.
+pub fn summarise(split: &str, label: &str, records: &[EpisodeRecord]) -> Summary {
     let mut per_category = BTreeMap::new();
     for cat in records.iter().map(|r| r.goal_category.clone()).collect::<std::collections::BTreeSet<_>>() {
         per_category.insert(cat.clone(), means(records.iter().filter(|r| r.goal_category == cat)));
     }
-    let summary = Summary { split: split.name.clone(), agent: a.agent, overall: means(records.iter()), per_category };
-    let path = a.out.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    print_table(&summary);
-    println!("results: {} and {}", jsonl.display(), path.display());
-    Ok(())
+    Summary { split: split.to_string(), agent: label.to_string(), overall: means(records.iter()), per_category }
 }
 
-fn run_episode(house: Arc<House>, cfg: SimConfig, ep: &Episode, agent: AgentKind) -> Result<EpisodeRecord> {
+fn run_episode(
+    house: std::sync::Arc<topvnav_sim::House>,
+    cfg: &EvalConfig,
+    ep: &Episode,
+    out: &Path,
+    maps: Option<&Path>,
+) -> Result<EpisodeRecord> {
     let t0 = Instant::now();
-    let mut env = Env::new(house, cfg, ep.clone())?;
-    let mut nav = (agent == AgentKind::Frontier).then(|| {
-        topvnav_core::agent::Agent::new(
-            topvnav_core::agent::AgentConfig::default(),
-            ep.goal,
-            Box::new(topvnav_core::agent::NearestFrontier),
-            Box::new(topvnav_core::detection::GroundTruthDetector::default()),
-        )
-    });
+    let mut env = Env::new(house, cfg.sim, ep.clone())?;
+    let oracle = cfg.reasoner.kind == ReasonerKind::Oracle;
+    let mut agent_cfg = cfg.agent;
+    agent_cfg.max_steps = agent_cfg.max_steps.min(cfg.sim.agent.max_steps as u32);
+    let mut agent = Agent::new(agent_cfg, ep.goal, make_selector(cfg, out)?, Box::new(GroundTruthDetector::default()));
+    let (mut t_sim, mut t_agent) = (Duration::ZERO, Duration::ZERO);
+    let mut trajectory: Vec<WorldPoint> = vec![env.position()];
+    let mut goals: Vec<WorldPoint> = Vec::new();
+    if let Some(dir) = maps {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
     while env.end().is_none() {
-        let action = match nav.as_mut() {
-            Some(a) => a.act(env.observation()),
-            None => oracle_action(&env),
-        };
+        let t = Instant::now();
+        let before = agent.decisions;
+        let action = if oracle { oracle_action(&env) } else { agent.act(env.observation()) };
+        t_agent += t.elapsed();
+        if agent.decisions > before {
+            if let Some(g) = agent.current_goal() {
+                goals.push(g.goal);
+            }
+            if let (Some(dir), Some(log)) = (maps, agent.selector().last_log()) {
+                save_decision(dir, log)?;
+            }
+        }
+        let t = Instant::now();
         env.step(action);
+        t_sim += t.elapsed();
+        trajectory.push(env.position());
+    }
+    if let Some(dir) = maps {
+        let pts: Vec<[f64; 2]> = trajectory.iter().map(|p| [p.x, p.y]).collect();
+        std::fs::write(
+            dir.join("trajectory.json"),
+            serde_json::to_string(&serde_json::json!({ "positions": pts, "goals": goals }))?,
+        )?;
+        let marks = PlanMarks { start: Some(ep.start), goal: Some(ep.goal), trajectory };
+        let (mut plan, view) = draw_plan(&env.house().world, 60.0, &marks);
+        for g in &goals {
+            let (x, y) = view.px(*g);
+            plan.ring(x, y, 6.0, 2.0, [255, 130, 0]);
+        }
+        save_rgb(&plan.image, &dir.join("trajectory.png"))?;
     }
     let m = env.metrics();
+    let stats = agent.selector().stats();
     Ok(EpisodeRecord {
         episode_id: ep.id.clone(),
         scene: ep.scene.to_string(),
@@ -267,12 +527,58 @@ fn run_episode(house: Arc<House>, cfg: SimConfig, ep: &Episode, agent: AgentKind
         geodesic_distance: m.geodesic_distance,
         collisions: env.collisions(),
         end_reason: env.end().unwrap_or(EndReason::StepLimit),
+        decisions: agent.decisions,
+        reasoner_calls: stats.calls,
+        fallbacks: stats.fallbacks,
+        seconds_sim: t_sim.as_secs_f64(),
+        seconds_agent: t_agent.as_secs_f64(),
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
 
-fn print_table(s: &Summary) {
-    println!("{} on {} ({} episodes)", format!("{:?}", s.agent).to_lowercase(), s.split, s.overall.episodes);
+/// Writes one decision: the AVPG image, the DMS view, the value map, and the answers.
+fn save_decision(dir: &Path, log: &DecisionLog) -> Result<()> {
+    let stem = dir.join(format!("decision-{:03}", log.step));
+    save_rgb(&log.full.0, &stem.with_extension("avpg.png"))?;
+    if let Some((_, img, _)) = &log.zoom {
+        save_rgb(img, &stem.with_extension("dms.png"))?;
+    }
+    if let Some(vm) = &log.value_map {
+        let mut img = log.full.0.clone();
+        let l = &log.full.1;
+        let max = vm.values.iter().map(|v| v.2).fold(1e-12, f64::max);
+        let half = l.scale / l.map.cells_per_meter / 2.0;
+        let mut canvas =
+            topvnav_core::canvas::Canvas { image: std::mem::replace(&mut img, topvnav_core::RgbImage::new(0, 0)) };
+        for (_, w, v) in &vm.values {
+            let (x, y) = l.world_to_pixel(*w);
+            let t = (v / max).clamp(0.0, 1.0);
+            let c = [(255.0 * t) as u8, (80.0 * (1.0 - t)) as u8, (255.0 * (1.0 - t)) as u8];
+            canvas.fill_rect(x - half, y - half, x + half, y + half, c, 0.75);
+        }
+        if let Some(g) = log.goal {
+            let (x, y) = l.world_to_pixel(g);
+            canvas.ring(x, y, 10.0, 3.0, [0, 0, 0]);
+        }
+        save_rgb(&canvas.image, &stem.with_extension("value.png"))?;
+    }
+    let json = serde_json::json!({
+        "step": log.step,
+        "layout": log.full.1,
+        "zoom": log.zoom.as_ref().map(|(z, _, l)| serde_json::json!({ "zoom": z, "layout": l })),
+        "markers": log.markers,
+        "region": log.region,
+        "target": log.target,
+        "scores": log.scores,
+        "goal": log.goal,
+        "fallback": log.fallback,
+    });
+    std::fs::write(stem.with_extension("json"), serde_json::to_string_pretty(&json)?)
+        .with_context(|| format!("cannot write {}", stem.display()))
+}
+
+pub fn print_table(s: &Summary) {
+    println!("{} on {} ({} episodes)", s.agent, s.split, s.overall.episodes);
     println!("{:<18} {:>8} {:>7} {:>7} {:>9} {:>9}", "goal", "episodes", "SR", "SPL", "soft SPL", "DTG (m)");
     let row = |name: &str, m: &Means| {
         println!(
@@ -288,4 +594,98 @@ fn print_table(s: &Summary) {
         row(cat, m);
     }
     row("all", &s.overall);
+}
+
+/// Join the results of shards (`topvnav eval --shard I/N` runs) into one folder.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Result folders to join.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn merge(a: MergeArgs) -> Result<()> {
+    let mut all: Vec<EpisodeRecord> = Vec::new();
+    let mut seen = HashSet::new();
+    let mut split = String::new();
+    let mut label = String::new();
+    for dir in &a.inputs {
+        let recs = load_finished(&dir.join("episodes.jsonl"))?;
+        if recs.is_empty() {
+            bail!("{} has no episodes.jsonl with results", dir.display());
+        }
+        if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
+            if let Ok(s) = serde_json::from_str::<Summary>(&text) {
+                split = s.split;
+                label = s.agent;
+            }
+        }
+        for r in recs {
+            if seen.insert(r.episode_id.clone()) {
+                all.push(r);
+            }
+        }
+    }
+    all.sort_by(|x, y| x.episode_id.cmp(&y.episode_id));
+    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    write_records(&a.out.join("episodes.jsonl"), &all)?;
+    let summary = summarise(&split, &label, &all);
+    std::fs::write(a.out.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
+    print_table(&summary);
+    Ok(())
+}
+
+/// One episode with pictures: every decision's AVPG image, DMS view and value map, and the
+/// trajectory over the ground-truth plan.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// A built-in split or a split file.
+    #[arg(long, default_value = "val-mini")]
+    pub split: String,
+    /// The episode: its index in the split, or its id.
+    #[arg(long, default_value = "0")]
+    pub episode: String,
+    /// Who decides.
+    #[arg(long, value_enum, default_value_t = ReasonerKind::Prior)]
+    pub reasoner: ReasonerKind,
+    /// Output folder.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+}
+
+pub fn demo(a: DemoArgs) -> Result<()> {
+    let split = Split::named_or_file(&a.split)?;
+    let ep = match a.episode.parse::<usize>() {
+        Ok(i) => split
+            .episodes
+            .get(i)
+            .cloned()
+            .with_context(|| format!("split {} has {} episodes", split.name, split.episodes.len()))?,
+        Err(_) => split
+            .episodes
+            .iter()
+            .find(|e| e.id == a.episode)
+            .cloned()
+            .with_context(|| format!("no episode `{}`", a.episode))?,
+    };
+    let mut cfg = EvalConfig::default();
+    cfg.reasoner.kind = a.reasoner;
+    let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
+    let opts = RunOptions { jobs: Some(1), quiet: true, fresh: true, save_maps: true };
+    let summary =
+        run_episodes(&cfg, &split.name, &agent_label(&cfg, None), std::slice::from_ref(&ep), &base, &a.out, &opts)?;
+    let dir = a.out.join("maps").join(ep.id.replace('/', "_"));
+    println!(
+        "episode {} (find a {}): {} — SPL {:.3}",
+        ep.id,
+        ep.goal,
+        if summary.overall.sr > 0.0 { "success" } else { "failure" },
+        summary.overall.spl
+    );
+    println!("decision images (avpg, dms, value map, answers): {}", dir.display());
+    println!("trajectory over the ground-truth plan: {}", dir.join("trajectory.png").display());
+    Ok(())
 }

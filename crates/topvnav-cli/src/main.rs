@@ -1,5 +1,6 @@
 //! `topvnav`: evaluate, render and make episodes on the built-in simulator.
 
+mod config;
 mod eval;
 mod images;
 mod map_cmd;
@@ -30,6 +31,10 @@ enum Command {
     Episodes(split_cmd::EpisodesArgs),
     /// Explore one episode and write the AVPG map image and layout at every decision.
     Map(map_cmd::MapArgs),
+    /// Join the results of `eval --shard` runs.
+    Merge(eval::MergeArgs),
+    /// One episode with pictures of every decision and of the trajectory.
+    Demo(eval::DemoArgs),
 }
 
 fn main() -> Result<()> {
@@ -39,5 +44,7 @@ fn main() -> Result<()> {
         Command::Render(a) => render_cmd::run(a),
         Command::Episodes(a) => split_cmd::run(a),
         Command::Map(a) => map_cmd::run(a),
+        Command::Merge(a) => eval::merge(a),
+        Command::Demo(a) => eval::demo(a),
     }
 }

@@ -102,6 +102,14 @@ pub trait GoalSelector: Send {
     fn select(&mut self, ctx: &DecisionContext) -> Option<Decision>;
     /// A short name for logs.
     fn name(&self) -> &'static str;
+    /// The reasoner's calls and fallbacks so far (none for selectors without one).
+    fn stats(&self) -> crate::reasoner::ReasonerStats {
+        crate::reasoner::ReasonerStats::default()
+    }
+    /// The latest decision's full record, for selectors that keep one.
+    fn last_log(&self) -> Option<&crate::topv::DecisionLog> {
+        None
+    }
 }
 
 /// Nearest-frontier exploration: go to the frontier with the shortest planned path
@@ -161,6 +169,11 @@ pub struct Agent {
     pub collisions: u32,
     last_frontiers: Vec<Frontier>,
     searching: u32,
+    /// Instances of the goal detected in the latest frame.
+    seen_now: Vec<u32>,
+    /// Goal instances set aside until a step (no way found to stand in view of them).
+    set_aside: Vec<(u32, u32)>,
+    pitch: f64,
 }
 
 impl Agent {
@@ -189,6 +202,9 @@ impl Agent {
             collisions: 0,
             last_frontiers: Vec::new(),
             searching: 0,
+            seen_now: Vec::new(),
+            set_aside: Vec::new(),
+            pitch: 0.0,
         }
     }
 
@@ -210,6 +226,11 @@ impl Agent {
     /// The frontiers found at the latest step.
     pub fn frontiers(&self) -> &[Frontier] {
         &self.last_frontiers
+    }
+
+    /// The decision maker (for its statistics and decision log).
+    pub fn selector(&self) -> &dyn GoalSelector {
+        self.selector.as_ref()
     }
 
     /// The current moving location.
@@ -249,9 +270,16 @@ impl Agent {
             }
         }
         map.integrate(obs);
+        self.seen_now.clear();
         if let Ok(dets) = self.detector.detect(obs, &[]) {
-            self.objects.integrate(obs, &dets, &cfg.objects, self.step);
+            let ids = self.objects.integrate(obs, &dets, &cfg.objects, self.step);
+            for (d, id) in dets.iter().zip(ids) {
+                if d.category == self.goal {
+                    self.seen_now.push(id);
+                }
+            }
         }
+        self.pitch = obs.camera.pitch;
         self.history.push(pose.position);
         self.step += 1;
         let action = self.choose(pose);
@@ -267,40 +295,65 @@ impl Agent {
             return Action::Stop;
         }
         let Some(map) = self.map.as_ref() else { return Action::TurnLeft };
-        // 1. A confirmed goal instance: go to it, face it, stop.
+        // 1. A confirmed goal instance: go to it, face it, stop where it is in view.
         let p = pose.position;
+        let step = self.step;
+        self.set_aside.retain(|(_, until)| *until > step);
+        let set_aside = &self.set_aside;
         let target = self
             .objects
             .of_category(self.goal)
-            .filter(|o| o.observations >= self.config.confirm_observations)
+            .filter(|o| {
+                o.observations >= self.config.confirm_observations && !set_aside.iter().any(|(id, _)| *id == o.id)
+            })
             .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
             .cloned();
         if let Some(o) = target {
             self.mode = Mode::ApproachGoal;
             let near = WorldPoint::new(p.x.clamp(o.min.x, o.max.x), p.y.clamp(o.min.y, o.max.y));
-            if o.distance(p) <= self.config.stop_distance {
+            let in_sight = line_of_sight(map, p, near, 0.25);
+            if o.distance(p) <= self.config.stop_distance && in_sight {
                 let d = o.centroid - p;
                 let err = wrap_angle(d.y.atan2(d.x) - pose.heading);
                 let half = self.config.planner.turn_deg.to_radians() / 2.0;
-                return if err > half {
-                    Action::TurnLeft
-                } else if err < -half {
-                    Action::TurnRight
+                if err > half {
+                    return Action::TurnLeft;
+                }
+                if err < -half {
+                    return Action::TurnRight;
+                }
+                // Facing it: stop once this frame shows it; else tilt to find it.
+                if self.seen_now.contains(&o.id) {
+                    return Action::Stop;
+                }
+                // Level: look up first (pictures, wall tvs); then down past level to −30°.
+                return if self.pitch.abs() < 1e-6 {
+                    Action::LookUp
+                } else if self.pitch > -0.6 {
+                    Action::LookDown
                 } else {
                     Action::Stop
                 };
             }
-            if let Some(plan) = self.planner.plan(map, p, near, self.config.stop_distance * 0.8) {
+            if self.pitch.abs() > 1e-6 {
+                return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
+            }
+            let tolerance = if in_sight { self.config.stop_distance * 0.8 } else { 0.3 };
+            if let Some(plan) = self.planner.plan(map, p, near, tolerance) {
                 if let Some(a) = self.planner.action(pose, &plan) {
                     return a;
                 }
             }
-            // Unreachable as seen: keep exploring (the map may open a way).
+            // No way to stand in view of it as the map is now: explore for a while.
+            self.set_aside.push((o.id, step + 40));
         } else {
             self.mode = Mode::Explore;
             if self.step <= self.config.initial_turns {
                 return Action::TurnLeft;
             }
+        }
+        if self.pitch.abs() > 1e-6 {
+            return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
         }
         // 2. Explore: decide when needed, then follow the plan.
         self.last_frontiers = frontiers(map, self.config.min_frontier_cells);
@@ -342,4 +395,16 @@ impl Agent {
     fn follow(&self, pose: Pose, plan: &Plan) -> Option<Action> {
         self.planner.action(pose, plan)
     }
+}
+
+/// Whether the segment from `a` to `b` crosses no obstacle cell of the map, ignoring the
+/// last `skip` metres (the object itself may be mapped as an obstacle).
+pub fn line_of_sight(map: &TopViewMap, a: WorldPoint, b: WorldPoint, skip: f64) -> bool {
+    let d = b.distance(a);
+    let step = map.geometry.cell_size() * 0.5;
+    let n = ((d - skip).max(0.0) / step) as usize;
+    (1..=n).all(|i| {
+        let q = a + (b - a) * (i as f64 * step / d.max(1e-9));
+        map.geometry.cell_of(q).is_none_or(|c| !map.is_obstacle(c))
+    })
 }

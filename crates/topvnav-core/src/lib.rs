@@ -12,6 +12,7 @@ pub mod avpg;
 pub mod canvas;
 pub mod category;
 pub mod detection;
+pub mod dms;
 pub mod frontier;
 pub mod geometry;
 pub mod key_area;
@@ -19,8 +20,10 @@ pub mod map;
 pub mod objects;
 pub mod observation;
 pub mod policy;
+pub mod ptd;
 pub mod reasoner;
 pub mod rng;
+pub mod topv;
 
 pub use action::Action;
 pub use category::Category;

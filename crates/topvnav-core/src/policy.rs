@@ -151,16 +151,20 @@ impl Planner {
         CostWindow { cost, ..w }
     }
 
-    /// The cheapest path from `from` to any cell within `tolerance` metres of `goal`, or
-    /// `None` when no such cell is reachable. The agent's own cell is always passable
-    /// (it may stand inside the inflated band after a collision).
-    pub fn plan(&self, map: &TopViewMap, from: WorldPoint, goal: WorldPoint, tolerance: f64) -> Option<Plan> {
+    /// The cost window around `pts` with the escape hatch opened around `from`: the
+    /// agent's own cell and a small disc around it stay passable (it may stand inside the
+    /// inflated band after a collision). Returns the window, its costs and the start index.
+    fn prepared(
+        &self,
+        map: &TopViewMap,
+        from: WorldPoint,
+        pts: &[WorldPoint],
+    ) -> Option<(CostWindow, Vec<f32>, usize)> {
         let g = map.geometry;
-        let w = self.window(map, &[from, goal]);
+        let w = self.window(map, pts);
         let start = g.cell_of(from)?;
         let si = w.idx(start)?;
         let mut cost = w.cost.clone();
-        // Escape hatch: the start and a small disc around it stay passable.
         let esc = (self.config.agent_radius * g.cells_per_meter * 0.6).ceil() as i32;
         for dr in -esc..=esc {
             for dc in -esc..=esc {
@@ -172,6 +176,41 @@ impl Planner {
             }
         }
         cost[si] = cost[si].min(1.0);
+        Some((w, cost, si))
+    }
+
+    /// The explored free cells the agent can reach from `from` (through any passable
+    /// cell), with their centres: the candidates of PTD's argmax.
+    pub fn reachable_free_cells(&self, map: &TopViewMap, from: WorldPoint) -> Vec<(Cell, WorldPoint)> {
+        let Some((w, cost, si)) = self.prepared(map, from, &[from]) else { return Vec::new() };
+        let mut seen = vec![false; cost.len()];
+        let mut stack = vec![si];
+        seen[si] = true;
+        let mut out = Vec::new();
+        while let Some(i) = stack.pop() {
+            let c = w.cell(i);
+            if map.is_free(c) {
+                out.push((c, map.geometry.center(c)));
+            }
+            for (dr, dc, _) in NEIGHBOURS {
+                if let Some(ni) = w.idx(Cell::new(c.row + dr, c.col + dc)) {
+                    if !seen[ni] && cost[ni].is_finite() {
+                        seen[ni] = true;
+                        stack.push(ni);
+                    }
+                }
+            }
+        }
+        out.sort_by_key(|(c, _)| *c);
+        out
+    }
+
+    /// The cheapest path from `from` to any cell within `tolerance` metres of `goal`, or
+    /// `None` when no such cell is reachable.
+    pub fn plan(&self, map: &TopViewMap, from: WorldPoint, goal: WorldPoint, tolerance: f64) -> Option<Plan> {
+        let g = map.geometry;
+        let (w, cost, si) = self.prepared(map, from, &[from, goal])?;
+        let start = w.cell(si);
         let cell_m = g.cell_size() as f32;
         let tol2 = (tolerance * g.cells_per_meter).powi(2);
         let goal_c = ((goal.y - g.origin.y) * g.cells_per_meter - 0.5, (goal.x - g.origin.x) * g.cells_per_meter - 0.5);

@@ -118,8 +118,22 @@ impl ReasonerError {
     }
 }
 
+/// Questions asked and fallbacks taken, by cause.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ReasonerStats {
+    /// Questions asked of the reasoner.
+    pub calls: u32,
+    /// Answers that came from the fallback instead, by cause (`timeout`, `http_error`, …).
+    pub fallbacks: std::collections::BTreeMap<String, u32>,
+}
+
 /// Answers TopV-Nav's three questions.
 pub trait Reasoner: Send {
+    /// Calls and fallbacks so far (reasoners that never fail report none).
+    fn stats(&self) -> ReasonerStats {
+        ReasonerStats::default()
+    }
+
     /// A short name for logs (`prior`, `openai:qwen2.5-vl-7b`, …).
     fn name(&self) -> String;
 

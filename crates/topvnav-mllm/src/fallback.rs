@@ -4,7 +4,9 @@
 
 use crate::prior::PriorReasoner;
 use std::collections::BTreeMap;
-use topvnav_core::reasoner::{MarkerScores, Query, Reasoner, ReasonerError, RegionAnswer, Reply, TargetAnswer};
+use topvnav_core::reasoner::{
+    MarkerScores, Query, Reasoner, ReasonerError, ReasonerStats, RegionAnswer, Reply, TargetAnswer,
+};
 
 /// A reasoner backed by the prior reasoner.
 pub struct WithFallback {
@@ -43,6 +45,10 @@ macro_rules! fall_back {
 impl Reasoner for WithFallback {
     fn name(&self) -> String {
         self.primary.name()
+    }
+
+    fn stats(&self) -> ReasonerStats {
+        ReasonerStats { calls: self.calls, fallbacks: self.fallbacks.clone() }
     }
 
     fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {

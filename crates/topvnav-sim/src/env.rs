@@ -181,6 +181,7 @@ impl Env {
         }
         let judge = |env: &Env| {
             env.region.is_success(
+                &env.house.world,
                 &env.house.grid,
                 &env.cfg.success,
                 env.state.pose.position,
@@ -213,8 +214,15 @@ impl Env {
     }
 
     /// Geodesic distance from the agent to the goal region now, metres.
+    ///
+    /// Under the paper's rule a position within view distance of the goal is at distance 0,
+    /// even where the grid (which keeps a margin from obstacles) has no navigable cell.
     pub fn distance_to_goal(&self) -> f64 {
-        self.region.distance(&self.house.grid, self.state.pose.position)
+        let p = self.state.pose.position;
+        if self.cfg.success.tolerance <= 0.0 && self.region.within_view(&self.house.world, &self.cfg.success, p) {
+            return 0.0;
+        }
+        self.region.distance(&self.house.grid, p)
     }
 
     /// The agent's state.

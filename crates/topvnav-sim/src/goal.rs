@@ -76,6 +76,8 @@ pub struct GoalRegion {
     pub cells: Vec<GridCell>,
     /// Geodesic distance from every cell to the region.
     pub field: DistanceField,
+    /// Height of the sight lines walls may block, metres.
+    pub sight_height: f64,
 }
 
 impl GoalRegion {
@@ -117,7 +119,8 @@ impl GoalRegion {
         }
         let field = grid.distance_field(&cells);
         let instance_ids = objects.iter().map(|&oi| world.scene.objects[oi].id).collect();
-        Self { category, objects, instance_ids, mask, cells, field }
+        let sight_height = camera_height.min(world.scene.wall_height);
+        Self { category, objects, instance_ids, mask, cells, field, sight_height }
     }
 
     /// Geodesic distance from `p` to the region, metres (infinite when unreachable).
@@ -162,15 +165,39 @@ impl GoalRegion {
         semantic.ids.iter().filter(|id| self.instance_ids.contains(id)).count()
     }
 
-    /// Whether a stop at `p` with this last frame succeeds under `rule`.
+    /// Whether `p` is within `view_distance` (straight line) of some goal instance's
+    /// surface with no wall in between: the paper's "within 1 m of the goal", measured
+    /// where the agent really stands rather than on the grid.
+    pub fn within_view(&self, world: &World, rule: &SuccessRule, p: WorldPoint) -> bool {
+        self.objects.iter().any(|&oi| {
+            world.object_distance(oi, p) <= rule.view_distance
+                && !world.wall_between(p, world.object_nearest_point(oi, p), self.sight_height)
+        })
+    }
+
+    /// The distance half of the success rule: with no tolerance (the paper's rule) within
+    /// view distance of the goal; with a tolerance (Habitat's), within that geodesic
+    /// distance of a view point.
+    pub fn is_near(&self, world: &World, grid: &NavGrid, rule: &SuccessRule, p: WorldPoint) -> bool {
+        if rule.tolerance <= 0.0 {
+            self.within_view(world, rule, p)
+        } else {
+            self.distance(grid, p) <= rule.tolerance + 1e-9
+        }
+    }
+
+    /// Whether a stop at `p` with this last frame succeeds under `rule`: with no tolerance
+    /// (the paper's rule) the agent must be within view distance of the goal; with a
+    /// tolerance (Habitat's), within that geodesic distance of a view point.
     pub fn is_success(
         &self,
+        world: &World,
         grid: &NavGrid,
         rule: &SuccessRule,
         p: WorldPoint,
         semantic: Option<&SemanticImage>,
     ) -> bool {
-        let near = self.distance(grid, p) <= rule.tolerance + 1e-9;
+        let near = self.is_near(world, grid, rule, p);
         let seen = !rule.require_visible || semantic.is_some_and(|s| self.visible_pixels(s) >= rule.min_visible_pixels);
         near && seen
     }

@@ -28,7 +28,8 @@ pub fn oracle_action(env: &Env) -> Action {
             None
         }
     };
-    if region.distance(grid, p) <= rule.tolerance {
+    let world = &env.house().world;
+    if region.is_near(world, grid, rule, p) {
         if !rule.require_visible {
             return Action::Stop;
         }
@@ -37,13 +38,7 @@ pub fn oracle_action(env: &Env) -> Action {
             return Action::Stop;
         }
         // Face the nearest instance, then look down if it is still out of view.
-        let world = &env.house().world;
-        let nearest = region
-            .objects
-            .iter()
-            .map(|&oi| world.object_nearest_point(oi, p))
-            .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)));
-        if let Some(q) = nearest {
+        if let Some(q) = nearest_goal_point(env, p) {
             if let Some(turn) = turn_towards(q) {
                 return turn;
             }
@@ -53,13 +48,18 @@ pub fn oracle_action(env: &Env) -> Action {
         }
         return Action::Stop;
     }
+    if region.distance(grid, p) <= rule.tolerance {
+        // On a region cell but a few centimetres short of the view distance: step closer.
+        if let Some(q) = nearest_goal_point(env, p) {
+            return turn_towards(q).unwrap_or(Action::MoveForward);
+        }
+    }
     if state.pitch.abs() > 1e-9 {
         return if state.pitch < 0.0 { Action::LookUp } else { Action::LookDown };
     }
     // Greedy on the true dynamics: for every number of turns k (left or right), simulate
     // k turns and then one or two forward steps, and score the geodesic distance reached;
     // a small cost per turn prefers going straight. The first action of the best plan wins.
-    let world = &env.house().world;
     let here = region.distance(grid, p);
     let turns = (180.0 / agent.turn_deg).round() as i32;
     let mut best: Option<(f64, i32)> = None;
@@ -136,3 +136,13 @@ fn escape(env: &Env, here: f64) -> Option<Action> {
 
 /// Geodesic metres one turn is worth when choosing between plans.
 const TURN_COST: f64 = 0.03;
+
+/// The point of the nearest goal instance's footprint nearest to `p`.
+fn nearest_goal_point(env: &Env, p: WorldPoint) -> Option<WorldPoint> {
+    let world = &env.house().world;
+    env.goal_region()
+        .objects
+        .iter()
+        .map(|&oi| world.object_nearest_point(oi, p))
+        .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+}

@@ -1,0 +1,204 @@
+//! The evaluation's configuration: one TOML file with every setting of the paper, whose
+//! defaults are the paper's; presets for every ablation row; command-line flags on top.
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use topvnav_core::agent::AgentConfig;
+use topvnav_core::ptd::Fusion;
+use topvnav_core::topv::TopVNavConfig;
+use topvnav_sim::SimConfig;
+
+/// Who makes the decisions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReasonerKind {
+    /// The built-in commonsense reasoner inside TopV-Nav (offline, deterministic).
+    #[default]
+    Prior,
+    /// Nearest-frontier exploration, no reasoning (the FBE baseline).
+    Frontier,
+    /// An OpenAI-compatible MLLM inside TopV-Nav (`--base-url`, `--model`).
+    Openai,
+    /// The privileged shortest-path follower: an upper bound, not a method.
+    Oracle,
+}
+
+/// Image or text for the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReasoningMode {
+    /// The AVPG map image (TopV-Nav).
+    #[default]
+    Image,
+    /// A text description of the map (the paper's LLM-based baseline).
+    Text,
+}
+
+/// How to reach a model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReasonerConfig {
+    /// Which reasoner.
+    pub kind: ReasonerKind,
+    /// API root of an OpenAI-compatible server, e.g. `http://localhost:8000/v1`.
+    pub base_url: Option<String>,
+    /// Model name.
+    pub model: Option<String>,
+    /// Environment variable holding the API key.
+    pub api_key_env: String,
+    /// Image or text.
+    pub reasoning: ReasoningMode,
+    /// Request timeout, seconds.
+    pub timeout_s: f64,
+    /// Retries on 429, 5xx and transport errors.
+    pub retries: u32,
+    /// Longer image side sent to the model, pixels.
+    pub max_image_side: u32,
+    /// Sampling temperature.
+    pub temperature: f64,
+    /// Reply length cap.
+    pub max_tokens: u32,
+    /// `off`, `read` or `readwrite`.
+    pub cache: String,
+    /// Reply cache folder (default: OUT/cache).
+    pub cache_dir: Option<String>,
+    /// Folder with prompt templates overriding the built-in ones.
+    pub prompts_dir: Option<String>,
+}
+
+impl Default for ReasonerConfig {
+    fn default() -> Self {
+        Self {
+            kind: ReasonerKind::Prior,
+            base_url: None,
+            model: None,
+            api_key_env: "OPENAI_API_KEY".into(),
+            reasoning: ReasoningMode::Image,
+            timeout_s: 60.0,
+            retries: 3,
+            max_image_side: 1024,
+            temperature: 0.0,
+            max_tokens: 1024,
+            cache: "readwrite".into(),
+            cache_dir: None,
+            prompts_dir: None,
+        }
+    }
+}
+
+/// Everything an evaluation is configured by.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalConfig {
+    /// The simulator: sensors, body and actions, success rule.
+    pub sim: SimConfig,
+    /// The agent loop: map, objects, local policy, decision interval.
+    pub agent: AgentConfig,
+    /// TopV-Nav's components: AVPG, key areas, DMS, PTD (β, fusion).
+    pub topvnav: TopVNavConfig,
+    /// The reasoner.
+    pub reasoner: ReasonerConfig,
+}
+
+/// The presets, one per row of the paper's ablation tables.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("full", "TopV-Nav: AVPG + DMS + PTD (Gaussian fusion, β = 0.5); the default"),
+    ("text-baseline", "the LLM-based baseline: the map as text, no DMS, no PTD (meant for --reasoner openai)"),
+    ("avpg", "+AVPG: the map image, markers scored, go to the best marker; no DMS, no PTD"),
+    ("avpg-dms", "+DMS: AVPG with Dynamic Map Scaling, no PTD"),
+    ("avpg-dms-ptd", "+PTD: the full method (same as full)"),
+    ("no-history", "full, AVPG without the traversed path"),
+    ("no-obstacles", "full, AVPG without obstacles"),
+    ("no-text-boxes", "full, AVPG without object text boxes"),
+    ("no-grid", "full, AVPG without the coordinate grid"),
+    ("max-fusion", "full, PTD's Max variant instead of Gaussian fusion"),
+    ("beta-0.4", "full with β = 0.4"),
+    ("beta-0.5", "full with β = 0.5"),
+    ("beta-0.6", "full with β = 0.6"),
+];
+
+impl EvalConfig {
+    /// Reads a TOML file; an unknown or malformed key is named with its path.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses TOML text; `file` names the source in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Self> {
+        let de = toml::Deserializer::new(text);
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            anyhow::anyhow!("{file}: {}: {}", if path == "." { "(document)".into() } else { path }, inner.message())
+        })
+    }
+
+    /// Applies a preset on top of this configuration.
+    pub fn apply_preset(&mut self, name: &str) -> Result<()> {
+        let t = &mut self.topvnav;
+        match name {
+            "full" | "avpg-dms-ptd" => {
+                t.dms = true;
+                t.ptd = true;
+            }
+            "text-baseline" => {
+                self.reasoner.reasoning = ReasoningMode::Text;
+                t.dms = false;
+                t.ptd = false;
+            }
+            "avpg" => {
+                t.dms = false;
+                t.ptd = false;
+            }
+            "avpg-dms" => {
+                t.dms = true;
+                t.ptd = false;
+            }
+            "no-history" => t.avpg.history = false,
+            "no-obstacles" => t.avpg.obstacles = false,
+            "no-text-boxes" => t.avpg.text_boxes = false,
+            "no-grid" => t.avpg.grid = false,
+            "max-fusion" => t.fusion.fusion = Fusion::Max,
+            "beta-0.4" => t.fusion.beta = 0.4,
+            "beta-0.5" => t.fusion.beta = 0.5,
+            "beta-0.6" => t.fusion.beta = 0.6,
+            other => {
+                let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+                bail!("unknown preset `{other}`; presets: {}", names.join(", "))
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_and_bad_keys_are_named() {
+        let c = EvalConfig::default();
+        assert_eq!(c.agent.map.size, 1000);
+        assert_eq!(c.agent.map.cells_per_meter, 20.0);
+        assert_eq!(c.topvnav.key_areas.eps, 1.3);
+        assert_eq!(c.topvnav.key_areas.min_pts, 2);
+        assert_eq!(c.topvnav.fusion.beta, 0.5);
+        assert!(c.topvnav.dms && c.topvnav.ptd);
+        assert_eq!(c.sim.success.view_distance, 1.0);
+        let e = EvalConfig::from_toml("[topvnav.fusion]\nbeta = 0.6\nbetta = 1\n", "c.toml").unwrap_err().to_string();
+        assert!(e.contains("c.toml") && e.contains("topvnav.fusion") && e.contains("betta"), "{e}");
+        let e = EvalConfig::from_toml("[agent]\ndecision_interval = \"often\"\n", "c.toml").unwrap_err().to_string();
+        assert!(e.contains("agent.decision_interval"), "{e}");
+        let ok =
+            EvalConfig::from_toml("[topvnav]\ndms = false\n[topvnav.fusion]\nfusion = \"max\"\n", "c.toml").unwrap();
+        assert!(!ok.topvnav.dms);
+        assert_eq!(ok.topvnav.fusion.fusion, Fusion::Max);
+        let mut p = EvalConfig::default();
+        for (name, _) in PRESETS {
+            p.apply_preset(name).unwrap();
+        }
+        assert!(p.apply_preset("nope").is_err());
+    }
+}

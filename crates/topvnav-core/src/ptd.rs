@@ -1,0 +1,186 @@
+//! Potential Target Driven exploration (paper, "Potential Target Driven Mechanism",
+//! Eqs. 6–8): the MLLM's predicted target p_target and marker scores α_i fused into a
+//! value map
+//!
+//! P(x) = Σ_i α_i · N(x | m_i, σ_i²) + β · N(x | p_target, σ_t²)            (Eq. 8)
+//!
+//! with α_i and β as the peak values of the bumps and each σ chosen so that its bump falls
+//! to 0.1 (of its peak) at the farthest marker. The moving location is the argmax of P over
+//! cells the agent can reach. The "Max" variant goes to the best-scored marker instead.
+
+use crate::geometry::WorldPoint;
+use crate::map::Cell;
+use serde::{Deserialize, Serialize};
+
+/// How scores and target become a moving location.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Fusion {
+    /// Gaussian probability fusion (Eq. 8).
+    #[default]
+    Gaussian,
+    /// The marker with the highest α, no fusion.
+    Max,
+}
+
+/// PTD's settings, with the paper's β.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PtdConfig {
+    /// Peak value of the target's bump (paper: 0.5).
+    pub beta: f64,
+    /// Gaussian or Max.
+    pub fusion: Fusion,
+    /// Width used when there is no other point to measure the spread by, metres.
+    pub default_sigma: f64,
+}
+
+impl Default for PtdConfig {
+    fn default() -> Self {
+        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5 }
+    }
+}
+
+/// One bump of the fused map.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Bump {
+    /// Centre, world metres.
+    pub center: WorldPoint,
+    /// Peak value.
+    pub peak: f64,
+    /// Spread, metres.
+    pub sigma: f64,
+}
+
+impl Bump {
+    /// The bump's value at `x`.
+    #[inline]
+    pub fn at(&self, x: WorldPoint) -> f64 {
+        let d2 = (x - self.center).dot(x - self.center);
+        self.peak * (-d2 / (2.0 * self.sigma * self.sigma)).exp()
+    }
+}
+
+/// σ so that a bump centred on `c` falls to 0.1 of its peak at the farthest of `others`:
+/// exp(−D² / 2σ²) = 0.1 ⇔ σ = D / √(2 ln 10).
+pub fn sigma_for(c: WorldPoint, others: &[WorldPoint], default: f64) -> f64 {
+    let d = others.iter().map(|o| o.distance(c)).fold(0.0, f64::max);
+    if d < 1e-6 {
+        default
+    } else {
+        d / (2.0 * std::f64::consts::LN_10).sqrt()
+    }
+}
+
+/// The bumps of Eq. 8 for markers `(centre, α)` and an optional target.
+pub fn bumps(markers: &[(WorldPoint, f64)], target: Option<WorldPoint>, cfg: &PtdConfig) -> Vec<Bump> {
+    let mut points: Vec<WorldPoint> = markers.iter().map(|m| m.0).collect();
+    points.extend(target);
+    let mut out: Vec<Bump> = markers
+        .iter()
+        .map(|&(c, a)| Bump { center: c, peak: a, sigma: sigma_for(c, &points, cfg.default_sigma) })
+        .collect();
+    if let Some(t) = target {
+        out.push(Bump { center: t, peak: cfg.beta, sigma: sigma_for(t, &points, cfg.default_sigma) });
+    }
+    out
+}
+
+/// P(x): the sum of the bumps at `x` (Eq. 8).
+pub fn value(bumps: &[Bump], x: WorldPoint) -> f64 {
+    bumps.iter().map(|b| b.at(x)).sum()
+}
+
+/// The fused value over candidate cells, and its argmax.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ValueMap {
+    /// The bumps.
+    pub bumps: Vec<Bump>,
+    /// `(cell, world centre, P)` of every candidate cell.
+    pub values: Vec<(Cell, WorldPoint, f64)>,
+    /// Index of the best candidate in `values`.
+    pub best: Option<usize>,
+}
+
+impl ValueMap {
+    /// Evaluates P at every candidate; ties go to the earlier candidate.
+    pub fn new(bumps: Vec<Bump>, candidates: impl IntoIterator<Item = (Cell, WorldPoint)>) -> Self {
+        let values: Vec<(Cell, WorldPoint, f64)> =
+            candidates.into_iter().map(|(c, p)| (c, p, value(&bumps, p))).collect();
+        let mut best: Option<usize> = None;
+        for (i, v) in values.iter().enumerate() {
+            if best.is_none_or(|b| v.2 > values[b].2) {
+                best = Some(i);
+            }
+        }
+        Self { bumps, values, best }
+    }
+
+    /// The moving location: the best candidate's world position.
+    pub fn argmax(&self) -> Option<WorldPoint> {
+        self.best.map(|i| self.values[i].1)
+    }
+}
+
+/// The Max variant: the marker with the highest α (ties: the first).
+pub fn best_marker(markers: &[(WorldPoint, f64)]) -> Option<WorldPoint> {
+    markers
+        .iter()
+        .fold(None::<(WorldPoint, f64)>, |b, &(c, a)| match b {
+            Some((_, ba)) if ba >= a => b,
+            _ => Some((c, a)),
+        })
+        .map(|(c, _)| c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(lo: f64, hi: f64, step: f64) -> Vec<(Cell, WorldPoint)> {
+        let n = ((hi - lo) / step) as i32;
+        (0..=n)
+            .flat_map(|i| {
+                (0..=n).map(move |j| {
+                    (Cell::new(j, i), WorldPoint::new(lo + f64::from(i) * step, lo + f64::from(j) * step))
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn with_beta_zero_the_map_peaks_at_the_marker_scored_one() {
+        let cfg = PtdConfig { beta: 0.0, ..PtdConfig::default() };
+        // The other markers score 0: with broad bumps, non-zero neighbours would pull the
+        // sum's peak off the marker (that is the point of fusing).
+        let markers =
+            [(WorldPoint::new(1.0, 1.0), 0.0), (WorldPoint::new(4.0, 2.0), 1.0), (WorldPoint::new(2.0, 5.0), 0.0)];
+        let vm = ValueMap::new(bumps(&markers, Some(WorldPoint::new(0.0, 5.0)), &cfg), grid(0.0, 6.0, 0.05));
+        let best = vm.argmax().unwrap();
+        assert!(best.distance(WorldPoint::new(4.0, 2.0)) < 0.08, "{best:?}");
+        // Each bump falls to 0.1 of its peak at its farthest point: marker 2's farthest is
+        // the target at distance √(16 + 9) = 5.
+        let b = &vm.bumps[1];
+        assert!((b.at(WorldPoint::new(4.0, 2.0) + WorldPoint::new(5.0, 0.0)) / b.peak - 0.1).abs() < 1e-9);
+        assert_eq!(best_marker(&markers), Some(WorldPoint::new(4.0, 2.0)));
+    }
+
+    #[test]
+    fn a_lone_target_pulls_the_goal_towards_it() {
+        let cfg = PtdConfig::default();
+        // Only cells in x ∈ [0, 3] are reachable; the target lies at (6, 0), unexplored.
+        let reachable: Vec<(Cell, WorldPoint)> = grid(0.0, 3.0, 0.05);
+        let vm = ValueMap::new(bumps(&[], Some(WorldPoint::new(6.0, 1.0)), &cfg), reachable);
+        let best = vm.argmax().unwrap();
+        // The reachable cell nearest the target: (3, 1).
+        assert!(best.distance(WorldPoint::new(3.0, 1.0)) < 0.08, "{best:?}");
+        assert_eq!(vm.bumps[0].peak, 0.5);
+        // With markers too, the target still shifts the argmax its way.
+        let markers = [(WorldPoint::new(1.0, 1.0), 0.5), (WorldPoint::new(2.5, 1.0), 0.5)];
+        let without = ValueMap::new(bumps(&markers, None, &cfg), grid(0.0, 3.0, 0.05)).argmax().unwrap();
+        let with = ValueMap::new(bumps(&markers, Some(WorldPoint::new(6.0, 1.0)), &cfg), grid(0.0, 3.0, 0.05))
+            .argmax()
+            .unwrap();
+        assert!(with.x > without.x, "{with:?} vs {without:?}");
+    }
+}
