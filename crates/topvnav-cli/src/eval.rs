@@ -102,6 +102,9 @@ pub struct EvalArgs {
     /// List the presets and exit.
     #[arg(long)]
     pub list_presets: bool,
+    /// Print the resolved configuration as TOML and exit (a starting point for --config).
+    #[arg(long)]
+    pub print_config: bool,
 }
 
 /// One finished episode, as written to `episodes.jsonl`.
@@ -345,6 +348,10 @@ pub fn run(a: EvalArgs) -> Result<()> {
         return Ok(());
     }
     let cfg = resolve(&a)?;
+    if a.print_config {
+        print!("{}", toml::to_string(&cfg)?);
+        return Ok(());
+    }
     let split = Split::named_or_file(&a.split)?;
     let mut episodes = split.episodes.clone();
     if let Some(n) = a.limit {

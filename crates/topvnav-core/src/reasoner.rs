@@ -121,7 +121,7 @@ impl ReasonerError {
 /// Questions asked and fallbacks taken, by cause.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ReasonerStats {
-    /// Questions asked of the reasoner.
+    /// Questions asked of the reasoner (a fused target-and-scores question counts once).
     pub calls: u32,
     /// Answers that came from the fallback instead, by cause (`timeout`, `http_error`, …).
     pub fallbacks: std::collections::BTreeMap<String, u32>,

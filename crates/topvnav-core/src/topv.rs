@@ -84,12 +84,13 @@ pub struct TopVNav {
     reasoner: Box<dyn Reasoner>,
     last: Option<DecisionLog>,
     fallbacks: u32,
+    calls: u32,
 }
 
 impl TopVNav {
     /// TopV-Nav asking `reasoner`.
     pub fn new(config: TopVNavConfig, reasoner: Box<dyn Reasoner>) -> Self {
-        Self { config, reasoner, last: None, fallbacks: 0 }
+        Self { config, reasoner, last: None, fallbacks: 0, calls: 0 }
     }
 
     /// The latest decision.
@@ -105,6 +106,7 @@ impl GoalSelector for TopVNav {
 
     fn stats(&self) -> ReasonerStats {
         let mut s = self.reasoner.stats();
+        s.calls = self.calls;
         if self.fallbacks > 0 {
             *s.fallbacks.entry("decision_to_frontier".into()).or_default() += self.fallbacks;
         }
@@ -157,6 +159,7 @@ impl GoalSelector for TopVNav {
         // DMS: where to look closer, and how much.
         if cfg.dms {
             let q = Query { image: &log.full.0, layout: &log.full.1, goal: ctx.goal, context };
+            self.calls += 1;
             if let Ok(r) = self.reasoner.select_region(&q) {
                 let z = dms::zoom(&log.full.1, r.answer.center);
                 if z.scale > 1.0 + 1e-9 {
@@ -174,15 +177,18 @@ impl GoalSelector for TopVNav {
             };
             let q = Query { image, layout, goal: ctx.goal, context };
             if cfg.ptd && cfg.fused_query {
+                self.calls += 1;
                 if let Ok((t, s)) = self.reasoner.target_and_scores(&q) {
                     log.target = Some(t);
                     log.scores = Some(s);
                 }
             } else {
                 if cfg.ptd {
+                    self.calls += 1;
                     log.target = self.reasoner.predict_target(&q).ok();
                 }
                 if !markers.areas.is_empty() {
+                    self.calls += 1;
                     log.scores = self.reasoner.score_markers(&q).ok();
                 }
             }

@@ -1,0 +1,120 @@
+//! The TopV-Nav agent through `topvnav eval`: it succeeds end to end with the built-in
+//! reasoner, survives being killed, shards and merges, and saves its maps.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_topvnav"))
+}
+
+fn topvnav(args: &[&str]) -> (bool, String) {
+    let out = bin().args(args).output().expect("run topvnav");
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("topvnav-eval-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn records(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("episodes.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
+#[test]
+fn the_prior_reasoner_succeeds_end_to_end_and_saves_its_maps() {
+    let dir = tmp("prior");
+    let (ok, text) = topvnav(&["eval", "--split", "val-mini", "--limit", "3", "--out", dir.to_str().unwrap(), "--quiet", "--save-maps"]);
+    assert!(ok, "{text}");
+    // Episode 000-2 needs decisions (its goal is not in view from the start).
+    let recs = records(&dir);
+    let r = recs.iter().find(|r| r["episode_id"] == "val-mini/000-2").unwrap();
+    assert_eq!(r["success"], true, "{r}");
+    assert!(r["decisions"].as_u64().unwrap() >= 1);
+    // Each decision asks two questions (DMS region; PTD target and scores, fused).
+    assert_eq!(r["reasoner_calls"].as_u64().unwrap(), 2 * r["decisions"].as_u64().unwrap(), "{r}");
+    let maps = dir.join("maps").join("val-mini_000-2");
+    assert!(maps.join("trajectory.png").exists() && maps.join("trajectory.json").exists());
+    let avpg: Vec<_> = std::fs::read_dir(&maps).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".avpg.png")).collect();
+    assert!(!avpg.is_empty(), "no decision images in {}", maps.display());
+    let jsons: Vec<_> = std::fs::read_dir(&maps).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with("decision-") && e.file_name().to_string_lossy().ends_with(".json")).collect();
+    let d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(jsons[0].path()).unwrap()).unwrap();
+    assert!(d["layout"]["scale"].as_f64().unwrap() > 0.0);
+    assert!(d.get("goal").is_some());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_evaluation_killed_part_way_resumes_with_every_episode_exactly_once() {
+    let dir = tmp("kill");
+    let out = dir.to_str().unwrap();
+    let args = ["eval", "--split", "val-mini", "--limit", "6", "--jobs", "1", "--reasoner", "frontier", "--out", out, "--quiet"];
+    let mut child = bin().args(args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    let t0 = Instant::now();
+    while records(&dir).len() < 2 && t0.elapsed() < Duration::from_secs(300) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = records(&dir).len();
+    assert!((2..6).contains(&before), "{before} episodes before the kill");
+    let (ok, text) = topvnav(&args);
+    assert!(ok, "{text}");
+    let recs = records(&dir);
+    let ids: BTreeSet<String> = recs.iter().map(|r| r["episode_id"].as_str().unwrap().to_string()).collect();
+    assert_eq!(recs.len(), 6, "{recs:?}");
+    assert_eq!(ids.len(), 6);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn shards_merge_into_the_whole() {
+    let dir = tmp("shards");
+    let (a, b, m) = (dir.join("a"), dir.join("b"), dir.join("merged"));
+    for (shard, d) in [("0/2", &a), ("1/2", &b)] {
+        let (ok, text) = topvnav(&["eval", "--split", "val-mini", "--limit", "4", "--shard", shard, "--reasoner", "frontier", "--out", d.to_str().unwrap(), "--quiet"]);
+        assert!(ok, "{text}");
+        assert_eq!(records(d).len(), 2);
+    }
+    let (ok, text) = topvnav(&["merge", a.to_str().unwrap(), b.to_str().unwrap(), "--out", m.to_str().unwrap()]);
+    assert!(ok, "{text}");
+    let ids: BTreeSet<String> = records(&m).iter().map(|r| r["episode_id"].as_str().unwrap().to_string()).collect();
+    let want: BTreeSet<String> = ["000-0", "000-1", "000-2", "001-0"].iter().map(|s| format!("val-mini/{s}")).collect();
+    assert_eq!(ids, want);
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(m.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["episodes"], 4);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn configs_presets_and_flags_are_checked() {
+    let dir = tmp("config");
+    let cfg = dir.join("bad.toml");
+    std::fs::write(&cfg, "[topvnav]\ndms = true\nzoom = 3\n").unwrap();
+    let (ok, text) = topvnav(&["eval", "--config", cfg.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(text.contains("bad.toml") && text.contains("zoom"), "{text}");
+    let (ok, text) = topvnav(&["eval", "--preset", "gpt5", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && text.contains("beta-0.4"), "{text}");
+    let (ok, text) = topvnav(&["eval", "--reasoner", "openai", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && text.contains("--base-url"), "{text}");
+    let (ok, text) = topvnav(&["eval", "--list-presets"]);
+    assert!(ok && text.contains("max-fusion") && text.contains("no-grid"), "{text}");
+    // The resolved configuration is written with the results, and reads back.
+    let (ok, text) = topvnav(&["eval", "--limit", "1", "--preset", "beta-0.6", "--reasoner", "frontier", "--out", dir.to_str().unwrap(), "--quiet"]);
+    assert!(ok, "{text}");
+    let written = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(written.contains("beta = 0.6"), "{written}");
+    let (ok, text) = topvnav(&["eval", "--limit", "1", "--config", dir.join("config.toml").to_str().unwrap(), "--out", dir.join("again").to_str().unwrap(), "--quiet"]);
+    assert!(ok, "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
