@@ -151,6 +151,9 @@ pub struct EpisodeRecord {
     pub seconds_agent: f64,
     /// Wall-clock seconds the episode took.
     pub seconds: f64,
+    /// First step at which the goal was in view (privileged, for failure analysis).
+    #[serde(default)]
+    pub goal_seen_step: Option<usize>,
 }
 
 /// Mean metrics over a set of episodes.
@@ -540,6 +543,7 @@ fn run_episode(
         seconds_sim: t_sim.as_secs_f64(),
         seconds_agent: t_agent.as_secs_f64(),
         seconds: t0.elapsed().as_secs_f64(),
+        goal_seen_step: env.goal_seen_at(),
     })
 }
 

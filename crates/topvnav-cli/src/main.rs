@@ -5,6 +5,7 @@ mod eval;
 mod images;
 mod map_cmd;
 mod render_cmd;
+mod report;
 mod split_cmd;
 
 use anyhow::Result;
@@ -35,6 +36,8 @@ enum Command {
     Merge(eval::MergeArgs),
     /// One episode with pictures of every decision and of the trajectory.
     Demo(eval::DemoArgs),
+    /// An HTML report of an evaluation, or a comparison of two.
+    Report(report::ReportArgs),
 }
 
 fn main() -> Result<()> {
@@ -46,5 +49,6 @@ fn main() -> Result<()> {
         Command::Map(a) => map_cmd::run(a),
         Command::Merge(a) => eval::merge(a),
         Command::Demo(a) => eval::demo(a),
+        Command::Report(a) => report::run(a),
     }
 }

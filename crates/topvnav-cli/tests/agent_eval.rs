@@ -33,7 +33,17 @@ fn records(dir: &Path) -> Vec<serde_json::Value> {
 #[test]
 fn the_prior_reasoner_succeeds_end_to_end_and_saves_its_maps() {
     let dir = tmp("prior");
-    let (ok, text) = topvnav(&["eval", "--split", "val-mini", "--limit", "3", "--out", dir.to_str().unwrap(), "--quiet", "--save-maps"]);
+    let (ok, text) = topvnav(&[
+        "eval",
+        "--split",
+        "val-mini",
+        "--limit",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--save-maps",
+    ]);
     assert!(ok, "{text}");
     // Episode 000-2 needs decisions (its goal is not in view from the start).
     let recs = records(&dir);
@@ -44,9 +54,20 @@ fn the_prior_reasoner_succeeds_end_to_end_and_saves_its_maps() {
     assert_eq!(r["reasoner_calls"].as_u64().unwrap(), 2 * r["decisions"].as_u64().unwrap(), "{r}");
     let maps = dir.join("maps").join("val-mini_000-2");
     assert!(maps.join("trajectory.png").exists() && maps.join("trajectory.json").exists());
-    let avpg: Vec<_> = std::fs::read_dir(&maps).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".avpg.png")).collect();
+    let avpg: Vec<_> = std::fs::read_dir(&maps)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".avpg.png"))
+        .collect();
     assert!(!avpg.is_empty(), "no decision images in {}", maps.display());
-    let jsons: Vec<_> = std::fs::read_dir(&maps).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with("decision-") && e.file_name().to_string_lossy().ends_with(".json")).collect();
+    let jsons: Vec<_> = std::fs::read_dir(&maps)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            e.file_name().to_string_lossy().starts_with("decision-")
+                && e.file_name().to_string_lossy().ends_with(".json")
+        })
+        .collect();
     let d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(jsons[0].path()).unwrap()).unwrap();
     assert!(d["layout"]["scale"].as_f64().unwrap() > 0.0);
     assert!(d.get("goal").is_some());
@@ -57,7 +78,20 @@ fn the_prior_reasoner_succeeds_end_to_end_and_saves_its_maps() {
 fn an_evaluation_killed_part_way_resumes_with_every_episode_exactly_once() {
     let dir = tmp("kill");
     let out = dir.to_str().unwrap();
-    let args = ["eval", "--split", "val-mini", "--limit", "6", "--jobs", "1", "--reasoner", "frontier", "--out", out, "--quiet"];
+    let args = [
+        "eval",
+        "--split",
+        "val-mini",
+        "--limit",
+        "6",
+        "--jobs",
+        "1",
+        "--reasoner",
+        "frontier",
+        "--out",
+        out,
+        "--quiet",
+    ];
     let mut child = bin().args(args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
     let t0 = Instant::now();
     while records(&dir).len() < 2 && t0.elapsed() < Duration::from_secs(300) {
@@ -81,7 +115,20 @@ fn shards_merge_into_the_whole() {
     let dir = tmp("shards");
     let (a, b, m) = (dir.join("a"), dir.join("b"), dir.join("merged"));
     for (shard, d) in [("0/2", &a), ("1/2", &b)] {
-        let (ok, text) = topvnav(&["eval", "--split", "val-mini", "--limit", "4", "--shard", shard, "--reasoner", "frontier", "--out", d.to_str().unwrap(), "--quiet"]);
+        let (ok, text) = topvnav(&[
+            "eval",
+            "--split",
+            "val-mini",
+            "--limit",
+            "4",
+            "--shard",
+            shard,
+            "--reasoner",
+            "frontier",
+            "--out",
+            d.to_str().unwrap(),
+            "--quiet",
+        ]);
         assert!(ok, "{text}");
         assert_eq!(records(d).len(), 2);
     }
@@ -110,11 +157,31 @@ fn configs_presets_and_flags_are_checked() {
     let (ok, text) = topvnav(&["eval", "--list-presets"]);
     assert!(ok && text.contains("max-fusion") && text.contains("no-grid"), "{text}");
     // The resolved configuration is written with the results, and reads back.
-    let (ok, text) = topvnav(&["eval", "--limit", "1", "--preset", "beta-0.6", "--reasoner", "frontier", "--out", dir.to_str().unwrap(), "--quiet"]);
+    let (ok, text) = topvnav(&[
+        "eval",
+        "--limit",
+        "1",
+        "--preset",
+        "beta-0.6",
+        "--reasoner",
+        "frontier",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert!(ok, "{text}");
     let written = std::fs::read_to_string(dir.join("config.toml")).unwrap();
     assert!(written.contains("beta = 0.6"), "{written}");
-    let (ok, text) = topvnav(&["eval", "--limit", "1", "--config", dir.join("config.toml").to_str().unwrap(), "--out", dir.join("again").to_str().unwrap(), "--quiet"]);
+    let (ok, text) = topvnav(&[
+        "eval",
+        "--limit",
+        "1",
+        "--config",
+        dir.join("config.toml").to_str().unwrap(),
+        "--out",
+        dir.join("again").to_str().unwrap(),
+        "--quiet",
+    ]);
     assert!(ok, "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }

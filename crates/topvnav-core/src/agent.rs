@@ -38,6 +38,11 @@ pub struct AgentConfig {
     pub confirm_observations: u32,
     /// Forward steps that move less than this count as collisions, metres.
     pub collision_move: f64,
+    /// Stuck detection: if the agent has moved less than `stuck_distance` over this many
+    /// steps while exploring, the current moving location is dropped and a new decision made.
+    pub stuck_steps: u32,
+    /// See `stuck_steps`, metres.
+    pub stuck_distance: f64,
     /// The action budget; the agent stops itself at this step.
     pub max_steps: u32,
     /// Turns in place at the start of an episode, to see all around before deciding
@@ -59,6 +64,8 @@ impl Default for AgentConfig {
             stop_distance: 0.6,
             confirm_observations: 2,
             collision_move: 0.05,
+            stuck_steps: 25,
+            stuck_distance: 0.3,
             max_steps: 500,
             initial_turns: 12,
             search_turns: 12,
@@ -167,6 +174,8 @@ pub struct Agent {
     pub decisions: u32,
     /// Forward steps that hit something.
     pub collisions: u32,
+    /// Times stuck detection dropped the moving location.
+    pub stuck: u32,
     last_frontiers: Vec<Frontier>,
     searching: u32,
     /// Instances of the goal detected in the latest frame.
@@ -200,12 +209,24 @@ impl Agent {
             mode: Mode::Explore,
             decisions: 0,
             collisions: 0,
+            stuck: 0,
             last_frontiers: Vec::new(),
             searching: 0,
             seen_now: Vec::new(),
             set_aside: Vec::new(),
             pitch: 0.0,
         }
+    }
+
+    /// Starts a new episode looking for `goal`: map, objects, history and decisions are
+    /// cleared; the selector and detector are kept.
+    pub fn reset(&mut self, goal: Category) {
+        *self = Self::new(
+            self.config,
+            goal,
+            std::mem::replace(&mut self.selector, Box::new(NearestFrontier)),
+            std::mem::replace(&mut self.detector, Box::new(crate::detection::GroundTruthDetector::default())),
+        );
     }
 
     /// The map so far (none before the first observation).
@@ -354,6 +375,15 @@ impl Agent {
         }
         if self.pitch.abs() > 1e-6 {
             return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
+        }
+        // Stuck: little progress for a while (turning on the spot, bumping): decide anew.
+        let n = self.config.stuck_steps as usize;
+        if self.current.is_some() && self.since_decision as usize >= n && self.history.len() > n {
+            let moved = self.history[self.history.len() - 1 - n].distance(p);
+            if moved < self.config.stuck_distance {
+                self.current = None;
+                self.stuck += 1;
+            }
         }
         // 2. Explore: decide when needed, then follow the plan.
         self.last_frontiers = frontiers(map, self.config.min_frontier_cells);

@@ -4,12 +4,13 @@
 //! `cargo bench -p topvnav-sim --bench mapping`
 
 use divan::{black_box, Bencher};
-use topvnav_core::agent::{Agent, AgentConfig, NearestFrontier};
+use topvnav_core::agent::{Agent, AgentConfig, DecisionContext, GoalSelector, NearestFrontier};
 use topvnav_core::avpg::{self, AvpgOptions};
 use topvnav_core::detection::{Detector, GroundTruthDetector};
 use topvnav_core::frontier::frontiers;
 use topvnav_core::key_area::{key_areas, KeyAreaConfig};
 use topvnav_core::map::{MapConfig, TopViewMap};
+use topvnav_core::topv::{TopVNav, TopVNavConfig};
 use topvnav_core::{Observation, WorldPoint};
 use topvnav_sim::{Env, HouseCache, SimConfig, Split};
 
@@ -92,6 +93,47 @@ fn avpg_render_1000x1000(b: Bencher) {
 #[divan::bench]
 fn agent_step_without_render(b: Bencher) {
     let (obs, mut agent, _) = explored();
+    b.bench_local(|| agent.act(black_box(&obs)));
+}
+
+/// One TopV-Nav decision with the built-in reasoner: key areas, the AVPG render, DMS
+/// (region, f_scale, re-render), PTD (target and scores), the fused value map and its argmax.
+#[divan::bench]
+fn topvnav_decision_prior(b: Bencher) {
+    let (_, agent, env) = explored();
+    let planner = topvnav_core::policy::Planner::default();
+    let mut sel = TopVNav::new(TopVNavConfig::default(), Box::new(topvnav_mllm::PriorReasoner::default()));
+    let ctx = DecisionContext {
+        map: agent.map().unwrap(),
+        objects: agent.objects(),
+        frontiers: agent.frontiers(),
+        pose: env.state().pose,
+        history: agent.history(),
+        goal: env.episode().goal,
+        planner: &planner,
+        step: 150,
+    };
+    b.bench_local(|| sel.select(black_box(&ctx)).map(|d| d.goal.x));
+}
+
+/// One step of the TopV-Nav agent (built-in reasoner) 150 steps into an episode, without
+/// the simulator's render; decisions happen as they would (on arrival, when stuck, or
+/// every 40 steps), so the median is a step between decisions.
+#[divan::bench]
+fn topvnav_agent_step(b: Bencher) {
+    let split = Split::named_or_file("val-mini").unwrap();
+    let ep = split.episodes[3].clone();
+    let cfg = SimConfig::default();
+    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
+    let mut env = Env::new(house, cfg, ep.clone()).unwrap();
+    let agent_cfg = AgentConfig { max_steps: u32::MAX, ..AgentConfig::default() };
+    let sel = TopVNav::new(TopVNavConfig::default(), Box::new(topvnav_mllm::PriorReasoner::default()));
+    let mut agent = Agent::new(agent_cfg, ep.goal, Box::new(sel), Box::new(GroundTruthDetector::default()));
+    for _ in 0..150 {
+        let a = agent.act(env.observation());
+        env.step(a);
+    }
+    let obs = env.observation().clone();
     b.bench_local(|| agent.act(black_box(&obs)));
 }
 

@@ -113,6 +113,7 @@ pub struct Env {
     end: Option<EndReason>,
     success: bool,
     last: Observation,
+    goal_seen_at: Option<usize>,
 }
 
 /// What [`Env::step`] returns.
@@ -142,7 +143,7 @@ impl Env {
         let region = GoalRegion::new(&house.world, &house.grid, episode.goal, &cfg.success, cfg.sensors.camera_height);
         let state = AgentState { pose: episode.start, pitch: 0.0 };
         let last = observe(&house.world, &cfg.sensors, &state);
-        Ok(Env {
+        let mut env = Env {
             house,
             cfg,
             episode,
@@ -154,7 +155,10 @@ impl Env {
             end: None,
             success: false,
             last,
-        })
+            goal_seen_at: None,
+        };
+        env.note_goal_in_view();
+        Ok(env)
     }
 
     /// The latest observation.
@@ -178,6 +182,7 @@ impl Env {
         self.collisions += usize::from(outcome.collided);
         if action != Action::Stop {
             self.last = observe(&self.house.world, &self.cfg.sensors, &self.state);
+            self.note_goal_in_view();
         }
         let judge = |env: &Env| {
             env.region.is_success(
@@ -196,6 +201,24 @@ impl Env {
             self.success = self.cfg.success.forced_stop_counts && judge(self);
         }
         StepResult { observation: self.last.clone(), outcome, end: self.end }
+    }
+
+    /// Records the first step at which the goal filled at least `min_visible_pixels` of a frame.
+    fn note_goal_in_view(&mut self) {
+        if self.goal_seen_at.is_some() {
+            return;
+        }
+        if let Some(sem) = &self.last.semantic {
+            let present = sem.categories.iter().any(|(id, _)| self.region.instance_ids.contains(id));
+            if present && self.region.visible_pixels(sem) >= self.cfg.success.min_visible_pixels {
+                self.goal_seen_at = Some(self.steps);
+            }
+        }
+    }
+
+    /// The first step at which the goal was in view (0 = at the start), if ever.
+    pub fn goal_seen_at(&self) -> Option<usize> {
+        self.goal_seen_at
     }
 
     /// The metrics so far (final once the episode has ended).

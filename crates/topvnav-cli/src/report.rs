@@ -1,0 +1,393 @@
+//! `topvnav report`: one self-contained HTML page per evaluation (images referenced from
+//! the results folder, which travels with it), and a comparison of two runs.
+
+use crate::eval::{load_finished, EpisodeRecord, Means, Summary};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use plotters::prelude::*;
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Write `RUN/report.html` for one results folder, or, given two, a comparison (the table
+/// of deltas per category and the episodes one run solved and the other did not).
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// One results folder (of `topvnav eval`), or two to compare.
+    #[arg(required = true, num_args = 1..=2)]
+    pub runs: Vec<PathBuf>,
+    /// Where to write the page (default: RUN/report.html, or A/compare.html for two runs).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// A loaded results folder.
+struct Run {
+    dir: PathBuf,
+    summary: Summary,
+    records: Vec<EpisodeRecord>,
+    config: String,
+}
+
+fn load(dir: &Path) -> Result<Run> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {} (is {} a results folder?)", path.display(), dir.display()))?;
+    let summary: Summary =
+        serde_json::from_str(&text).with_context(|| format!("{}: not a topvnav summary", path.display()))?;
+    let records = load_finished(&dir.join("episodes.jsonl"))?;
+    if records.is_empty() {
+        bail!("{} has no episodes", dir.join("episodes.jsonl").display());
+    }
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
+    Ok(Run { dir: dir.to_path_buf(), summary, records, config })
+}
+
+/// Why an episode failed (None for a success), from what its record shows.
+pub fn failure_cause(r: &EpisodeRecord) -> Option<&'static str> {
+    if r.success {
+        return None;
+    }
+    let at_limit = r.steps >= 500 || r.end_reason == topvnav_sim::env::EndReason::StepLimit;
+    Some(match r.goal_seen_step {
+        None if !at_limit => "stopped without seeing the goal",
+        None => "never saw the goal",
+        Some(_) if r.collisions >= 30 => "stuck",
+        Some(_) if at_limit => "saw the goal, did not reach it",
+        Some(_) => "stopped wrongly",
+    })
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1}%", 100.0 * x)
+}
+
+const STYLE: &str = "body{font-family:sans-serif;margin:2em;max-width:1200px}table{border-collapse:collapse;margin:1em 0}\
+td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#eef;cursor:pointer}td:first-child{text-align:left}\
+.ok{color:#070}.bad{color:#a00}img{max-width:100%;border:1px solid #ddd}.strip{display:flex;gap:8px;flex-wrap:wrap}\
+.strip figure{margin:0;width:380px}pre{background:#f6f6f6;padding:8px;overflow:auto;max-height:300px}\
+section{border-top:2px solid #ddd;margin-top:2em}.plots{display:flex;flex-wrap:wrap;gap:12px}";
+
+const SORT_JS: &str = "document.querySelectorAll('table.sortable th').forEach((th,i)=>th.addEventListener('click',()=>{\
+const t=th.closest('table'),b=t.tBodies[0],rows=[...b.rows],asc=th.dataset.asc!=='1';th.dataset.asc=asc?'1':'0';\
+rows.sort((x,y)=>{const a=x.cells[i].dataset.value??x.cells[i].textContent,c=y.cells[i].dataset.value??y.cells[i].textContent;\
+const na=parseFloat(a),nc=parseFloat(c);const r=(!isNaN(na)&&!isNaN(nc))?na-nc:a.localeCompare(c);return asc?r:-r});\
+rows.forEach(r=>b.appendChild(r))}));";
+
+fn means_row(name: &str, m: &Means) -> String {
+    format!(
+        "<tr><td>{}</td><td data-value=\"{}\">{}</td><td data-value=\"{:.6}\">{}</td><td data-value=\"{:.6}\">{:.3}</td><td data-value=\"{:.6}\">{:.3}</td><td data-value=\"{:.6}\">{:.2}</td></tr>",
+        esc(name),
+        m.episodes,
+        m.episodes,
+        m.sr,
+        pct(m.sr),
+        m.spl,
+        m.spl,
+        m.soft_spl,
+        m.soft_spl,
+        m.distance_to_goal,
+        m.distance_to_goal
+    )
+}
+
+fn summary_table(s: &Summary) -> String {
+    let mut h = String::from("<table class=\"summary\"><thead><tr><th>goal</th><th>episodes</th><th>SR</th><th>SPL</th><th>soft SPL</th><th>DTG (m)</th></tr></thead><tbody>");
+    for (c, m) in &s.per_category {
+        h.push_str(&means_row(c, m));
+    }
+    h.push_str(&means_row("all", &s.overall).replace("<tr>", "<tr id=\"overall\">"));
+    h.push_str("</tbody></table>");
+    h
+}
+
+fn bar_chart(title: &str, labels: &[String], series: &[(&str, Vec<f64>, RGBColor)], y_max: f64) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (560, 320)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let n = labels.len().max(1);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(60)
+            .y_label_area_size(40)
+            .build_cartesian_2d(0.0..n as f64, 0.0..y_max)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let labels_owned = labels.to_vec();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n)
+            .x_label_formatter(&|x| labels_owned.get(x.floor() as usize).cloned().unwrap_or_default())
+            .draw()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let k = series.len().max(1) as f64;
+        for (si, (name, values, colour)) in series.iter().enumerate() {
+            let c = *colour;
+            chart
+                .draw_series(values.iter().enumerate().map(|(i, v)| {
+                    let x0 = i as f64 + 0.1 + 0.8 * si as f64 / k;
+                    Rectangle::new([(x0, 0.0), (x0 + 0.8 / k, *v)], c.filled())
+                }))
+                .map_err(|e| anyhow::anyhow!("{e}"))?
+                .label(*name)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
+        }
+        if series.len() > 1 {
+            chart.configure_series_labels().border_style(BLACK).draw().map_err(|e| anyhow::anyhow!("{e}"))?;
+        }
+        root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    Ok(svg)
+}
+
+fn histogram(title: &str, values: &[f64], lo: f64, hi: f64, bins: usize) -> Result<String> {
+    let mut counts = vec![0f64; bins];
+    for v in values {
+        let k = (((v - lo) / (hi - lo)) * bins as f64).floor().clamp(0.0, bins as f64 - 1.0) as usize;
+        counts[k] += 1.0;
+    }
+    let labels: Vec<String> = (0..bins).map(|k| format!("{:.2}", lo + (hi - lo) * k as f64 / bins as f64)).collect();
+    let max = counts.iter().copied().fold(1.0, f64::max);
+    bar_chart(title, &labels, &[("episodes", counts, RGBColor(70, 110, 200))], max * 1.1)
+}
+
+fn report_one(run: &Run) -> Result<String> {
+    let s = &run.summary;
+    let mut h = String::new();
+    let _ = write!(h, "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>topvnav report: {} on {}</title><style>{STYLE}</style></head><body>", esc(&s.agent), esc(&s.split));
+    let _ = write!(h, "<h1>{} on {}</h1>", esc(&s.agent), esc(&s.split));
+    let _ = write!(h, "<h2 id=\"summary\">Summary</h2>{}", summary_table(s));
+    // Plots.
+    let cats: Vec<String> = s.per_category.keys().cloned().collect();
+    let sr: Vec<f64> = s.per_category.values().map(|m| m.sr).collect();
+    let spl: Vec<f64> = s.per_category.values().map(|m| m.spl).collect();
+    let mut causes: BTreeMap<&str, f64> = BTreeMap::new();
+    for r in &run.records {
+        if let Some(c) = failure_cause(r) {
+            *causes.entry(c).or_default() += 1.0;
+        }
+    }
+    h.push_str("<h2>Plots</h2><div class=\"plots\">");
+    h.push_str(&bar_chart(
+        "SR and SPL per category",
+        &cats,
+        &[("SR", sr, RGBColor(60, 160, 90)), ("SPL", spl, RGBColor(70, 110, 200))],
+        1.05,
+    )?);
+    h.push_str(&histogram(
+        "SPL of all episodes",
+        &run.records.iter().map(|r| r.spl).collect::<Vec<_>>(),
+        0.0,
+        1.0,
+        10,
+    )?);
+    h.push_str(&histogram(
+        "Episode length (steps)",
+        &run.records.iter().map(|r| r.steps as f64).collect::<Vec<_>>(),
+        0.0,
+        500.0,
+        10,
+    )?);
+    let cause_names: Vec<String> = causes.keys().map(|c| c.to_string()).collect();
+    let cause_counts: Vec<f64> = causes.values().copied().collect();
+    let max = cause_counts.iter().copied().fold(1.0, f64::max);
+    h.push_str(&bar_chart(
+        "Failure causes",
+        &cause_names,
+        &[("episodes", cause_counts, RGBColor(200, 80, 60))],
+        max * 1.1,
+    )?);
+    h.push_str("</div>");
+    // Episode table.
+    h.push_str("<h2>Episodes</h2><table class=\"sortable episodes\"><thead><tr><th>episode</th><th>goal</th><th>success</th><th>SPL</th><th>soft SPL</th><th>DTG (m)</th><th>steps</th><th>path (m)</th><th>geodesic (m)</th><th>decisions</th><th>fallbacks</th><th>failure cause</th></tr></thead><tbody>");
+    for r in &run.records {
+        let fb: u32 = r.fallbacks.values().sum();
+        let _ = write!(
+            h,
+            "<tr><td><a href=\"#{id}\">{}</a></td><td>{}</td><td data-value=\"{}\" class=\"{}\">{}</td><td data-value=\"{:.6}\">{:.3}</td><td data-value=\"{:.6}\">{:.3}</td><td data-value=\"{:.6}\">{:.2}</td><td>{}</td><td data-value=\"{:.6}\">{:.2}</td><td data-value=\"{:.6}\">{:.2}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&r.episode_id),
+            esc(&r.goal_category),
+            u8::from(r.success),
+            if r.success { "ok" } else { "bad" },
+            if r.success { "yes" } else { "no" },
+            r.spl,
+            r.spl,
+            r.soft_spl,
+            r.soft_spl,
+            r.distance_to_goal,
+            r.distance_to_goal,
+            r.steps,
+            r.path_length,
+            r.path_length,
+            r.geodesic_distance,
+            r.geodesic_distance,
+            r.decisions,
+            fb,
+            failure_cause(r).unwrap_or(""),
+            id = anchor(&r.episode_id),
+        );
+    }
+    h.push_str("</tbody></table>");
+    // Per episode.
+    for r in &run.records {
+        let _ = write!(
+            h,
+            "<section id=\"{}\"><h3>{} — find a {}: {}</h3>",
+            anchor(&r.episode_id),
+            esc(&r.episode_id),
+            esc(&r.goal_category),
+            if r.success { "success" } else { "failure" }
+        );
+        let _ = write!(
+            h,
+            "<p>SPL {:.3}, soft SPL {:.3}, {} steps, walked {:.2} m (shortest {:.2} m), ended {:.2} m from the goal, {} collisions, {} decisions, {} reasoner calls{}.</p>",
+            r.spl,
+            r.soft_spl,
+            r.steps,
+            r.path_length,
+            r.geodesic_distance,
+            r.distance_to_goal,
+            r.collisions,
+            r.decisions,
+            r.reasoner_calls,
+            if r.fallbacks.is_empty() { String::new() } else { format!(", fallbacks {:?}", r.fallbacks) }
+        );
+        let rel = format!("maps/{}", r.episode_id.replace('/', "_"));
+        let dir = run.dir.join(&rel);
+        if dir.join("trajectory.png").exists() {
+            let _ = write!(h, "<figure><img src=\"{rel}/trajectory.png\" alt=\"trajectory\"><figcaption>trajectory over the ground-truth plan (green: start, blue: path, orange: moving locations, red: goal objects)</figcaption></figure>");
+        }
+        let mut decisions: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map(|rd| {
+                rd.filter_map(|e| e.ok())
+                    .map(|e| e.path())
+                    .filter(|p| {
+                        p.file_name().is_some_and(|n| {
+                            n.to_string_lossy().starts_with("decision-") && n.to_string_lossy().ends_with(".json")
+                        })
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        decisions.sort();
+        for d in decisions {
+            let stem = d.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let json: serde_json::Value =
+                std::fs::read_to_string(&d).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default();
+            let _ = write!(h, "<h4>{} (step {})</h4><div class=\"strip\">", esc(&stem), json["step"]);
+            for (suffix, caption) in [
+                ("avpg", "AVPG map".to_string()),
+                ("dms", format!("DMS view, f_scale {:.2}", json["zoom"]["zoom"]["scale"].as_f64().unwrap_or(1.0))),
+                ("value", "PTD value map and moving location".to_string()),
+            ] {
+                let file = format!("{stem}.{suffix}.png");
+                if dir.join(&file).exists() {
+                    let _ = write!(
+                        h,
+                        "<figure><img src=\"{rel}/{file}\" alt=\"{suffix}\"><figcaption>{}</figcaption></figure>",
+                        esc(&caption)
+                    );
+                }
+            }
+            h.push_str("</div>");
+            let answers = serde_json::json!({ "region": json["region"]["answer"], "target": json["target"]["answer"], "scores": json["scores"]["answer"], "goal": json["goal"], "fallback": json["fallback"] });
+            let _ = write!(h, "<pre>{}</pre>", esc(&serde_json::to_string_pretty(&answers).unwrap_or_default()));
+            for key in ["region", "target"] {
+                if let Some(p) = json[key]["prompt"].as_str() {
+                    let raw = json[key]["raw"].as_str().unwrap_or("");
+                    let _ = write!(
+                        h,
+                        "<details><summary>{key}: prompt and raw reply</summary><pre>{}</pre><pre>{}</pre></details>",
+                        esc(p),
+                        esc(raw)
+                    );
+                }
+            }
+        }
+        h.push_str("</section>");
+    }
+    let _ = write!(h, "<h2>Configuration</h2><pre>{}</pre>", esc(&run.config));
+    let _ = write!(h, "<script>{SORT_JS}</script></body></html>");
+    Ok(h)
+}
+
+fn anchor(id: &str) -> String {
+    format!("ep-{}", id.replace(['/', ' '], "_"))
+}
+
+fn report_compare(a: &Run, b: &Run) -> String {
+    let mut h = String::new();
+    let _ = write!(h, "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>topvnav: {} vs {}</title><style>{STYLE}</style></head><body>", esc(&a.summary.agent), esc(&b.summary.agent));
+    let _ = write!(
+        h,
+        "<h1>A: {} ({}) vs B: {} ({})</h1>",
+        esc(&a.summary.agent),
+        esc(&a.dir.display().to_string()),
+        esc(&b.summary.agent),
+        esc(&b.dir.display().to_string())
+    );
+    if a.summary.split != b.summary.split {
+        let _ = write!(h, "<p class=\"bad\">The runs are on different splits ({} and {}); only common episodes are compared below.</p>", esc(&a.summary.split), esc(&b.summary.split));
+    }
+    h.push_str("<h2>B − A per category</h2><table class=\"deltas\"><thead><tr><th>goal</th><th>ΔSR</th><th>ΔSPL</th><th>Δsoft SPL</th><th>ΔDTG (m)</th></tr></thead><tbody>");
+    let cats: BTreeSet<&String> = a.summary.per_category.keys().chain(b.summary.per_category.keys()).collect();
+    let empty = Means::default();
+    let mut rows: Vec<(String, &Means, &Means)> = cats
+        .into_iter()
+        .map(|c| {
+            (
+                c.clone(),
+                a.summary.per_category.get(c).unwrap_or(&empty),
+                b.summary.per_category.get(c).unwrap_or(&empty),
+            )
+        })
+        .collect();
+    rows.push(("all".into(), &a.summary.overall, &b.summary.overall));
+    for (c, ma, mb) in rows {
+        let d = [mb.sr - ma.sr, mb.spl - ma.spl, mb.soft_spl - ma.soft_spl, mb.distance_to_goal - ma.distance_to_goal];
+        let _ = write!(h, "<tr><td>{}</td><td data-value=\"{:.6}\">{:+.1} pts</td><td data-value=\"{:.6}\">{:+.3}</td><td data-value=\"{:.6}\">{:+.3}</td><td data-value=\"{:.6}\">{:+.2}</td></tr>", esc(&c), d[0], 100.0 * d[0], d[1], d[1], d[2], d[2], d[3], d[3]);
+    }
+    h.push_str("</tbody></table>");
+    let bmap: BTreeMap<&str, &EpisodeRecord> = b.records.iter().map(|r| (r.episode_id.as_str(), r)).collect();
+    let (mut only_a, mut only_b) = (Vec::new(), Vec::new());
+    for r in &a.records {
+        if let Some(o) = bmap.get(r.episode_id.as_str()) {
+            match (r.success, o.success) {
+                (true, false) => only_a.push(r.episode_id.clone()),
+                (false, true) => only_b.push(r.episode_id.clone()),
+                _ => {}
+            }
+        }
+    }
+    for (title, list, class) in
+        [("Solved by A, not by B", &only_a, "only-a"), ("Solved by B, not by A", &only_b, "only-b")]
+    {
+        let _ = write!(h, "<h2>{title} ({})</h2><ul class=\"{class}\">", list.len());
+        for id in list {
+            let _ = write!(h, "<li>{}</li>", esc(id));
+        }
+        h.push_str("</ul>");
+    }
+    h.push_str("</body></html>");
+    h
+}
+
+pub fn run(a: ReportArgs) -> Result<()> {
+    let t0 = std::time::Instant::now();
+    let first = load(&a.runs[0])?;
+    let (html, out) = if let Some(second) = a.runs.get(1) {
+        let second = load(second)?;
+        (report_compare(&first, &second), a.out.clone().unwrap_or_else(|| first.dir.join("compare.html")))
+    } else {
+        (report_one(&first)?, a.out.clone().unwrap_or_else(|| first.dir.join("report.html")))
+    };
+    std::fs::write(&out, html).with_context(|| format!("cannot write {}", out.display()))?;
+    println!("wrote {} ({} episodes, {:.2} s)", out.display(), first.records.len(), t0.elapsed().as_secs_f64());
+    Ok(())
+}
