@@ -99,6 +99,10 @@ pub struct EvalArgs {
     /// episode's trajectory, under OUT/maps/.
     #[arg(long)]
     pub save_maps: bool,
+    /// Write an animation per episode (OUT/maps/EPISODE/episode.gif): the egocentric RGB
+    /// beside the growing top-view map, one frame per step.
+    #[arg(long)]
+    pub gif: bool,
     /// List the presets and exit.
     #[arg(long)]
     pub list_presets: bool,
@@ -368,7 +372,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         bail!("split {} has no episodes to run", split.name);
     }
     let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
-    let opts = RunOptions { jobs: a.jobs, quiet: a.quiet, fresh: a.fresh, save_maps: a.save_maps };
+    let opts = RunOptions { jobs: a.jobs, quiet: a.quiet, fresh: a.fresh, save_maps: a.save_maps, gif: a.gif };
     let label = agent_label(&cfg, a.preset.as_deref());
     let summary = run_episodes(&cfg, &split.name, &label, &episodes, &base, &a.out, &opts)?;
     print_table(&summary);
@@ -386,6 +390,8 @@ pub struct RunOptions {
     pub fresh: bool,
     /// Keep decision pictures.
     pub save_maps: bool,
+    /// Write an animated GIF per episode.
+    pub gif: bool,
 }
 
 /// Runs `episodes` (skipping those already finished in `out`), writes the records and
@@ -434,8 +440,10 @@ pub fn run_episodes(
         todo.par_iter()
             .map(|ep| {
                 let house = houses.get(&ep.scene, base, &cfg.sim.agent).map_err(anyhow::Error::msg)?;
-                let maps = opts.save_maps.then(|| out.join("maps").join(ep.id.replace('/', "_")));
-                let record = run_episode(house, cfg, ep, out, maps.as_deref())?;
+                let dir = out.join("maps").join(ep.id.replace('/', "_"));
+                let maps = opts.save_maps.then(|| dir.clone());
+                let gif = opts.gif.then(|| dir.join("episode.gif"));
+                let record = run_episode(house, cfg, ep, out, maps.as_deref(), gif.as_deref())?;
                 let line = serde_json::to_string(&record)? + "\n";
                 {
                     let mut f = writer.lock().map_err(|_| anyhow::anyhow!("writer poisoned"))?;
@@ -477,6 +485,7 @@ fn run_episode(
     ep: &Episode,
     out: &Path,
     maps: Option<&Path>,
+    gif: Option<&Path>,
 ) -> Result<EpisodeRecord> {
     let t0 = Instant::now();
     let mut env = Env::new(house, cfg.sim, ep.clone())?;
@@ -487,9 +496,10 @@ fn run_episode(
     let (mut t_sim, mut t_agent) = (Duration::ZERO, Duration::ZERO);
     let mut trajectory: Vec<WorldPoint> = vec![env.position()];
     let mut goals: Vec<WorldPoint> = Vec::new();
-    if let Some(dir) = maps {
+    if let Some(dir) = maps.or_else(|| gif.and_then(Path::parent)) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
+    let mut animation = gif.map(|p| crate::animation::Animation::create(p)).transpose()?;
     while env.end().is_none() {
         let t = Instant::now();
         let before = agent.decisions;
@@ -507,6 +517,12 @@ fn run_episode(
         env.step(action);
         t_sim += t.elapsed();
         trajectory.push(env.position());
+        if let Some(a) = animation.as_mut() {
+            a.frame(env.observation(), &agent, env.state().pose)?;
+        }
+    }
+    if let Some(a) = animation {
+        a.finish()?;
     }
     if let Some(dir) = maps {
         let pts: Vec<[f64; 2]> = trajectory.iter().map(|p| [p.x, p.y]).collect();
@@ -685,7 +701,7 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     let mut cfg = EvalConfig::default();
     cfg.reasoner.kind = a.reasoner;
     let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
-    let opts = RunOptions { jobs: Some(1), quiet: true, fresh: true, save_maps: true };
+    let opts = RunOptions { jobs: Some(1), quiet: true, fresh: true, save_maps: true, gif: true };
     let summary =
         run_episodes(&cfg, &split.name, &agent_label(&cfg, None), std::slice::from_ref(&ep), &base, &a.out, &opts)?;
     let dir = a.out.join("maps").join(ep.id.replace('/', "_"));

@@ -1,5 +1,6 @@
 //! `topvnav`: evaluate, render and make episodes on the built-in simulator.
 
+mod animation;
 mod config;
 mod eval;
 mod images;

@@ -122,8 +122,16 @@ fn bar_chart(title: &str, labels: &[String], series: &[(&str, Vec<f64>, RGBColor
         chart
             .configure_mesh()
             .disable_x_mesh()
-            .x_labels(n)
-            .x_label_formatter(&|x| labels_owned.get(x.floor() as usize).cloned().unwrap_or_default())
+            .x_labels(4 * n + 1)
+            .x_label_formatter(&|x| {
+                // Label each bar group once, at its centre.
+                let k = (x - 0.5).round();
+                if (x - 0.5 - k).abs() < 1e-6 && k >= 0.0 {
+                    labels_owned.get(k as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
             .draw()
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         let k = series.len().max(1) as f64;
@@ -139,7 +147,13 @@ fn bar_chart(title: &str, labels: &[String], series: &[(&str, Vec<f64>, RGBColor
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
         }
         if series.len() > 1 {
-            chart.configure_series_labels().border_style(BLACK).draw().map_err(|e| anyhow::anyhow!("{e}"))?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
         }
         root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
     }

@@ -151,3 +151,72 @@ fn comparisons_show_zero_deltas_against_itself_and_the_episodes_that_differ() {
     std::fs::remove_dir_all(&a).ok();
     std::fs::remove_dir_all(&b).ok();
 }
+
+#[test]
+fn the_episode_animation_has_one_frame_per_step() {
+    use image::AnimationDecoder;
+    let dir = tmp("gif");
+    topvnav(&["eval", "--split", "val-mini", "--limit", "1", "--out", dir.to_str().unwrap(), "--quiet", "--gif"]);
+    let rec: serde_json::Value =
+        serde_json::from_str(std::fs::read_to_string(dir.join("episodes.jsonl")).unwrap().lines().next().unwrap())
+            .unwrap();
+    let file = std::fs::File::open(dir.join("maps/val-mini_000-0/episode.gif")).unwrap();
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(file)).unwrap();
+    let frames = decoder.into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len() as u64, rec["steps"].as_u64().unwrap());
+    // Camera (320 × 240) beside the map (240 × 240).
+    assert_eq!(frames[0].buffer().dimensions(), (560, 240));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_report_loads_in_headless_chromium_without_console_errors() {
+    let found = ["chromium", "chromium-browser"]
+        .into_iter()
+        .find(|c| Command::new(c).arg("--version").output().is_ok_and(|o| o.status.success()));
+    let Some(browser) = found else {
+        assert!(
+            std::env::var_os("TOPVNAV_REQUIRE_CHROMIUM").is_none(),
+            "TOPVNAV_REQUIRE_CHROMIUM is set but chromium is not installed"
+        );
+        eprintln!("skipped: no chromium here (.ci/run installs Debian's chromium and sets TOPVNAV_REQUIRE_CHROMIUM=1)");
+        return;
+    };
+    let dir = tmp("chromium");
+    eval(&dir, "prior");
+    topvnav(&["report", dir.to_str().unwrap()]);
+    let shot = dir.join("summary.png");
+    let profile = dir.join("profile");
+    let url = format!("file://{}", dir.join("report.html").display());
+    let o = Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-dev-shm-usage",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--window-size=1200,900",
+            &format!("--user-data-dir={}", profile.display()),
+            &format!("--screenshot={}", shot.display()),
+            &url,
+        ])
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&o.stderr);
+    let console_errors: Vec<&str> =
+        log.lines().filter(|l| l.contains("CONSOLE") && (l.contains("Uncaught") || l.contains("Error"))).collect();
+    assert!(console_errors.is_empty(), "console errors: {console_errors:?}");
+    let img = image::open(&shot).unwrap_or_else(|e| panic!("no screenshot ({e}); chromium said: {log}")).into_rgb8();
+    let non_white = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    assert!(
+        non_white as f64 > 0.01 * f64::from(img.width() * img.height()),
+        "the screenshot is blank ({non_white} non-white pixels)"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

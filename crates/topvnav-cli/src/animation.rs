@@ -1,0 +1,85 @@
+//! Episode animations: the egocentric RGB beside the growing top-view map, one frame per
+//! step, as an animated GIF small enough to share (half-resolution camera, 240 px map).
+
+use anyhow::{Context, Result};
+use image::codecs::gif::{GifEncoder, Repeat};
+use image::{Delay, Frame, RgbaImage};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+use topvnav_core::agent::Agent;
+use topvnav_core::avpg::{self, AvpgOptions};
+use topvnav_core::{Observation, Pose};
+
+/// An animation being written.
+pub struct Animation {
+    encoder: GifEncoder<BufWriter<File>>,
+    frames: usize,
+}
+
+/// Map panel side, pixels.
+const MAP: u32 = 240;
+
+impl Animation {
+    /// Starts a GIF at `path`.
+    pub fn create(path: &Path) -> Result<Self> {
+        let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut encoder = GifEncoder::new_with_speed(BufWriter::new(file), 30);
+        encoder.set_repeat(Repeat::Infinite).context("cannot start the GIF")?;
+        Ok(Self { encoder, frames: 0 })
+    }
+
+    /// Adds the frame of one step.
+    pub fn frame(&mut self, obs: &Observation, agent: &Agent, pose: Pose) -> Result<()> {
+        let (w, h) = (obs.rgb.width / 2, obs.rgb.height / 2);
+        let mut img = RgbaImage::new(w + MAP, h.max(MAP));
+        for y in 0..h {
+            for x in 0..w {
+                let mut acc = [0u32; 3];
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let p = obs.rgb.get(2 * x + dx, 2 * y + dy);
+                    for k in 0..3 {
+                        acc[k] += u32::from(p[k]);
+                    }
+                }
+                img.put_pixel(x, y, image::Rgba([(acc[0] / 4) as u8, (acc[1] / 4) as u8, (acc[2] / 4) as u8, 255]));
+            }
+        }
+        if let Some(map) = agent.map() {
+            let opts = AvpgOptions {
+                width: MAP,
+                height: MAP,
+                legend: false,
+                grid: false,
+                text_boxes: false,
+                ..AvpgOptions::default()
+            };
+            let scene = avpg::Scene {
+                map,
+                objects: agent.objects(),
+                frontiers: agent.frontiers(),
+                markers: &[],
+                agent: pose,
+                history: agent.history(),
+            };
+            let (m, _) = avpg::render(&scene, avpg::default_view(&scene, &opts), &opts);
+            for y in 0..MAP {
+                for x in 0..MAP {
+                    let p = m.get(x, y);
+                    img.put_pixel(w + x, y, image::Rgba([p[0], p[1], p[2], 255]));
+                }
+            }
+        }
+        self.encoder
+            .encode_frame(Frame::from_parts(img, 0, 0, Delay::from_numer_denom_ms(120, 1)))
+            .context("cannot write a GIF frame")?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Finishes the file; returns the number of frames.
+    pub fn finish(self) -> Result<usize> {
+        drop(self.encoder);
+        Ok(self.frames)
+    }
+}
