@@ -499,7 +499,7 @@ fn run_episode(
     if let Some(dir) = maps.or_else(|| gif.and_then(Path::parent)) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let mut animation = gif.map(|p| crate::animation::Animation::create(p)).transpose()?;
+    let mut animation = gif.map(crate::animation::Animation::create).transpose()?;
     while env.end().is_none() {
         let t = Instant::now();
         let before = agent.decisions;
