@@ -685,19 +685,7 @@ pub struct DemoArgs {
 
 pub fn demo(a: DemoArgs) -> Result<()> {
     let split = Split::named_or_file(&a.split)?;
-    let ep = match a.episode.parse::<usize>() {
-        Ok(i) => split
-            .episodes
-            .get(i)
-            .cloned()
-            .with_context(|| format!("split {} has {} episodes", split.name, split.episodes.len()))?,
-        Err(_) => split
-            .episodes
-            .iter()
-            .find(|e| e.id == a.episode)
-            .cloned()
-            .with_context(|| format!("no episode `{}`", a.episode))?,
-    };
+    let ep = split.episode(&a.episode).map_err(anyhow::Error::msg)?.clone();
     let mut cfg = EvalConfig::default();
     cfg.reasoner.kind = a.reasoner;
     let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();

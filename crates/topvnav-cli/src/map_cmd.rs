@@ -8,8 +8,7 @@ use std::path::PathBuf;
 use topvnav_core::agent::{Agent, AgentConfig, NearestFrontier};
 use topvnav_core::avpg::{self, AvpgOptions};
 use topvnav_core::detection::GroundTruthDetector;
-use topvnav_core::key_area::{key_areas, KeyAreaConfig};
-use topvnav_core::WorldPoint;
+use topvnav_core::key_area::{markers_of, KeyAreaConfig};
 use topvnav_sim::{Env, HouseCache, SimConfig, Split};
 
 /// Run the nearest-frontier agent for a number of steps on one episode and write, at every
@@ -86,10 +85,7 @@ pub fn run(a: MapArgs) -> Result<()> {
         let action = agent.act(env.observation());
         if agent.decisions > decisions_before || step + 1 == a.steps {
             let Some(map) = agent.map() else { continue };
-            let mut pts: Vec<WorldPoint> = agent.frontiers().iter().map(|f| f.midpoint_world).collect();
-            let nf = pts.len();
-            pts.extend(agent.objects().iter().map(|o| o.centroid));
-            let markers = key_areas(&pts, nf, &KeyAreaConfig::default());
+            let markers = markers_of(agent.frontiers(), agent.objects(), &KeyAreaConfig::default());
             let scene = avpg::Scene {
                 map,
                 objects: agent.objects(),

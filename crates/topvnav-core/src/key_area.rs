@@ -148,6 +148,18 @@ fn finish(points: &[WorldPoint], areas: Vec<Vec<usize>>, n_frontiers: usize) -> 
     KeyAreas { areas, fallback: false }
 }
 
+/// The markers of a decision: key areas over the frontier midpoints followed by the object
+/// centres (the order the member indices refer to, frontiers first).
+pub fn markers_of(
+    frontiers: &[crate::frontier::Frontier],
+    objects: &[crate::objects::ObjectInstance],
+    cfg: &KeyAreaConfig,
+) -> KeyAreas {
+    let mut pts: Vec<WorldPoint> = frontiers.iter().map(|f| f.midpoint_world).collect();
+    pts.extend(objects.iter().map(|o| o.centroid));
+    key_areas(&pts, frontiers.len(), cfg)
+}
+
 /// The same clustering with brute-force O(n²) neighbourhoods: the reference the indexed
 /// version is tested against.
 pub fn key_areas_brute_force(points: &[WorldPoint], n_frontiers: usize, cfg: &KeyAreaConfig) -> KeyAreas {

@@ -6,7 +6,7 @@ use crate::agent::{Decision, DecisionContext, GoalSelector, NearestFrontier};
 use crate::avpg::{self, AvpgOptions, Layout};
 use crate::dms::{self, Zoom};
 use crate::geometry::WorldPoint;
-use crate::key_area::{key_areas, KeyAreaConfig, KeyAreas};
+use crate::key_area::{markers_of, KeyAreaConfig, KeyAreas};
 use crate::observation::RgbImage;
 use crate::ptd::{self, Fusion, PtdConfig};
 use crate::reasoner::{MarkerScores, Query, Reasoner, ReasonerStats, RegionAnswer, Reply, StepContext, TargetAnswer};
@@ -119,10 +119,7 @@ impl GoalSelector for TopVNav {
 
     fn select(&mut self, ctx: &DecisionContext) -> Option<Decision> {
         let cfg = self.config;
-        let mut pts: Vec<WorldPoint> = ctx.frontiers.iter().map(|f| f.midpoint_world).collect();
-        let nf = pts.len();
-        pts.extend(ctx.objects.iter().map(|o| o.centroid));
-        let markers = key_areas(&pts, nf, &cfg.key_areas);
+        let markers = markers_of(ctx.frontiers, ctx.objects, &cfg.key_areas);
         if markers.areas.is_empty() && ctx.frontiers.is_empty() {
             return None;
         }

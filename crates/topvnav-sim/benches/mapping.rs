@@ -8,7 +8,7 @@ use topvnav_core::agent::{Agent, AgentConfig, DecisionContext, GoalSelector, Nea
 use topvnav_core::avpg::{self, AvpgOptions};
 use topvnav_core::detection::{Detector, GroundTruthDetector};
 use topvnav_core::frontier::frontiers;
-use topvnav_core::key_area::{key_areas, KeyAreaConfig};
+use topvnav_core::key_area::{key_areas, markers_of, KeyAreaConfig};
 use topvnav_core::map::{MapConfig, TopViewMap};
 use topvnav_core::topv::{TopVNav, TopVNavConfig};
 use topvnav_core::{Observation, WorldPoint};
@@ -70,10 +70,7 @@ fn key_area_clustering(b: Bencher) {
 fn avpg_render_1000x1000(b: Bencher) {
     let (_, agent, env) = explored();
     let map = agent.map().unwrap();
-    let mut pts: Vec<WorldPoint> = agent.frontiers().iter().map(|f| f.midpoint_world).collect();
-    let nf = pts.len();
-    pts.extend(agent.objects().iter().map(|o| o.centroid));
-    let markers = key_areas(&pts, nf, &KeyAreaConfig::default());
+    let markers = markers_of(agent.frontiers(), agent.objects(), &KeyAreaConfig::default());
     let scene = avpg::Scene {
         map,
         objects: agent.objects(),

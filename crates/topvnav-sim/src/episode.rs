@@ -112,6 +112,23 @@ impl Split {
         }
     }
 
+    /// An episode by index (`"3"`) or by id (`"val-mini/001-0"`).
+    pub fn episode(&self, which: &str) -> Result<&Episode, String> {
+        match which.parse::<usize>() {
+            Ok(i) => self
+                .episodes
+                .get(i)
+                .ok_or_else(|| format!("split {} has {} episodes; no index {i}", self.name, self.episodes.len())),
+            Err(_) => self.episodes.iter().find(|e| e.id == which).ok_or_else(|| {
+                format!(
+                    "split {} has no episode `{which}` (ids look like `{}`)",
+                    self.name,
+                    self.episodes.first().map_or("", |e| &e.id)
+                )
+            }),
+        }
+    }
+
     /// Reads and checks a split file.
     pub fn load(path: &Path) -> Result<Split, SplitError> {
         let file = path.display().to_string();

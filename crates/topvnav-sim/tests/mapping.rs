@@ -3,7 +3,7 @@
 use topvnav_core::avpg::{self, iou, palette, AvpgOptions, View};
 use topvnav_core::detection::{Detector, GroundTruthDetector};
 use topvnav_core::frontier::frontiers;
-use topvnav_core::key_area::{key_areas, KeyAreaConfig};
+use topvnav_core::key_area::{markers_of, KeyAreaConfig};
 use topvnav_core::map::{Cell, MapConfig, TopViewMap};
 use topvnav_core::objects::{ObjectConfig, ObjectInstance, ObjectMap};
 use topvnav_core::{Action, CameraPose, Category, DepthImage, Intrinsics, Observation, Pose, RgbImage, WorldPoint};
@@ -250,10 +250,7 @@ fn the_simulator_feeds_the_map_detector_frontiers_and_markers() {
     for fr in &f {
         assert!(fr.cells.contains(&fr.midpoint));
     }
-    let mut pts: Vec<WorldPoint> = f.iter().map(|x| x.midpoint_world).collect();
-    let nf = pts.len();
-    pts.extend(objects.instances.iter().map(|o| o.centroid));
-    let k = key_areas(&pts, nf, &KeyAreaConfig::default());
+    let k = markers_of(&f, &objects.instances, &KeyAreaConfig::default());
     assert!(!k.areas.is_empty());
     let opts = AvpgOptions::default();
     let sc = avpg::Scene {
