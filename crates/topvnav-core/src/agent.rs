@@ -180,6 +180,10 @@ pub struct Agent {
     searching: u32,
     /// Instances of the goal detected in the latest frame.
     seen_now: Vec<u32>,
+    /// Forward steps blocked in a row.
+    blocked_in_a_row: u32,
+    /// Actions queued by the escape manoeuvre.
+    pending: Vec<Action>,
     /// Goal instances set aside until a step (no way found to stand in view of them).
     set_aside: Vec<(u32, u32)>,
     pitch: f64,
@@ -213,6 +217,8 @@ impl Agent {
             last_frontiers: Vec::new(),
             searching: 0,
             seen_now: Vec::new(),
+            blocked_in_a_row: 0,
+            pending: Vec::new(),
             set_aside: Vec::new(),
             pitch: 0.0,
         }
@@ -277,8 +283,18 @@ impl Agent {
         // A forward step that barely moved hit something: block the cells in front.
         if self.last_action == Some(Action::MoveForward) {
             if let Some(prev) = self.history.last() {
+                if prev.distance(pose.position) >= cfg.collision_move {
+                    self.blocked_in_a_row = 0;
+                }
                 if prev.distance(pose.position) < cfg.collision_move {
                     self.collisions += 1;
+                    self.blocked_in_a_row += 1;
+                    // Pinned against something the map does not show: turn away and step
+                    // out before planning again (a queued manoeuvre, popped from the end).
+                    if self.blocked_in_a_row >= 3 {
+                        self.blocked_in_a_row = 0;
+                        self.pending = vec![Action::MoveForward, Action::TurnLeft, Action::TurnLeft, Action::TurnLeft];
+                    }
                     let ahead = pose.position + pose.forward() * (cfg.planner.agent_radius + 0.05);
                     for side in [-0.1, 0.0, 0.1] {
                         let q = ahead + pose.forward().perp() * side;
@@ -303,7 +319,10 @@ impl Agent {
         self.pitch = obs.camera.pitch;
         self.history.push(pose.position);
         self.step += 1;
-        let action = self.choose(pose);
+        let action = match self.pending.pop() {
+            Some(a) if self.step < self.config.max_steps => a,
+            _ => self.choose(pose),
+        };
         self.last_action = Some(action);
         if action == Action::Stop {
             self.mode = Mode::Done;

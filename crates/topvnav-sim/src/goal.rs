@@ -123,33 +123,39 @@ impl GoalRegion {
         Self { category, objects, instance_ids, mask, cells, field, sight_height }
     }
 
-    /// Geodesic distance from `p` to the region, metres (infinite when unreachable).
+    /// Geodesic distance from `p` to the region, metres.
     ///
     /// The agent's body may touch obstacles where the grid (which keeps a few millimetres
     /// of margin) has no navigable cell; there the distance is taken through the nearest
-    /// navigable cell within 15 cm.
+    /// cell within 0.5 m from which the region is reachable. Where there is none (the agent
+    /// is shut in a pocket the region cannot be reached from), the straight-line distance to
+    /// the nearest region cell stands in, so the result is finite whenever a region exists.
     pub fn distance(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
         let d = f64::from(self.field.at_point(grid, p));
         if d.is_finite() {
             return d;
         }
-        let Some(c) = grid.cell_of(p) else { return f64::INFINITY };
-        let r = (0.15 / grid.resolution).ceil() as i64;
-        let mut best = f64::INFINITY;
-        for dy in -r..=r {
-            for dx in -r..=r {
-                let (x, y) = (i64::from(c.x) + dx, i64::from(c.y) + dy);
-                if x < 0 || y < 0 || x >= i64::from(grid.nx) || y >= i64::from(grid.ny) {
-                    continue;
-                }
-                let n = GridCell { x: x as u32, y: y as u32 };
-                let v = f64::from(self.field.at(grid, n));
-                if v.is_finite() {
-                    best = best.min(v + grid.center(n).distance(p));
+        if let Some(c) = grid.cell_of(p) {
+            let r = (0.5 / grid.resolution).ceil() as i64;
+            let mut best = f64::INFINITY;
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    let (x, y) = (i64::from(c.x) + dx, i64::from(c.y) + dy);
+                    if x < 0 || y < 0 || x >= i64::from(grid.nx) || y >= i64::from(grid.ny) {
+                        continue;
+                    }
+                    let n = GridCell { x: x as u32, y: y as u32 };
+                    let v = f64::from(self.field.at(grid, n));
+                    if v.is_finite() {
+                        best = best.min(v + grid.center(n).distance(p));
+                    }
                 }
             }
+            if best.is_finite() {
+                return best;
+            }
         }
-        best
+        self.cells.iter().map(|c| grid.center(*c).distance(p)).fold(f64::INFINITY, f64::min)
     }
 
     /// An admissible A* heuristic towards the region: straight-line distance to the nearest
