@@ -524,19 +524,21 @@ fn run_episode(
     if let Some(a) = animation {
         a.finish()?;
     }
-    if let Some(dir) = maps {
-        let pts: Vec<[f64; 2]> = trajectory.iter().map(|p| [p.x, p.y]).collect();
-        std::fs::write(
-            dir.join("trajectory.json"),
-            serde_json::to_string(&serde_json::json!({ "positions": pts, "goals": goals }))?,
-        )?;
-        let marks = PlanMarks { start: Some(ep.start), goal: Some(ep.goal), trajectory };
-        let (mut plan, view) = draw_plan(&env.house().world, 60.0, &marks);
-        for g in &goals {
-            let (x, y) = view.px(*g);
-            plan.ring(x, y, 6.0, 2.0, [255, 130, 0]);
-        }
-        save_rgb(&plan.image, &dir.join("trajectory.png"))?;
+    // Every episode keeps its trajectory (small JSON) for the report; the picture of it is
+    // drawn now with --save-maps, or later by `topvnav report`.
+    let traj_dir = out.join("maps").join(ep.id.replace('/', "_"));
+    std::fs::create_dir_all(&traj_dir).with_context(|| format!("cannot create {}", traj_dir.display()))?;
+    let record = TrajectoryFile {
+        scene: ep.scene.clone(),
+        goal: ep.goal,
+        start: ep.start,
+        positions: trajectory.iter().map(|p| [p.x, p.y]).collect(),
+        goals: goals.iter().map(|p| [p.x, p.y]).collect(),
+    };
+    std::fs::write(traj_dir.join("trajectory.json"), serde_json::to_string(&record)?)
+        .with_context(|| format!("cannot write {}", traj_dir.join("trajectory.json").display()))?;
+    if maps.is_some() {
+        save_rgb(&trajectory_picture(&env.house().world, &record).image, &traj_dir.join("trajectory.png"))?;
     }
     let m = env.metrics();
     let stats = agent.selector().stats();
@@ -561,6 +563,37 @@ fn run_episode(
         seconds: t0.elapsed().as_secs_f64(),
         goal_seen_step: env.goal_seen_at(),
     })
+}
+
+/// One episode's walk, as `maps/EPISODE/trajectory.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TrajectoryFile {
+    /// The house.
+    pub scene: topvnav_sim::SceneRef,
+    /// The goal category.
+    pub goal: topvnav_core::Category,
+    /// The start pose.
+    pub start: topvnav_core::Pose,
+    /// Positions after every step, the start first.
+    pub positions: Vec<[f64; 2]>,
+    /// Each decision's moving location.
+    pub goals: Vec<[f64; 2]>,
+}
+
+/// The trajectory over the ground-truth plan: start (green), path (blue), stop point, the
+/// goal's instances (red outlines) and each decision's moving location (orange rings).
+pub fn trajectory_picture(world: &topvnav_sim::World, t: &TrajectoryFile) -> topvnav_core::canvas::Canvas {
+    let marks = PlanMarks {
+        start: Some(t.start),
+        goal: Some(t.goal),
+        trajectory: t.positions.iter().map(|p| WorldPoint::new(p[0], p[1])).collect(),
+    };
+    let (mut plan, view) = draw_plan(world, 60.0, &marks);
+    for g in &t.goals {
+        let (x, y) = view.px(WorldPoint::new(g[0], g[1]));
+        plan.ring(x, y, 6.0, 2.0, [255, 130, 0]);
+    }
+    plan
 }
 
 /// Writes one decision: the AVPG image, the DMS view, the value map, and the answers.

@@ -9,6 +9,29 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Draws the trajectory pictures that are missing (runs without --save-maps), in parallel.
+fn draw_missing_trajectories(run: &Run) {
+    use rayon::prelude::*;
+    let houses = topvnav_sim::HouseCache::default();
+    let agent = topvnav_sim::AgentConfig::default();
+    run.records.par_iter().for_each(|r| {
+        let dir = run.dir.join("maps").join(r.episode_id.replace('/', "_"));
+        let (json, png) = (dir.join("trajectory.json"), dir.join("trajectory.png"));
+        if png.exists() {
+            return;
+        }
+        let Some(t) = std::fs::read_to_string(&json)
+            .ok()
+            .and_then(|s| serde_json::from_str::<crate::eval::TrajectoryFile>(&s).ok())
+        else {
+            return;
+        };
+        if let Ok(house) = houses.get(&t.scene, Path::new("."), &agent) {
+            let _ = crate::images::save_rgb(&crate::eval::trajectory_picture(&house.world, &t).image, &png);
+        }
+    });
+}
+
 /// Write `RUN/report.html` for one results folder, or, given two, a comparison (the table
 /// of deltas per category and the episodes one run solved and the other did not).
 #[derive(Debug, Args)]
@@ -19,6 +42,9 @@ pub struct ReportArgs {
     /// Where to write the page (default: RUN/report.html, or A/compare.html for two runs).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Do not draw missing trajectory pictures (fastest; pages link only what exists).
+    #[arg(long)]
+    pub no_images: bool,
 }
 
 /// A loaded results folder.
@@ -399,6 +425,9 @@ pub fn run(a: ReportArgs) -> Result<()> {
         let second = load(second)?;
         (report_compare(&first, &second), a.out.clone().unwrap_or_else(|| first.dir.join("compare.html")))
     } else {
+        if !a.no_images {
+            draw_missing_trajectories(&first);
+        }
         (report_one(&first)?, a.out.clone().unwrap_or_else(|| first.dir.join("report.html")))
     };
     std::fs::write(&out, html).with_context(|| format!("cannot write {}", out.display()))?;

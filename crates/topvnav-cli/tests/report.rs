@@ -220,3 +220,30 @@ fn the_report_loads_in_headless_chromium_without_console_errors() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn without_saved_maps_the_report_still_draws_each_trajectory() {
+    let dir = tmp("nomaps");
+    topvnav(&[
+        "eval",
+        "--split",
+        "val-mini",
+        "--limit",
+        "2",
+        "--reasoner",
+        "frontier",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(!dir.join("maps/val-mini_000-0/trajectory.png").exists());
+    topvnav(&["report", dir.to_str().unwrap()]);
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    let srcs = attrs(&html, "src");
+    assert_eq!(srcs.iter().filter(|s| s.ends_with("trajectory.png")).count(), 2, "{srcs:?}");
+    for s in srcs {
+        let img = image::open(dir.join(s)).unwrap();
+        assert!(img.width() > 100 && img.height() > 100);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
