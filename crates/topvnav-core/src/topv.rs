@@ -34,6 +34,11 @@ pub struct TopVNavConfig {
     pub goal_tolerance: f64,
     /// Candidates this close to a visited position are avoided while others exist, metres.
     pub visited_radius: f64,
+    /// Only cells within this distance of a frontier midpoint are candidate moving
+    /// locations (while any exist), metres. The default 0 lets every reachable explored cell
+    /// compete, as the paper describes; 1.5 was tried (val first 100: SR 83% vs 85%,
+    /// val-mini 93% vs 90%: inconclusive) and is left as an option.
+    pub frontier_reach: f64,
 }
 
 impl Default for TopVNavConfig {
@@ -48,6 +53,7 @@ impl Default for TopVNavConfig {
             min_goal_distance: 1.0,
             goal_tolerance: 0.3,
             visited_radius: 0.75,
+            frontier_reach: 0.0,
         }
     }
 }
@@ -211,6 +217,16 @@ impl GoalSelector for TopVNav {
             .filter(|(_, w)| ctx.history.iter().all(|h| h.distance(*w) > cfg.visited_radius))
             .collect();
         let candidates = if fresh.is_empty() { candidates } else { fresh };
+        let near_frontier: Vec<_> = if cfg.frontier_reach > 0.0 {
+            candidates
+                .iter()
+                .copied()
+                .filter(|(_, w)| ctx.frontiers.iter().any(|f| f.midpoint_world.distance(*w) <= cfg.frontier_reach))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let candidates = if near_frontier.is_empty() { candidates } else { near_frontier };
         let target = log.target.as_ref().map(|t| t.answer.target);
         let goal = if cfg.ptd && cfg.fusion.fusion == Fusion::Gaussian && (target.is_some() || !scored.is_empty()) {
             let vm = ptd::ValueMap::new(ptd::bumps(&scored, target, &cfg.fusion), candidates);
