@@ -123,39 +123,47 @@ impl GoalRegion {
         Self { category, objects, instance_ids, mask, cells, field, sight_height }
     }
 
-    /// Geodesic distance from `p` to the region, metres.
+    /// Geodesic distance from `p` to the region, metres, for metrics.
     ///
     /// The agent's body may touch obstacles where the grid (which keeps a few millimetres
     /// of margin) has no navigable cell; there the distance is taken through the nearest
-    /// cell within 0.5 m from which the region is reachable. Where there is none (the agent
-    /// is shut in a pocket the region cannot be reached from), the straight-line distance to
-    /// the nearest region cell stands in, so the result is finite whenever a region exists.
+    /// navigable cell within 15 cm ([`GoalRegion::distance_near`]). Where there is none
+    /// (the agent is shut in a pocket the grid does not reach), the straight-line distance
+    /// to the nearest region cell stands in, so the result is finite whenever a region exists.
     pub fn distance(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
+        let d = self.distance_near(grid, p);
+        if d.is_finite() {
+            return d;
+        }
+        self.cells.iter().map(|c| grid.center(*c).distance(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Geodesic distance from `p` to the region through `p`'s cell or a navigable cell
+    /// within 15 cm of it; infinite when there is none. 15 cm never reaches across a wall:
+    /// navigable cells on the two sides of a 10 cm wall are at least 0.47 m apart.
+    pub fn distance_near(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
         let d = f64::from(self.field.at_point(grid, p));
         if d.is_finite() {
             return d;
         }
-        if let Some(c) = grid.cell_of(p) {
-            let r = (0.5 / grid.resolution).ceil() as i64;
-            let mut best = f64::INFINITY;
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    let (x, y) = (i64::from(c.x) + dx, i64::from(c.y) + dy);
-                    if x < 0 || y < 0 || x >= i64::from(grid.nx) || y >= i64::from(grid.ny) {
-                        continue;
-                    }
-                    let n = GridCell { x: x as u32, y: y as u32 };
-                    let v = f64::from(self.field.at(grid, n));
-                    if v.is_finite() {
-                        best = best.min(v + grid.center(n).distance(p));
-                    }
+        let Some(c) = grid.cell_of(p) else { return f64::INFINITY };
+        let r = (0.15 / grid.resolution).ceil() as i64;
+        let mut best = f64::INFINITY;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (i64::from(c.x) + dx, i64::from(c.y) + dy);
+                if x < 0 || y < 0 || x >= i64::from(grid.nx) || y >= i64::from(grid.ny) {
+                    continue;
+                }
+                let n = GridCell { x: x as u32, y: y as u32 };
+                let v = f64::from(self.field.at(grid, n));
+                let off = grid.center(n).distance(p);
+                if v.is_finite() && off <= 0.15 {
+                    best = best.min(v + off);
                 }
             }
-            if best.is_finite() {
-                return best;
-            }
         }
-        self.cells.iter().map(|c| grid.center(*c).distance(p)).fold(f64::INFINITY, f64::min)
+        best
     }
 
     /// An admissible A* heuristic towards the region: straight-line distance to the nearest

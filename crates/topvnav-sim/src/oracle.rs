@@ -48,7 +48,7 @@ pub fn oracle_action(env: &Env) -> Action {
         }
         return Action::Stop;
     }
-    if region.distance(grid, p) <= rule.tolerance {
+    if region.distance_near(grid, p) <= rule.tolerance {
         // On a region cell but a few centimetres short of the view distance: step closer.
         if let Some(q) = nearest_goal_point(env, p) {
             return turn_towards(q).unwrap_or(Action::MoveForward);
@@ -60,7 +60,7 @@ pub fn oracle_action(env: &Env) -> Action {
     // Greedy on the true dynamics: for every number of turns k (left or right), simulate
     // k turns and then one or two forward steps, and score the geodesic distance reached;
     // a small cost per turn prefers going straight. The first action of the best plan wins.
-    let here = region.distance(grid, p);
+    let here = region.distance_near(grid, p);
     let turns = (180.0 / agent.turn_deg).round() as i32;
     let mut best: Option<(f64, i32)> = None;
     for k in -turns..=turns {
@@ -73,9 +73,9 @@ pub fn oracle_action(env: &Env) -> Action {
         if first.moved < 1e-6 {
             continue;
         }
-        let d1 = region.distance(grid, s.pose.position);
+        let d1 = region.distance_near(grid, s.pose.position);
         apply(world, agent, &mut s, Action::MoveForward);
-        let d2 = region.distance(grid, s.pose.position);
+        let d2 = region.distance_near(grid, s.pose.position);
         let score = d1.min(d2 + 0.05) + TURN_COST * f64::from(k.abs());
         if best.is_none_or(|(b, _)| score < b - 1e-9) {
             best = Some((score, k));
@@ -124,7 +124,7 @@ fn escape(env: &Env, here: f64) -> Option<Action> {
         if !seen.insert(key(&s)) {
             continue;
         }
-        if region.distance(grid, s.pose.position) < here - 0.2 {
+        if region.distance_near(grid, s.pose.position) < here - 0.2 {
             return Some(first);
         }
         for next in [Action::MoveForward, Action::TurnLeft, Action::TurnRight] {
