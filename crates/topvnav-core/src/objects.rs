@@ -53,6 +53,12 @@ pub struct ObjectInstance {
 }
 
 impl ObjectInstance {
+    /// An instance seen as a single point `c` (twice, ten points): for hand-made maps in
+    /// tests and tools.
+    pub fn at_point(id: u32, category: Category, c: WorldPoint) -> Self {
+        Self { id, category, centroid: c, min: c, max: c, observations: 2, best_score: 1.0, points: 10, last_seen: 0 }
+    }
+
     /// Distance from `p` to the instance's bounding box (0 inside).
     pub fn distance(&self, p: WorldPoint) -> f64 {
         let dx = (self.min.x - p.x).max(p.x - self.max.x).max(0.0);

@@ -73,18 +73,7 @@ struct Fixture {
 }
 
 fn object(id: u32, category: Category, x: f64, y: f64) -> ObjectInstance {
-    let c = WorldPoint::new(x, y);
-    ObjectInstance {
-        id,
-        category,
-        centroid: c,
-        min: c,
-        max: c,
-        observations: 2,
-        best_score: 1.0,
-        points: 20,
-        last_seen: 0,
-    }
+    ObjectInstance::at_point(id, category, WorldPoint::new(x, y))
 }
 
 fn fixture() -> Fixture {

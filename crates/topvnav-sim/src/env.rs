@@ -116,11 +116,10 @@ pub struct Env {
     goal_seen_at: Option<usize>,
 }
 
-/// What [`Env::step`] returns.
-#[derive(Debug, Clone)]
+/// What [`Env::step`] returns; the new observation is [`Env::observation`] (borrowed, so
+/// the per-step loop copies no images).
+#[derive(Debug, Clone, Copy)]
 pub struct StepResult {
-    /// What the agent sees after the action.
-    pub observation: Observation,
     /// What the action did.
     pub outcome: StepOutcome,
     /// Set when the episode is over.
@@ -170,11 +169,7 @@ impl Env {
     /// ended, further actions change nothing.
     pub fn step(&mut self, action: Action) -> StepResult {
         if self.end.is_some() {
-            return StepResult {
-                observation: self.last.clone(),
-                outcome: StepOutcome { moved: 0.0, collided: false },
-                end: self.end,
-            };
+            return StepResult { outcome: StepOutcome { moved: 0.0, collided: false }, end: self.end };
         }
         self.steps += 1;
         let outcome = apply(&self.house.world, &self.cfg.agent, &mut self.state, action);
@@ -200,7 +195,7 @@ impl Env {
             self.end = Some(EndReason::StepLimit);
             self.success = self.cfg.success.forced_stop_counts && judge(self);
         }
-        StepResult { observation: self.last.clone(), outcome, end: self.end }
+        StepResult { outcome, end: self.end }
     }
 
     /// Records the first step at which the goal filled at least `min_visible_pixels` of a frame.

@@ -63,18 +63,7 @@ fn a_wall_two_metres_ahead_becomes_a_line_of_obstacles_with_floor_before_it() {
 }
 
 fn instance(id: u32, category: Category, x: f64, y: f64) -> ObjectInstance {
-    let c = WorldPoint::new(x, y);
-    ObjectInstance {
-        id,
-        category,
-        centroid: c,
-        min: c,
-        max: c,
-        observations: 1,
-        best_score: 1.0,
-        points: 10,
-        last_seen: 0,
-    }
+    ObjectInstance::at_point(id, category, WorldPoint::new(x, y))
 }
 
 fn explored_map() -> TopViewMap {
