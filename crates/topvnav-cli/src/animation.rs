@@ -9,7 +9,7 @@ use std::io::BufWriter;
 use std::path::Path;
 use topvnav_core::agent::Agent;
 use topvnav_core::avpg::{self, AvpgOptions};
-use topvnav_core::{Observation, Pose};
+use topvnav_core::Observation;
 
 /// An animation being written.
 pub struct Animation {
@@ -30,7 +30,7 @@ impl Animation {
     }
 
     /// Adds the frame of one step.
-    pub fn frame(&mut self, obs: &Observation, agent: &Agent, pose: Pose) -> Result<()> {
+    pub fn frame(&mut self, obs: &Observation, agent: &Agent) -> Result<()> {
         let (w, h) = (obs.rgb.width / 2, obs.rgb.height / 2);
         let mut img = RgbaImage::new(w + MAP, h.max(MAP));
         for y in 0..h {
@@ -45,7 +45,7 @@ impl Animation {
                 img.put_pixel(x, y, image::Rgba([(acc[0] / 4) as u8, (acc[1] / 4) as u8, (acc[2] / 4) as u8, 255]));
             }
         }
-        if let Some(map) = agent.map() {
+        if let Some(scene) = agent.avpg_scene(&[]) {
             let opts = AvpgOptions {
                 width: MAP,
                 height: MAP,
@@ -53,14 +53,6 @@ impl Animation {
                 grid: false,
                 text_boxes: false,
                 ..AvpgOptions::default()
-            };
-            let scene = avpg::Scene {
-                map,
-                objects: agent.objects(),
-                frontiers: agent.frontiers(),
-                markers: &[],
-                agent: pose,
-                history: agent.history(),
             };
             let (m, _) = avpg::render(&scene, avpg::default_view(&scene, &opts), &opts);
             for y in 0..MAP {

@@ -16,6 +16,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use topvnav_core::agent::{Agent, GoalSelector, NearestFrontier};
 use topvnav_core::detection::GroundTruthDetector;
+use topvnav_core::habitat::EpisodeFrame;
 use topvnav_core::ptd::Fusion;
 use topvnav_core::topv::{DecisionLog, TopVNav};
 use topvnav_core::WorldPoint;
@@ -507,7 +508,8 @@ fn run_episode(
         t_agent += t.elapsed();
         if agent.decisions > before {
             if let Some(g) = agent.current_goal() {
-                goals.push(g.goal);
+                // The agent's moving location is in its map frame; the picture is the world's.
+                goals.push(EpisodeFrame { start: ep.start }.to_world(agent.map_to_input(g.goal)));
             }
             if let (Some(dir), Some(log)) = (maps, agent.selector().last_log()) {
                 save_decision(dir, log)?;
@@ -518,7 +520,7 @@ fn run_episode(
         t_sim += t.elapsed();
         trajectory.push(env.position());
         if let Some(a) = animation.as_mut() {
-            a.frame(env.observation(), &agent, env.state().pose)?;
+            a.frame(env.observation(), &agent)?;
         }
     }
     if let Some(a) = animation {

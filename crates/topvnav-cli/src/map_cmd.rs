@@ -84,16 +84,8 @@ pub fn run(a: MapArgs) -> Result<()> {
         let decisions_before = agent.decisions;
         let action = agent.act(env.observation());
         if agent.decisions > decisions_before || step + 1 == a.steps {
-            let Some(map) = agent.map() else { continue };
             let markers = markers_of(agent.frontiers(), agent.objects(), &KeyAreaConfig::default());
-            let scene = avpg::Scene {
-                map,
-                objects: agent.objects(),
-                frontiers: agent.frontiers(),
-                markers: &markers.areas,
-                agent: env.state().pose,
-                history: agent.history(),
-            };
+            let Some(scene) = agent.avpg_scene(&markers.areas) else { continue };
             let (img, layout) = avpg::render(&scene, avpg::default_view(&scene, &opts), &opts);
             let stem = a.out.join(format!("step-{step:03}"));
             save_rgb(&img, &stem.with_extension("png"))?;

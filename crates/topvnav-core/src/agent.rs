@@ -7,13 +7,14 @@
 //! another selector behind the same trait.
 
 use crate::action::Action;
+use crate::alignment::{wall_direction, AlignmentConfig};
 use crate::category::Category;
 use crate::detection::Detector;
 use crate::frontier::{frontiers, Frontier};
 use crate::geometry::{wrap_angle, Pose, WorldPoint};
 use crate::map::{cell_flags, MapConfig, TopViewMap};
 use crate::objects::{ObjectConfig, ObjectInstance, ObjectMap};
-use crate::observation::Observation;
+use crate::observation::{CameraPose, Observation};
 use crate::policy::{Plan, Planner, PlannerConfig};
 use serde::{Deserialize, Serialize};
 
@@ -51,6 +52,13 @@ pub struct AgentConfig {
     /// When no decision is possible (no reachable frontier), turn in place this many times
     /// looking for one before giving up with a stop.
     pub search_turns: u32,
+    /// Lay the map's grid parallel to the walls ([`crate::alignment`]): the poses the agent
+    /// is given (relative to the episode's start, as in Habitat) are turned by the walls'
+    /// direction, read off the first frame that shows a wall (at the latest after the
+    /// initial turns; frames before it are mapped once it is known).
+    pub manhattan_alignment: bool,
+    /// The wall-direction estimate.
+    pub alignment: AlignmentConfig,
 }
 
 impl Default for AgentConfig {
@@ -69,6 +77,8 @@ impl Default for AgentConfig {
             max_steps: 500,
             initial_turns: 12,
             search_turns: 12,
+            manhattan_alignment: true,
+            alignment: AlignmentConfig::default(),
         }
     }
 }
@@ -187,6 +197,12 @@ pub struct Agent {
     /// Goal instances set aside until a step (no way found to stand in view of them).
     set_aside: Vec<(u32, u32)>,
     pitch: f64,
+    /// The map frame's turn against the frame of the poses given, radians (once known).
+    alignment: Option<f64>,
+    /// Frames waiting for the alignment, with their step numbers.
+    unaligned: Vec<(Observation, u32)>,
+    /// The latest pose, map frame.
+    pose: Option<Pose>,
 }
 
 impl Agent {
@@ -221,6 +237,9 @@ impl Agent {
             pending: Vec::new(),
             set_aside: Vec::new(),
             pitch: 0.0,
+            alignment: None,
+            unaligned: Vec::new(),
+            pose: None,
         }
     }
 
@@ -275,10 +294,66 @@ impl Agent {
         self.since_decision == 0 && self.decisions > 0
     }
 
+    /// The latest pose in the map's frame (none before the first mapped observation).
+    pub fn pose(&self) -> Option<Pose> {
+        self.pose
+    }
+
+    /// The map frame's turn against the frame of the observations' poses, radians: the
+    /// walls' direction found by Manhattan alignment (0 when off or none was found).
+    pub fn alignment(&self) -> Option<f64> {
+        self.alignment
+    }
+
+    /// What an AVPG picture of the agent's state shows, with `markers` numbered on it (none
+    /// before the first mapped observation).
+    pub fn avpg_scene<'a>(&'a self, markers: &'a [crate::key_area::KeyArea]) -> Option<crate::avpg::Scene<'a>> {
+        Some(crate::avpg::Scene {
+            map: self.map.as_ref()?,
+            objects: &self.objects.instances,
+            frontiers: &self.last_frontiers,
+            markers,
+            agent: self.pose?,
+            history: &self.history,
+        })
+    }
+
+    /// A point of the map's frame in the frame of the observations' poses.
+    pub fn map_to_input(&self, p: WorldPoint) -> WorldPoint {
+        rotate(p, self.alignment.unwrap_or(0.0))
+    }
+
+    /// A camera pose of the observations' frame in the map's frame.
+    fn to_map(&self, camera: CameraPose) -> CameraPose {
+        let a = self.alignment.unwrap_or(0.0);
+        let pose = Pose::new(rotate(camera.pose.position, -a), wrap_angle(camera.pose.heading - a));
+        CameraPose { pose, ..camera }
+    }
+
     /// The next action for this observation.
     pub fn act(&mut self, obs: &Observation) -> Action {
-        let pose = obs.camera.pose;
         let cfg = self.config;
+        if self.alignment.is_none() {
+            let found =
+                if cfg.manhattan_alignment { wall_direction(obs, obs.camera.pose, &cfg.alignment) } else { Some(0.0) };
+            match found {
+                Some(a) => self.alignment = Some(a),
+                // No wall in sight yet: keep the frame and turn on, as the initial turns would.
+                None if self.step + 1 < cfg.initial_turns.min(cfg.max_steps) => {
+                    self.unaligned.push((obs.clone(), self.step));
+                    self.step += 1;
+                    self.last_action = Some(Action::TurnLeft);
+                    return Action::TurnLeft;
+                }
+                None => self.alignment = Some(0.0),
+            }
+            for (past, step) in std::mem::take(&mut self.unaligned) {
+                let camera = self.to_map(past.camera);
+                self.perceive(&past, camera, step);
+            }
+        }
+        let camera = self.to_map(obs.camera);
+        let pose = camera.pose;
         let map = self.map.get_or_insert_with(|| TopViewMap::new(cfg.map, pose.position));
         // A forward step that barely moved hit something: block the cells in front.
         if self.last_action == Some(Action::MoveForward) {
@@ -306,18 +381,7 @@ impl Agent {
                 }
             }
         }
-        map.integrate(obs);
-        self.seen_now.clear();
-        if let Ok(dets) = self.detector.detect(obs, &[]) {
-            let ids = self.objects.integrate(obs, &dets, &cfg.objects, self.step);
-            for (d, id) in dets.iter().zip(ids) {
-                if d.category == self.goal {
-                    self.seen_now.push(id);
-                }
-            }
-        }
-        self.pitch = obs.camera.pitch;
-        self.history.push(pose.position);
+        self.perceive(obs, camera, self.step);
         self.step += 1;
         let action = match self.pending.pop() {
             Some(a) if self.step < self.config.max_steps => a,
@@ -328,6 +392,26 @@ impl Agent {
             self.mode = Mode::Done;
         }
         action
+    }
+
+    /// Maps one frame seen from `camera` (map frame) at `step`: occupancy, detections,
+    /// objects, the path walked.
+    fn perceive(&mut self, obs: &Observation, camera: CameraPose, step: u32) {
+        let cfg = self.config;
+        let map = self.map.get_or_insert_with(|| TopViewMap::new(cfg.map, camera.pose.position));
+        map.integrate_from(obs, &camera);
+        self.seen_now.clear();
+        if let Ok(dets) = self.detector.detect(obs, &[]) {
+            let ids = self.objects.integrate_from(obs, &camera, &dets, &cfg.objects, step);
+            for (d, id) in dets.iter().zip(ids) {
+                if d.category == self.goal {
+                    self.seen_now.push(id);
+                }
+            }
+        }
+        self.pitch = camera.pitch;
+        self.history.push(camera.pose.position);
+        self.pose = Some(camera.pose);
     }
 
     fn choose(&mut self, pose: Pose) -> Action {
@@ -444,6 +528,12 @@ impl Agent {
     fn follow(&self, pose: Pose, plan: &Plan) -> Option<Action> {
         self.planner.action(pose, plan)
     }
+}
+
+/// `p` turned counter-clockwise by `angle` about the origin.
+fn rotate(p: WorldPoint, angle: f64) -> WorldPoint {
+    let (s, c) = angle.sin_cos();
+    WorldPoint::new(c * p.x - s * p.y, s * p.x + c * p.y)
 }
 
 /// Whether the segment from `a` to `b` crosses no obstacle cell of the map, ignoring the

@@ -8,6 +8,7 @@
 
 pub mod action;
 pub mod agent;
+pub mod alignment;
 pub mod avpg;
 pub mod canvas;
 pub mod category;
@@ -15,6 +16,7 @@ pub mod detection;
 pub mod dms;
 pub mod frontier;
 pub mod geometry;
+pub mod habitat;
 pub mod key_area;
 pub mod map;
 pub mod objects;

@@ -239,9 +239,14 @@ impl TopViewMap {
     /// mark obstacles, and the floor-plane line of sight up to the nearest obstacle of each
     /// image column is explored free space. The agent's own footprint is free.
     pub fn integrate(&mut self, obs: &Observation) {
+        self.integrate_from(obs, &obs.camera);
+    }
+
+    /// [`Self::integrate`] with the camera pose given in the map's own frame (the agent's
+    /// aligned frame), in place of the one the observation carries.
+    pub fn integrate_from(&mut self, obs: &Observation, cam: &crate::observation::CameraPose) {
         let cfg = self.config;
         let k = &obs.intrinsics;
-        let cam = &obs.camera;
         let depth = &obs.depth;
         let o = cam.pose.position;
         let stride = cfg.stride.max(1);

@@ -84,6 +84,18 @@ impl ObjectMap {
         cfg: &ObjectConfig,
         step: u32,
     ) -> Vec<u32> {
+        self.integrate_from(obs, &obs.camera, detections, cfg, step)
+    }
+
+    /// [`Self::integrate`] with the camera pose given in the map's frame.
+    pub fn integrate_from(
+        &mut self,
+        obs: &Observation,
+        camera: &crate::observation::CameraPose,
+        detections: &[Detection],
+        cfg: &ObjectConfig,
+        step: u32,
+    ) -> Vec<u32> {
         let mut touched = Vec::new();
         for det in detections {
             let pixels = det.pixels(obs.depth.width);
@@ -95,7 +107,7 @@ impl ObjectMap {
                 }
                 let d = f64::from(obs.depth.get(u, v));
                 if d > 0.0 && d < cfg.max_depth {
-                    let p = obs.camera.unproject(&obs.intrinsics, u, v, d);
+                    let p = camera.unproject(&obs.intrinsics, u, v, d);
                     pts.push(WorldPoint::new(p[0], p[1]));
                 }
             }

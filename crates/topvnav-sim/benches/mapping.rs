@@ -68,17 +68,9 @@ fn key_area_clustering(b: Bencher) {
 
 #[divan::bench]
 fn avpg_render_1000x1000(b: Bencher) {
-    let (_, agent, env) = explored();
-    let map = agent.map().unwrap();
+    let (_, agent, _) = explored();
     let markers = markers_of(agent.frontiers(), agent.objects(), &KeyAreaConfig::default());
-    let scene = avpg::Scene {
-        map,
-        objects: agent.objects(),
-        frontiers: agent.frontiers(),
-        markers: &markers.areas,
-        agent: env.state().pose,
-        history: agent.history(),
-    };
+    let scene = agent.avpg_scene(&markers.areas).unwrap();
     let opts = AvpgOptions::default();
     let view = avpg::default_view(&scene, &opts);
     b.bench(|| avpg::render(black_box(&scene), view, &opts).1.text_boxes.len());
@@ -104,7 +96,7 @@ fn topvnav_decision_prior(b: Bencher) {
         map: agent.map().unwrap(),
         objects: agent.objects(),
         frontiers: agent.frontiers(),
-        pose: env.state().pose,
+        pose: agent.pose().unwrap(),
         history: agent.history(),
         goal: env.episode().goal,
         planner: &planner,

@@ -14,7 +14,8 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::{Arc, Mutex, OnceLock};
-use topvnav_core::{Action, CameraPose, Observation, WorldPoint};
+use topvnav_core::habitat::GpsCompass;
+use topvnav_core::{Action, CameraPose, Observation, Pose, WorldPoint};
 
 /// Everything that configures the simulator, with Habitat ObjectNav's values as defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -141,7 +142,7 @@ impl Env {
         }
         let region = GoalRegion::new(&house.world, &house.grid, episode.goal, &cfg.success, cfg.sensors.camera_height);
         let state = AgentState { pose: episode.start, pitch: 0.0 };
-        let last = observe(&house.world, &cfg.sensors, &state);
+        let last = observe_episode(&house.world, &cfg.sensors, &state, episode.start);
         let mut env = Env {
             house,
             cfg,
@@ -160,7 +161,9 @@ impl Env {
         Ok(env)
     }
 
-    /// The latest observation.
+    /// The latest observation, as an ObjectNav agent gets it: its camera pose is in the
+    /// episode frame (the start at the origin facing +x), through habitat-lab's `float32`
+    /// GPS and compass reading ([`topvnav_core::habitat`]); the world pose is [`Env::state`].
     pub fn observation(&self) -> &Observation {
         &self.last
     }
@@ -176,7 +179,7 @@ impl Env {
         self.path_length += outcome.moved;
         self.collisions += usize::from(outcome.collided);
         if action != Action::Stop {
-            self.last = observe(&self.house.world, &self.cfg.sensors, &self.state);
+            self.last = observe_episode(&self.house.world, &self.cfg.sensors, &self.state, self.episode.start);
             self.note_goal_in_view();
         }
         let judge = |env: &Env| {
@@ -281,7 +284,7 @@ impl Env {
     /// Moves the agent to a pose without stepping (for `render --poses` and tests).
     pub fn teleport(&mut self, state: AgentState) {
         self.state = state;
-        self.last = observe(&self.house.world, &self.cfg.sensors, &self.state);
+        self.last = observe_episode(&self.house.world, &self.cfg.sensors, &self.state, self.episode.start);
     }
 
     /// The agent's position.
@@ -290,7 +293,24 @@ impl Env {
     }
 }
 
-/// Renders the observation of an agent state.
+/// The GPS + compass reading of the agent now (habitat-lab's `EpisodicGPSSensor` and
+/// `EpisodicCompassSensor`).
+impl Env {
+    /// The agent's reading relative to the episode's start.
+    pub fn gps_compass(&self) -> GpsCompass {
+        GpsCompass::of(self.episode.start, self.state.pose)
+    }
+}
+
+/// Renders the observation of an agent state with the camera pose in the episode frame of
+/// an episode that started at `start`.
+pub fn observe_episode(world: &World, sensors: &SensorConfig, state: &AgentState, start: Pose) -> Observation {
+    let mut obs = observe(world, sensors, state);
+    obs.camera.pose = GpsCompass::of(start, state.pose).episode_pose();
+    obs
+}
+
+/// Renders the observation of an agent state, camera pose in the world frame.
 pub fn observe(world: &World, sensors: &SensorConfig, state: &AgentState) -> Observation {
     let camera = CameraPose { pose: state.pose, height: sensors.camera_height, pitch: state.pitch };
     let frame = render(world, &camera, sensors);

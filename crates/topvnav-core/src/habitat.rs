@@ -1,0 +1,209 @@
+//! Habitat's conventions, converted to ours in this one place.
+//!
+//! Habitat-sim's world frame is y up with the agent facing −z at zero rotation; its yaw is a
+//! rotation about +y, counter-clockwise seen from above. Ours is x east, y north, z up with
+//! headings counter-clockwise from +x ([`crate::geometry`]). So a Habitat point
+//! `(x, y, z)` is our `(x, −z)` on the floor, and a Habitat yaw θ faces our heading θ + 90°.
+//!
+//! An ObjectNav agent in habitat-lab never sees world poses: it gets `gps` and `compass`
+//! relative to the episode's start (`EpisodicGPSSensor`, `EpisodicCompassSensor`), as
+//! `float32`. [`GpsCompass`] is exactly that reading, and [`GpsCompass::episode_pose`] turns
+//! it into a pose in the *episode frame*: the start at the origin facing +x, +y to the
+//! agent's left. The built-in simulator feeds the agent through the same reading, so the
+//! agent sees bit-identical numbers from `topvnav eval`, the Python bindings and habitat-lab.
+
+use crate::action::Action;
+use crate::geometry::{wrap_angle, Pose, WorldPoint};
+use serde::{Deserialize, Serialize};
+
+/// A pose in Habitat-sim's world frame: position `[x, y, z]` (y up) and the yaw about +y,
+/// radians (0 faces −z).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HabitatPose {
+    /// `[x, y, z]`, metres, y up.
+    pub position: [f64; 3],
+    /// Rotation about +y, radians, counter-clockwise seen from above; 0 faces −z.
+    pub yaw: f64,
+}
+
+impl HabitatPose {
+    /// The yaw of a unit quaternion `[x, y, z, w]` that rotates about +y only (as
+    /// habitat-lab's `start_rotation` and agent rotations do).
+    pub fn yaw_of_quaternion(q: [f64; 4]) -> f64 {
+        let [_, y, _, w] = q;
+        wrap_angle(2.0 * y.atan2(w))
+    }
+
+    /// The same pose in our world frame: `(x, −z)`, heading yaw + 90°.
+    pub fn to_world(&self) -> Pose {
+        let [x, _, z] = self.position;
+        Pose::new(WorldPoint::new(x, -z), wrap_angle(self.yaw + std::f64::consts::FRAC_PI_2))
+    }
+
+    /// The Habitat pose of a pose of ours, at height `y` (the inverse of [`Self::to_world`]).
+    pub fn from_world(pose: Pose, y: f64) -> Self {
+        Self {
+            position: [pose.position.x, y, -pose.position.y],
+            yaw: wrap_angle(pose.heading - std::f64::consts::FRAC_PI_2),
+        }
+    }
+}
+
+/// What habitat-lab's `EpisodicGPSSensor` (2-D) and `EpisodicCompassSensor` report:
+/// `gps = [forward, right]` of the start, metres, and `compass` = the turn since the start,
+/// radians counter-clockwise, both `float32` as habitat-lab returns them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GpsCompass {
+    /// `[forward, right]` displacement from the start in the start's frame, metres.
+    pub gps: [f32; 2],
+    /// Heading change since the start, radians counter-clockwise, in (−π, π].
+    pub compass: f32,
+}
+
+/// The episode frame of an episode that started at `start` (our world frame): the start at
+/// the origin facing +x, +y to its left. Where the agent's numbers live.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeFrame {
+    /// The episode's start pose, world frame.
+    pub start: Pose,
+}
+
+impl EpisodeFrame {
+    /// A world point in the episode frame.
+    pub fn from_world(&self, p: WorldPoint) -> WorldPoint {
+        let f = self.start.forward();
+        let d = p - self.start.position;
+        WorldPoint::new(d.dot(f), d.dot(f.perp()))
+    }
+
+    /// An episode-frame point in the world frame.
+    pub fn to_world(&self, p: WorldPoint) -> WorldPoint {
+        let f = self.start.forward();
+        self.start.position + f * p.x + f.perp() * p.y
+    }
+}
+
+impl GpsCompass {
+    /// The reading of an agent at `now` (our world frame) in an episode that started at
+    /// `start`.
+    pub fn of(start: Pose, now: Pose) -> Self {
+        let e = EpisodeFrame { start }.from_world(now.position);
+        Self { gps: [e.x as f32, -e.y as f32], compass: wrap_angle(now.heading - start.heading) as f32 }
+    }
+
+    /// The pose in the episode frame: the start at the origin facing +x, +y to its left.
+    pub fn episode_pose(&self) -> Pose {
+        Pose::new(WorldPoint::new(f64::from(self.gps[0]), -f64::from(self.gps[1])), f64::from(self.compass))
+    }
+}
+
+/// How a depth image's numbers encode metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DepthEncoding {
+    /// Metres along the optical axis.
+    #[default]
+    Metres,
+    /// habitat-lab's `normalize_depth: True`: `(d − min) / (max − min)`, in [0, 1].
+    Normalized,
+}
+
+impl DepthEncoding {
+    /// Metres for one encoded value of a sensor ranging `min..max` metres.
+    pub fn decode(self, value: f32, min: f32, max: f32) -> f32 {
+        match self {
+            DepthEncoding::Metres => value,
+            DepthEncoding::Normalized => min + value.clamp(0.0, 1.0) * (max - min),
+        }
+    }
+
+    /// The encoded value of `metres` (the inverse of [`Self::decode`] inside the range).
+    pub fn encode(self, metres: f32, min: f32, max: f32) -> f32 {
+        match self {
+            DepthEncoding::Metres => metres,
+            DepthEncoding::Normalized => ((metres - min) / (max - min)).clamp(0.0, 1.0),
+        }
+    }
+}
+
+/// The action of a habitat-lab ObjectNav action index (0 stop, 1 move_forward, 2 turn_left,
+/// 3 turn_right, 4 look_up, 5 look_down), or `None` for any other number.
+pub fn action_of_index(index: i64) -> Option<Action> {
+    usize::try_from(index).ok().and_then(|i| Action::ALL.get(i).copied())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() < tol
+    }
+
+    #[test]
+    fn habitat_yaws_face_the_headings_computed_by_hand() {
+        // yaw 0 faces −z = north; +90° (CCW) faces −x = west; 180° faces +z = south;
+        // −90° faces +x = east; 45° faces north-west.
+        for (yaw_deg, heading_deg) in [(0.0, 90.0), (90.0, 180.0), (180.0, -90.0), (-90.0, 0.0), (45.0, 135.0)] {
+            let p = HabitatPose { position: [1.5, 0.2, -3.0], yaw: f64::to_radians(yaw_deg) };
+            let w = p.to_world();
+            assert!(close(w.position.x, 1.5, 1e-12) && close(w.position.y, 3.0, 1e-12), "{w:?}");
+            assert!(close(wrap_angle(w.heading - f64::to_radians(heading_deg)), 0.0, 1e-12), "yaw {yaw_deg}: {w:?}");
+            // Habitat's own facing vector R_y(θ)·(0, 0, −1) = (−sin θ, 0, −cos θ) is ours (x, −z).
+            let (s, c) = p.yaw.sin_cos();
+            let f = w.forward();
+            assert!(close(f.x, -s, 1e-12) && close(f.y, c, 1e-12));
+            let back = HabitatPose::from_world(w, 0.2);
+            assert!(close(back.position[2], -3.0, 1e-12) && close(wrap_angle(back.yaw - p.yaw), 0.0, 1e-12));
+        }
+        // A quaternion about +y by 90°: [0, sin 45°, 0, cos 45°].
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(close(HabitatPose::yaw_of_quaternion([0.0, h, 0.0, h]), FRAC_PI_2, 1e-12));
+        assert!(close(HabitatPose::yaw_of_quaternion([0.0, 1.0, 0.0, 0.0]).abs(), PI, 1e-12));
+    }
+
+    #[test]
+    fn gps_and_compass_read_as_habitat_lab_computes_them() {
+        // Start at (2, 1) facing north. One metre north and two east of it, turned to face
+        // west: forward 1, right 2, compass +90°.
+        let start = Pose::new(WorldPoint::new(2.0, 1.0), FRAC_PI_2);
+        let r = GpsCompass::of(start, Pose::new(WorldPoint::new(4.0, 2.0), PI));
+        assert_eq!(r.gps, [1.0, 2.0]);
+        assert!(close(f64::from(r.compass), FRAC_PI_2, 1e-6));
+        let e = r.episode_pose();
+        assert!(close(e.position.x, 1.0, 1e-6) && close(e.position.y, -2.0, 1e-6));
+        // Start facing east, agent 3 m behind it facing south-east: forward −3, right 0, −45°.
+        let start = Pose::new(WorldPoint::new(0.0, 0.0), 0.0);
+        let r = GpsCompass::of(start, Pose::new(WorldPoint::new(-3.0, 0.0), -PI / 4.0));
+        assert_eq!(r.gps, [-3.0, 0.0]);
+        assert!(close(f64::from(r.compass), -PI / 4.0, 1e-6));
+        // Compass wraps: start facing 170°, now −170° is a 20° left turn.
+        let start = Pose::new(WorldPoint::new(0.0, 0.0), f64::to_radians(170.0));
+        let r = GpsCompass::of(start, Pose::new(WorldPoint::new(0.0, 0.0), f64::to_radians(-170.0)));
+        assert!(close(f64::from(r.compass), f64::to_radians(20.0), 1e-6), "{}", r.compass);
+        // The start reads zero and maps to the episode origin.
+        let r = GpsCompass::of(start, start);
+        assert_eq!((r.gps, r.compass), ([0.0, 0.0], 0.0));
+        // The episode frame and back: start (2, 1) facing north; (4, 2) is 1 ahead, 2 right.
+        let frame = EpisodeFrame { start: Pose::new(WorldPoint::new(2.0, 1.0), FRAC_PI_2) };
+        let e = frame.from_world(WorldPoint::new(4.0, 2.0));
+        assert!(close(e.x, 1.0, 1e-12) && close(e.y, -2.0, 1e-12), "{e:?}");
+        let w = frame.to_world(e);
+        assert!(close(w.x, 4.0, 1e-12) && close(w.y, 2.0, 1e-12), "{w:?}");
+    }
+
+    #[test]
+    fn depth_encodings_round_trip_and_actions_have_habitat_indices() {
+        let n = DepthEncoding::Normalized;
+        assert_eq!(n.encode(0.5, 0.5, 5.0), 0.0);
+        assert_eq!(n.encode(5.0, 0.5, 5.0), 1.0);
+        assert!(close(f64::from(n.decode(0.5, 0.5, 5.0)), 2.75, 1e-6));
+        assert_eq!(DepthEncoding::Metres.decode(3.25, 0.5, 5.0), 3.25);
+        assert_eq!(action_of_index(0), Some(Action::Stop));
+        assert_eq!(action_of_index(3), Some(Action::TurnRight));
+        assert_eq!(action_of_index(5), Some(Action::LookDown));
+        assert_eq!(action_of_index(6), None);
+        assert_eq!(action_of_index(-1), None);
+    }
+}
