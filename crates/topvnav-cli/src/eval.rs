@@ -2,25 +2,26 @@
 //! `topvnav merge` joins the results of shards; `topvnav demo` runs one episode with
 //! pictures.
 
-use crate::config::{EvalConfig, ReasonerKind, ReasoningMode, PRESETS};
 use crate::images::save_rgb;
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, HashMap, HashSet};
-use std::io::Write;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
-use topvnav_core::agent::{Agent, GoalSelector, NearestFrontier};
-use topvnav_core::detection::GroundTruthDetector;
 use topvnav_core::habitat::EpisodeFrame;
 use topvnav_core::ptd::Fusion;
-use topvnav_core::topv::{DecisionLog, TopVNav};
+use topvnav_core::topv::DecisionLog;
 use topvnav_core::WorldPoint;
-use topvnav_mllm::{CacheMode, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, Reasoning, WithFallback};
+use topvnav_eval::config::{DetectorKind, ReasoningMode};
+use topvnav_eval::record::{append_record, write_records};
+use topvnav_eval::{
+    assemble, load_finished, summarise, EpisodeRecord, EvalConfig, Means, ReasonerKind, Summary, PRESETS,
+};
+use topvnav_mllm::CacheMode;
 use topvnav_sim::env::EndReason;
 use topvnav_sim::oracle::oracle_action;
 use topvnav_sim::plan::{draw_plan, PlanMarks};
@@ -84,6 +85,12 @@ pub struct EvalArgs {
     /// PTD's β (peak of the target's bump).
     #[arg(long)]
     pub beta: Option<f64>,
+    /// Who sees: ground_truth (the simulator's semantics) or http (a detection server, --detector-url).
+    #[arg(long, value_enum)]
+    pub detector: Option<DetectorKind>,
+    /// The detection server's endpoint, e.g. http://localhost:8001/detect (docs/detector-protocol.md).
+    #[arg(long)]
+    pub detector_url: Option<String>,
     /// Episodes run in parallel (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -110,133 +117,6 @@ pub struct EvalArgs {
     /// Print the resolved configuration as TOML and exit (a starting point for --config).
     #[arg(long)]
     pub print_config: bool,
-}
-
-/// One finished episode, as written to `episodes.jsonl`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct EpisodeRecord {
-    /// Episode id.
-    pub episode_id: String,
-    /// Scene reference.
-    pub scene: String,
-    /// Goal category.
-    pub goal_category: String,
-    /// Success.
-    pub success: bool,
-    /// SPL.
-    pub spl: f64,
-    /// Soft SPL.
-    pub soft_spl: f64,
-    /// Geodesic distance to the goal region at the end, metres.
-    pub distance_to_goal: f64,
-    /// Actions taken.
-    pub steps: usize,
-    /// Metres walked.
-    pub path_length: f64,
-    /// Geodesic start-to-goal distance, metres.
-    pub geodesic_distance: f64,
-    /// Forward steps cut short by obstacles.
-    pub collisions: usize,
-    /// Why it ended.
-    pub end_reason: EndReason,
-    /// Decisions made.
-    #[serde(default)]
-    pub decisions: u32,
-    /// Questions asked of the reasoner.
-    #[serde(default)]
-    pub reasoner_calls: u32,
-    /// Fallbacks by cause.
-    #[serde(default)]
-    pub fallbacks: BTreeMap<String, u32>,
-    /// Seconds in the simulator (physics and rendering).
-    #[serde(default)]
-    pub seconds_sim: f64,
-    /// Seconds in the agent (mapping, detection, planning, decisions).
-    #[serde(default)]
-    pub seconds_agent: f64,
-    /// Wall-clock seconds the episode took.
-    pub seconds: f64,
-    /// First step at which the goal was in view (privileged, for failure analysis).
-    #[serde(default)]
-    pub goal_seen_step: Option<usize>,
-}
-
-/// Mean metrics over a set of episodes.
-#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
-pub struct Means {
-    /// Episode count.
-    pub episodes: usize,
-    /// Success rate.
-    pub sr: f64,
-    /// Mean SPL.
-    pub spl: f64,
-    /// Mean soft SPL.
-    pub soft_spl: f64,
-    /// Mean distance to goal at the end, metres.
-    pub distance_to_goal: f64,
-}
-
-/// `summary.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Summary {
-    /// The split evaluated.
-    pub split: String,
-    /// The reasoner (and preset).
-    pub agent: String,
-    /// Over all episodes.
-    #[serde(flatten)]
-    pub overall: Means,
-    /// Per goal category.
-    pub per_category: BTreeMap<String, Means>,
-}
-
-fn means<'a>(records: impl Iterator<Item = &'a EpisodeRecord>) -> Means {
-    let mut m = Means::default();
-    for r in records {
-        m.episodes += 1;
-        m.sr += f64::from(u8::from(r.success));
-        m.spl += r.spl;
-        m.soft_spl += r.soft_spl;
-        m.distance_to_goal += r.distance_to_goal;
-    }
-    if m.episodes > 0 {
-        let n = m.episodes as f64;
-        m.sr /= n;
-        m.spl /= n;
-        m.soft_spl /= n;
-        m.distance_to_goal /= n;
-    }
-    m
-}
-
-/// Reads finished episodes; a torn last line (a run killed mid-write) is dropped, a
-/// repeated id kept once, and the file rewritten with complete lines only.
-pub fn load_finished(path: &Path) -> Result<Vec<EpisodeRecord>> {
-    let Ok(text) = std::fs::read_to_string(path) else { return Ok(vec![]) };
-    let mut out: Vec<EpisodeRecord> = Vec::new();
-    let mut seen = HashSet::new();
-    let mut dropped = 0;
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        match serde_json::from_str::<EpisodeRecord>(line) {
-            Ok(r) if seen.insert(r.episode_id.clone()) => out.push(r),
-            _ => dropped += 1,
-        }
-    }
-    if dropped > 0 || (!text.ends_with('\n') && !text.is_empty()) {
-        write_records(path, &out)?;
-    }
-    Ok(out)
-}
-
-fn write_records(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
-    let tmp = path.with_extension("jsonl.tmp");
-    let mut body = String::new();
-    for r in records {
-        body.push_str(&serde_json::to_string(r)?);
-        body.push('\n');
-    }
-    std::fs::write(&tmp, body).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot replace {}", path.display()))
 }
 
 /// The configuration of a run: defaults, then the file, the preset, the flags.
@@ -284,42 +164,14 @@ pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
         }
         t.fusion.beta = b;
     }
-    if cfg.reasoner.kind == ReasonerKind::Openai && (cfg.reasoner.base_url.is_none() || cfg.reasoner.model.is_none()) {
-        bail!("--reasoner openai needs --base-url URL and --model NAME (e.g. --base-url http://localhost:8000/v1 --model Qwen/Qwen2.5-VL-7B-Instruct)");
+    if let Some(k) = a.detector {
+        cfg.detector.kind = k;
     }
+    if a.detector_url.is_some() {
+        cfg.detector.url = a.detector_url.clone();
+    }
+    cfg.validate()?;
     Ok(cfg)
-}
-
-/// The agent of one episode.
-fn make_selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>> {
-    let r = &cfg.reasoner;
-    Ok(match r.kind {
-        ReasonerKind::Frontier | ReasonerKind::Oracle => Box::new(NearestFrontier),
-        ReasonerKind::Prior => Box::new(TopVNav::new(cfg.topvnav, Box::new(PriorReasoner::default()))),
-        ReasonerKind::Openai => {
-            let mut oc =
-                OpenAiConfig::new(r.base_url.as_deref().unwrap_or_default(), r.model.as_deref().unwrap_or_default());
-            oc.api_key = std::env::var(&r.api_key_env).ok().filter(|k| !k.is_empty());
-            oc.timeout = Duration::from_secs_f64(r.timeout_s.max(0.1));
-            oc.retries = r.retries;
-            oc.max_image_side = r.max_image_side;
-            oc.temperature = r.temperature;
-            oc.max_tokens = r.max_tokens;
-            oc.reasoning = match r.reasoning {
-                ReasoningMode::Image => Reasoning::Image,
-                ReasoningMode::Text => Reasoning::Text,
-            };
-            let mode: CacheMode = r.cache.parse().map_err(anyhow::Error::msg)?;
-            let dir = r.cache_dir.as_ref().map(PathBuf::from).unwrap_or_else(|| out.join("cache"));
-            oc.cache = (mode != CacheMode::Off).then_some((dir, mode));
-            let prompts = match &r.prompts_dir {
-                Some(d) => Prompts::load_dir(Path::new(d)).with_context(|| format!("cannot load prompts from {d}"))?,
-                None => Prompts::default(),
-            };
-            let client = OpenAiReasoner::new(oc, prompts);
-            Box::new(TopVNav::new(cfg.topvnav, Box::new(WithFallback::new(Box::new(client)))))
-        }
-    })
 }
 
 /// Parses `I/N`.
@@ -333,19 +185,6 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
         bail!("--shard {s}: need 0 ≤ I < N");
     }
     Ok((i, n))
-}
-
-fn agent_label(cfg: &EvalConfig, preset: Option<&str>) -> String {
-    let base = match cfg.reasoner.kind {
-        ReasonerKind::Prior => "prior".to_string(),
-        ReasonerKind::Frontier => "frontier".to_string(),
-        ReasonerKind::Oracle => "oracle".to_string(),
-        ReasonerKind::Openai => format!("openai:{}", cfg.reasoner.model.as_deref().unwrap_or("?")),
-    };
-    match preset {
-        Some(p) => format!("{base} ({p})"),
-        None => base,
-    }
 }
 
 pub fn run(a: EvalArgs) -> Result<()> {
@@ -374,7 +213,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     }
     let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
     let opts = RunOptions { jobs: a.jobs, quiet: a.quiet, fresh: a.fresh, save_maps: a.save_maps, gif: a.gif };
-    let label = agent_label(&cfg, a.preset.as_deref());
+    let label = assemble::label(&cfg, a.preset.as_deref());
     let summary = run_episodes(&cfg, &split.name, &label, &episodes, &base, &a.out, &opts)?;
     print_table(&summary);
     println!("results: {} and {}", a.out.join("episodes.jsonl").display(), a.out.join("summary.json").display());
@@ -445,11 +284,9 @@ pub fn run_episodes(
                 let maps = opts.save_maps.then(|| dir.clone());
                 let gif = opts.gif.then(|| dir.join("episode.gif"));
                 let record = run_episode(house, cfg, ep, out, maps.as_deref(), gif.as_deref())?;
-                let line = serde_json::to_string(&record)? + "\n";
                 {
                     let mut f = writer.lock().map_err(|_| anyhow::anyhow!("writer poisoned"))?;
-                    f.write_all(line.as_bytes())?;
-                    f.flush()?;
+                    append_record(&mut *f, &record).with_context(|| format!("cannot append to {}", jsonl.display()))?;
                 }
                 bar.inc(1);
                 Ok(record)
@@ -471,15 +308,6 @@ pub fn run_episodes(
     Ok(summary)
 }
 
-/// The summary of a set of records.
-pub fn summarise(split: &str, label: &str, records: &[EpisodeRecord]) -> Summary {
-    let mut per_category = BTreeMap::new();
-    for cat in records.iter().map(|r| r.goal_category.clone()).collect::<std::collections::BTreeSet<_>>() {
-        per_category.insert(cat.clone(), means(records.iter().filter(|r| r.goal_category == cat)));
-    }
-    Summary { split: split.to_string(), agent: label.to_string(), overall: means(records.iter()), per_category }
-}
-
 fn run_episode(
     house: std::sync::Arc<topvnav_sim::House>,
     cfg: &EvalConfig,
@@ -491,9 +319,7 @@ fn run_episode(
     let t0 = Instant::now();
     let mut env = Env::new(house, cfg.sim, ep.clone())?;
     let oracle = cfg.reasoner.kind == ReasonerKind::Oracle;
-    let mut agent_cfg = cfg.agent;
-    agent_cfg.max_steps = agent_cfg.max_steps.min(cfg.sim.agent.max_steps as u32);
-    let mut agent = Agent::new(agent_cfg, ep.goal, make_selector(cfg, out)?, Box::new(GroundTruthDetector::default()));
+    let mut agent = assemble::agent(cfg, ep.goal, out, cfg.sim.agent.max_steps as u32)?;
     let (mut t_sim, mut t_agent) = (Duration::ZERO, Duration::ZERO);
     let mut trajectory: Vec<WorldPoint> = vec![env.position()];
     let mut goals: Vec<WorldPoint> = Vec::new();
@@ -560,6 +386,7 @@ fn run_episode(
         decisions: agent.decisions,
         reasoner_calls: stats.calls,
         fallbacks: stats.fallbacks,
+        detector_failures: agent.detector_failures.clone(),
         seconds_sim: t_sim.as_secs_f64(),
         seconds_agent: t_agent.as_secs_f64(),
         seconds: t0.elapsed().as_secs_f64(),
@@ -624,17 +451,7 @@ fn save_decision(dir: &Path, log: &DecisionLog) -> Result<()> {
         }
         save_rgb(&canvas.image, &stem.with_extension("value.png"))?;
     }
-    let json = serde_json::json!({
-        "step": log.step,
-        "layout": log.full.1,
-        "zoom": log.zoom.as_ref().map(|(z, _, l)| serde_json::json!({ "zoom": z, "layout": l })),
-        "markers": log.markers,
-        "region": log.region,
-        "target": log.target,
-        "scores": log.scores,
-        "goal": log.goal,
-        "fallback": log.fallback,
-    });
+    let json = assemble::decision_json(log);
     std::fs::write(stem.with_extension("json"), serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("cannot write {}", stem.display()))
 }
@@ -726,7 +543,7 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
     let opts = RunOptions { jobs: Some(1), quiet: true, fresh: true, save_maps: true, gif: true };
     let summary =
-        run_episodes(&cfg, &split.name, &agent_label(&cfg, None), std::slice::from_ref(&ep), &base, &a.out, &opts)?;
+        run_episodes(&cfg, &split.name, &assemble::label(&cfg, None), std::slice::from_ref(&ep), &base, &a.out, &opts)?;
     let dir = a.out.join("maps").join(ep.id.replace('/', "_"));
     println!(
         "episode {} (find a {}): {} — SPL {:.3}",

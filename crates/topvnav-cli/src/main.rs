@@ -1,7 +1,6 @@
 //! `topvnav`: evaluate, render and make episodes on the built-in simulator.
 
 mod animation;
-mod config;
 mod eval;
 mod images;
 mod map_cmd;

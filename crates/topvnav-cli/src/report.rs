@@ -1,13 +1,13 @@
 //! `topvnav report`: one self-contained HTML page per evaluation (images referenced from
 //! the results folder, which travels with it), and a comparison of two runs.
 
-use crate::eval::{load_finished, EpisodeRecord, Means, Summary};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use plotters::prelude::*;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use topvnav_eval::{load_finished, EpisodeRecord, Means, Summary};
 
 /// Draws the trajectory pictures that are missing (runs without --save-maps), in parallel.
 fn draw_missing_trajectories(run: &Run) {

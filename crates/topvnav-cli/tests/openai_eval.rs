@@ -1,40 +1,13 @@
 //! `topvnav eval --reasoner openai` end to end against a model server started on 127.0.0.1:
 //! the whole TopV-Nav pipeline asks it, and a broken model is survived and counted.
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpListener;
 use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use topvnav_testkit::{Reply, Server};
 
-/// A server answering every chat-completions request with `content`; counts requests.
-fn serve(content: &'static str) -> (String, Arc<AtomicUsize>) {
-    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
-    let url = format!("http://{}/v1", listener.local_addr().unwrap());
-    let hits = Arc::new(AtomicUsize::new(0));
-    let h = hits.clone();
-    std::thread::spawn(move || {
-        for stream in listener.incoming() {
-            let Ok(mut stream) = stream else { return };
-            let mut reader = BufReader::new(stream.try_clone().unwrap());
-            let mut len = 0usize;
-            loop {
-                let mut line = String::new();
-                if reader.read_line(&mut line).unwrap_or(0) == 0 || line == "\r\n" {
-                    break;
-                }
-                if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
-                    len = v.trim().parse().unwrap_or(0);
-                }
-            }
-            let mut buf = vec![0u8; len];
-            let _ = reader.read_exact(&mut buf);
-            h.fetch_add(1, Ordering::SeqCst);
-            let body = serde_json::json!({ "choices": [{ "message": { "content": content } }] }).to_string();
-            let _ = write!(stream, "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}", body.len());
-        }
-    });
-    (url, hits)
+/// A server answering every chat-completions request with `content`.
+fn serve(content: &'static str) -> (String, Server) {
+    let server = Server::repeating(Reply::chat(content));
+    (server.url("/v1"), server)
 }
 
 fn eval(url: &str, out: &std::path::Path, extra: &[&str]) -> serde_json::Value {
@@ -74,7 +47,7 @@ fn a_model_server_answers_the_pipeline_and_a_broken_one_is_counted() {
     let r = eval(&url, &dir.join("good"), &["--cache", "off"]);
     let calls = r["reasoner_calls"].as_u64().unwrap();
     assert!(calls >= 2, "{r}");
-    assert!(hits.load(Ordering::SeqCst) as u64 >= calls);
+    assert!(hits.hits() as u64 >= calls);
     assert!(r["fallbacks"].as_object().unwrap().is_empty(), "{r}");
     // A model that answers nonsense: every question falls back to the prior, counted.
     let (url, _) = serve("I cannot help with that.");
@@ -85,15 +58,60 @@ fn a_model_server_answers_the_pipeline_and_a_broken_one_is_counted() {
     let (url, hits) =
         serve("{\"center\": [25.0, 25.0], \"target\": [24.5, 25.5], \"scores\": {\"1\": 0.4, \"2\": 0.6}}");
     eval(&url, &dir.join("cached"), &[]);
-    let first = hits.load(Ordering::SeqCst);
+    let first = hits.hits();
     assert!(first > 0);
     let cache_dir = dir.join("cached").join("cache");
     eval(&url, &dir.join("cached2"), &["--cache", "read"]);
     // The second run has its own OUT (no cache there): point it at the first run's cache.
     let cfg = dir.join("cfg.toml");
     std::fs::write(&cfg, format!("[reasoner]\ncache = \"read\"\ncache_dir = \"{}\"\n", cache_dir.display())).unwrap();
-    let before = hits.load(Ordering::SeqCst);
+    let before = hits.hits();
     eval(&url, &dir.join("cached3"), &["--config", cfg.to_str().unwrap()]);
-    assert_eq!(hits.load(Ordering::SeqCst), before, "a cached rerun sent requests");
+    assert_eq!(hits.hits(), before, "a cached rerun sent requests");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `topvnav eval --detector http` against a detection server that answers 503 to every
+/// frame: the run finishes, and every frame is counted as an HTTP failure.
+#[test]
+fn an_eval_with_a_dead_detection_server_finishes_and_counts_every_frame() {
+    let dir = std::env::temp_dir().join(format!("topvnav-detector-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let server = Server::repeating(Reply::status(503, "{\"error\": \"no GPU\"}"));
+    let url = server.url("/detect");
+    let args = [
+        "eval",
+        "--split",
+        "val-mini",
+        "--limit",
+        "1",
+        "--reasoner",
+        "frontier",
+        "--detector",
+        "http",
+        "--detector-url",
+        &url,
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ];
+    let o = Command::new(env!("CARGO_BIN_EXE_topvnav")).args(args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(dir.join("episodes.jsonl")).unwrap();
+    let r: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    let failures = r["detector_failures"]["http_error"].as_u64().unwrap();
+    // One request per observation the agent saw: every step's, the start's included, but
+    // not the frame after the final stop (the simulator renders none).
+    let steps = r["steps"].as_u64().unwrap();
+    assert_eq!(failures, steps, "{r}");
+    assert_eq!(server.hits() as u64, failures);
+    assert!(!r["success"].as_bool().unwrap(), "no detections, no goal: {r}");
+    // Without a URL the flag is refused with a message that says what is missing.
+    let o = Command::new(env!("CARGO_BIN_EXE_topvnav"))
+        .args(["eval", "--detector", "http", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--detector-url"));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -186,6 +186,9 @@ pub struct Agent {
     pub collisions: u32,
     /// Times stuck detection dropped the moving location.
     pub stuck: u32,
+    /// Frames the detector failed on, by cause ([`crate::detection::DetectorError::cause`]);
+    /// such a frame has no detections.
+    pub detector_failures: std::collections::BTreeMap<String, u32>,
     last_frontiers: Vec<Frontier>,
     searching: u32,
     /// Instances of the goal detected in the latest frame.
@@ -230,6 +233,7 @@ impl Agent {
             decisions: 0,
             collisions: 0,
             stuck: 0,
+            detector_failures: Default::default(),
             last_frontiers: Vec::new(),
             searching: 0,
             seen_now: Vec::new(),
@@ -401,13 +405,16 @@ impl Agent {
         let map = self.map.get_or_insert_with(|| TopViewMap::new(cfg.map, camera.pose.position));
         map.integrate_from(obs, &camera);
         self.seen_now.clear();
-        if let Ok(dets) = self.detector.detect(obs, &[]) {
-            let ids = self.objects.integrate_from(obs, &camera, &dets, &cfg.objects, step);
-            for (d, id) in dets.iter().zip(ids) {
-                if d.category == self.goal {
-                    self.seen_now.push(id);
+        match self.detector.detect(obs, &[]) {
+            Ok(dets) => {
+                let ids = self.objects.integrate_from(obs, &camera, &dets, &cfg.objects, step);
+                for (d, id) in dets.iter().zip(ids) {
+                    if d.category == self.goal {
+                        self.seen_now.push(id);
+                    }
                 }
             }
+            Err(e) => *self.detector_failures.entry(e.cause().to_string()).or_default() += 1,
         }
         self.pitch = camera.pitch;
         self.history.push(camera.pose.position);

@@ -38,9 +38,25 @@ pub enum DetectorError {
     /// The detector needs an input the observation lacks.
     #[error("the observation has no {0}")]
     MissingInput(&'static str),
-    /// A remote detector failed (timeout, HTTP error, bad reply).
-    #[error("detector failed: {0}")]
-    Failed(String),
+    /// A remote detector failed; `cause` names its counter (`timeout`, `http_error`,
+    /// `transport`, `unusable_reply`).
+    #[error("detector failed ({cause}): {message}")]
+    Failed {
+        /// The failure counter's name.
+        cause: &'static str,
+        /// What happened.
+        message: String,
+    },
+}
+
+impl DetectorError {
+    /// The name this failure is counted under.
+    pub fn cause(&self) -> &'static str {
+        match self {
+            DetectorError::MissingInput(_) => "missing_input",
+            DetectorError::Failed { cause, .. } => cause,
+        }
+    }
 }
 
 /// Finds objects of the given categories in a frame.

@@ -6,8 +6,10 @@
 //!   in text mode, the paper's text-only LLM baseline.
 //! * [`prior::PriorReasoner`]: the built-in commonsense reasoner, offline and deterministic.
 //! * [`fallback::WithFallback`]: any reasoner backed by the prior one, failures counted.
+//! * [`detector::HttpDetector`]: the client of the HTTP detector protocol, for real images.
 
 pub mod cache;
+pub mod detector;
 pub mod fallback;
 pub mod openai;
 pub mod parse;
@@ -15,6 +17,7 @@ pub mod prior;
 pub mod prompts;
 
 pub use cache::{CacheMode, ReplyCache};
+pub use detector::{HttpDetector, HttpDetectorConfig};
 pub use fallback::WithFallback;
 pub use openai::{OpenAiConfig, OpenAiReasoner, Reasoning};
 pub use prior::PriorReasoner;

@@ -90,22 +90,7 @@ impl OpenAiReasoner {
 
     /// The PNG actually sent: the map, downscaled if its longer side exceeds the cap.
     pub fn encode_image(&self, img: &RgbImage) -> Vec<u8> {
-        let Some(buf) = image::RgbImage::from_raw(img.width, img.height, img.data.clone()) else { return Vec::new() };
-        let side = img.width.max(img.height);
-        let buf = if side > self.config.max_image_side {
-            let k = f64::from(self.config.max_image_side) / f64::from(side);
-            let (w, h) = (
-                ((f64::from(img.width) * k).round() as u32).max(1),
-                ((f64::from(img.height) * k).round() as u32).max(1),
-            );
-            image::imageops::resize(&buf, w, h, image::imageops::FilterType::Triangle)
-        } else {
-            buf
-        };
-        let mut out = Vec::new();
-        let _ =
-            image::DynamicImage::ImageRgb8(buf).write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png);
-        out
+        png_bytes(img, self.config.max_image_side)
     }
 
     /// Asks one question; returns the prompt and the raw reply text.
@@ -194,7 +179,26 @@ fn io_error(e: &std::io::Error) -> ReasonerError {
     }
 }
 
-fn transport_error(t: &ureq::Transport) -> ReasonerError {
+/// A lossless PNG of `img`, downscaled (triangle filter) so its longer side is at most
+/// `max_side` pixels; empty if the image's buffer does not match its size.
+pub fn png_bytes(img: &RgbImage, max_side: u32) -> Vec<u8> {
+    let Some(buf) = image::RgbImage::from_raw(img.width, img.height, img.data.clone()) else { return Vec::new() };
+    let side = img.width.max(img.height);
+    let buf = if side > max_side {
+        let k = f64::from(max_side) / f64::from(side);
+        let (w, h) =
+            (((f64::from(img.width) * k).round() as u32).max(1), ((f64::from(img.height) * k).round() as u32).max(1));
+        image::imageops::resize(&buf, w, h, image::imageops::FilterType::Triangle)
+    } else {
+        buf
+    };
+    let mut out = Vec::new();
+    let _ = image::DynamicImage::ImageRgb8(buf).write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png);
+    out
+}
+
+/// A ureq transport failure as a timeout or another transport error.
+pub(crate) fn transport_error(t: &ureq::Transport) -> ReasonerError {
     let text = t.to_string();
     let timed_out = std::error::Error::source(t)
         .and_then(|s| s.downcast_ref::<std::io::Error>())

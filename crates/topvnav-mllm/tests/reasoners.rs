@@ -3,9 +3,6 @@
 
 use base64::Engine;
 use proptest::prelude::*;
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpListener;
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use topvnav_core::avpg::{self, AvpgOptions, Layout};
 use topvnav_core::key_area::KeyArea;
@@ -15,50 +12,22 @@ use topvnav_core::reasoner::{Query, Reasoner, ReasonerError, StepContext};
 use topvnav_core::{Category, Pose, RgbImage, WorldPoint};
 use topvnav_mllm::parse::{parse_point, parse_scores, Bounds};
 use topvnav_mllm::{CacheMode, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, WithFallback};
+use topvnav_testkit::{Reply, Server as Loopback};
 
-/// A scripted chat-completions server: each request gets the next `(status, content,
-/// delay)`; the request bodies are recorded.
+/// The loopback server of topvnav-testkit, answering `(status, body, delay)` in turn; the
+/// request bodies are recorded.
 struct Server {
     url: String,
-    bodies: Arc<Mutex<Vec<String>>>,
+    inner: Loopback,
 }
 
 fn chat(content: &str) -> String {
-    serde_json::json!({ "choices": [{ "message": { "role": "assistant", "content": content } }] }).to_string()
+    Reply::chat(content).body
 }
 
 fn serve(script: Vec<(u16, String, Duration)>) -> Server {
-    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
-    let url = format!("http://{}/v1", listener.local_addr().unwrap());
-    let bodies = Arc::new(Mutex::new(Vec::new()));
-    let rec = bodies.clone();
-    std::thread::spawn(move || {
-        for (status, body, delay) in script {
-            let Ok((mut stream, _)) = listener.accept() else { return };
-            let mut reader = BufReader::new(stream.try_clone().unwrap());
-            let mut len = 0usize;
-            loop {
-                let mut line = String::new();
-                if reader.read_line(&mut line).unwrap_or(0) == 0 || line == "\r\n" {
-                    break;
-                }
-                if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
-                    len = v.trim().parse().unwrap_or(0);
-                }
-            }
-            let mut buf = vec![0u8; len];
-            let _ = reader.read_exact(&mut buf);
-            rec.lock().unwrap().push(String::from_utf8_lossy(&buf).into_owned());
-            std::thread::sleep(delay);
-            let reason = if status == 200 { "OK" } else { "Error" };
-            let _ = write!(
-                stream,
-                "HTTP/1.1 {status} {reason}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
-                body.len()
-            );
-        }
-    });
-    Server { url, bodies }
+    let inner = Loopback::scripted(script.into_iter().map(|(s, b, d)| Reply::status(s, b).after(d)).collect());
+    Server { url: inner.url("/v1"), inner }
 }
 
 /// A small explored map with a bathroom sink at (2, 1) next to marker 1 (with a frontier
@@ -154,7 +123,7 @@ fn the_request_carries_model_prompt_and_a_decodable_png() {
     let reply = r.predict_target(&query(&f, Category::Toilet, H)).unwrap();
     // Map coordinates (27.0, 25.5) are world (2.0, 0.5): the map's origin is (−25, −25).
     assert!(reply.answer.target.distance(WorldPoint::new(2.0, 0.5)) < 1e-9, "{:?}", reply.answer.target);
-    let body: serde_json::Value = serde_json::from_str(&s.bodies.lock().unwrap()[0]).unwrap();
+    let body: serde_json::Value = serde_json::from_str(&s.inner.bodies()[0]).unwrap();
     assert_eq!(body["model"], "qwen2.5-vl-7b-instruct");
     let text = body["messages"][1]["content"][0]["text"].as_str().unwrap();
     assert!(text.contains("looking for a toilet"), "{text}");
@@ -202,7 +171,7 @@ fn a_server_error_is_retried_and_the_second_answer_used() {
     let mut r = client(&s.url);
     let got = r.predict_target(&query(&f, Category::Toilet, H)).unwrap();
     assert!(got.answer.target.distance(WorldPoint::new(1.0, 1.0)) < 1e-9);
-    assert_eq!(s.bodies.lock().unwrap().len(), 2);
+    assert_eq!(s.inner.bodies().len(), 2);
     assert_eq!(r.requests, 2);
 }
 
@@ -250,7 +219,7 @@ fn a_second_run_with_the_cache_sends_no_request() {
     let b = second.predict_target(&query(&f, Category::Toilet, H)).unwrap();
     assert_eq!(a.answer, b.answer);
     assert_eq!(second.requests, 0);
-    assert_eq!(s.bodies.lock().unwrap().len(), 1, "the server saw one request in all");
+    assert_eq!(s.inner.bodies().len(), 1, "the server saw one request in all");
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -261,7 +230,7 @@ fn the_text_baseline_sends_words_not_an_image() {
     let mut cfg = OpenAiConfig::new(&s.url, "m");
     cfg.reasoning = topvnav_mllm::Reasoning::Text;
     OpenAiReasoner::new(cfg, Prompts::default()).predict_target(&query(&f, Category::Toilet, H)).unwrap();
-    let body: serde_json::Value = serde_json::from_str(&s.bodies.lock().unwrap()[0]).unwrap();
+    let body: serde_json::Value = serde_json::from_str(&s.inner.bodies()[0]).unwrap();
     let content = body["messages"][1]["content"].as_str().expect("plain text content");
     assert!(content.contains("sink at (27.0, 26.0)"), "{content}");
     assert!(!content.contains("base64"));

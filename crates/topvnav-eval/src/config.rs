@@ -1,10 +1,10 @@
 //! The evaluation's configuration: one TOML file with every setting of the paper, whose
 //! defaults are the paper's; presets for every ablation row; command-line flags on top.
 
-use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use topvnav_core::agent::AgentConfig;
+use topvnav_core::detection::GroundTruthDetector;
 use topvnav_core::ptd::Fusion;
 use topvnav_core::topv::TopVNavConfig;
 use topvnav_sim::SimConfig;
@@ -87,6 +87,79 @@ impl Default for ReasonerConfig {
     }
 }
 
+/// Why a configuration cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A key is unknown or its value malformed; `key` is its dotted path.
+    #[error("{file}: {key}: {message}")]
+    Key {
+        /// The file (or `"config"` for text).
+        file: String,
+        /// The dotted path of the key.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// No preset has this name.
+    #[error("unknown preset `{name}`; presets: {known}")]
+    UnknownPreset {
+        /// The name asked for.
+        name: String,
+        /// The presets there are, comma-separated.
+        known: String,
+    },
+    /// A setting is out of range or a needed one is missing.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// Which detector the agent sees with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DetectorKind {
+    /// The simulator's semantic image (a perfect detector; needs semantics).
+    #[default]
+    GroundTruth,
+    /// A detection server speaking docs/detector-protocol.md (`url`).
+    Http,
+}
+
+/// The detector.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DetectorConfig {
+    /// Which detector.
+    pub kind: DetectorKind,
+    /// The HTTP detector's endpoint, e.g. `http://localhost:8001/detect`.
+    pub url: Option<String>,
+    /// The HTTP detector's per-request timeout, seconds.
+    pub timeout_s: f64,
+    /// HTTP detections scoring below this are dropped.
+    pub min_score: f32,
+    /// The ground-truth detector's thresholds.
+    pub ground_truth: GroundTruthDetector,
+}
+
+impl Default for DetectorConfig {
+    fn default() -> Self {
+        Self {
+            kind: DetectorKind::GroundTruth,
+            url: None,
+            timeout_s: 10.0,
+            min_score: 0.5,
+            ground_truth: GroundTruthDetector::default(),
+        }
+    }
+}
+
 /// Everything an evaluation is configured by.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -99,6 +172,8 @@ pub struct EvalConfig {
     pub topvnav: TopVNavConfig,
     /// The reasoner.
     pub reasoner: ReasonerConfig,
+    /// The detector.
+    pub detector: DetectorConfig,
 }
 
 /// The presets, one per row of the paper's ablation tables.
@@ -120,23 +195,49 @@ pub const PRESETS: &[(&str, &str)] = &[
 
 impl EvalConfig {
     /// Reads a TOML file; an unknown or malformed key is named with its path.
-    pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Read { path: path.display().to_string(), source })?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
     /// Parses TOML text; `file` names the source in errors.
-    pub fn from_toml(text: &str, file: &str) -> Result<Self> {
+    pub fn from_toml(text: &str, file: &str) -> Result<Self, ConfigError> {
         let de = toml::Deserializer::new(text);
         serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            anyhow::anyhow!("{file}: {}: {}", if path == "." { "(document)".into() } else { path }, inner.message())
+            ConfigError::Key {
+                file: file.to_string(),
+                key: if path == "." { "(document)".into() } else { path },
+                message: inner.message().to_string(),
+            }
         })
     }
 
+    /// Checks what the types cannot: a model reasoner needs its server and model, an HTTP
+    /// detector its URL.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let r = &self.reasoner;
+        if r.kind == ReasonerKind::Openai && (r.base_url.is_none() || r.model.is_none()) {
+            return Err(ConfigError::Invalid("--reasoner openai needs --base-url URL and --model NAME (e.g. --base-url http://localhost:8000/v1 --model Qwen/Qwen2.5-VL-7B-Instruct)".into()));
+        }
+        if self.detector.kind == DetectorKind::Http && self.detector.url.is_none() {
+            return Err(ConfigError::Invalid(
+                "--detector http needs --detector-url URL (see docs/detector-protocol.md)".into(),
+            ));
+        }
+        if !(self.topvnav.fusion.beta.is_finite() && self.topvnav.fusion.beta >= 0.0) {
+            return Err(ConfigError::Invalid(format!(
+                "topvnav.fusion.beta must be a non-negative number, got {}",
+                self.topvnav.fusion.beta
+            )));
+        }
+        Ok(())
+    }
+
     /// Applies a preset on top of this configuration.
-    pub fn apply_preset(&mut self, name: &str) -> Result<()> {
+    pub fn apply_preset(&mut self, name: &str) -> Result<(), ConfigError> {
         let t = &mut self.topvnav;
         match name {
             "full" | "avpg-dms-ptd" => {
@@ -166,7 +267,7 @@ impl EvalConfig {
             "beta-0.6" => t.fusion.beta = 0.6,
             other => {
                 let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-                bail!("unknown preset `{other}`; presets: {}", names.join(", "))
+                return Err(ConfigError::UnknownPreset { name: other.to_string(), known: names.join(", ") });
             }
         }
         Ok(())

@@ -1,0 +1,101 @@
+//! Building an agent from a configuration: the decision maker (reasoner), the detector
+//! and the step loop, the same way for `topvnav eval`, the Python bindings and the
+//! habitat-lab runner.
+
+use crate::config::{ConfigError, DetectorKind, EvalConfig, ReasonerKind, ReasoningMode};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+use topvnav_core::agent::{Agent, GoalSelector, NearestFrontier};
+use topvnav_core::detection::Detector;
+use topvnav_core::topv::{DecisionLog, TopVNav};
+use topvnav_core::Category;
+use topvnav_mllm::{
+    CacheMode, HttpDetector, HttpDetectorConfig, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, Reasoning,
+    WithFallback,
+};
+
+/// The decision maker of `cfg`; a model's reply cache defaults to `out/cache`.
+pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, ConfigError> {
+    let r = &cfg.reasoner;
+    Ok(match r.kind {
+        ReasonerKind::Frontier | ReasonerKind::Oracle => Box::new(NearestFrontier),
+        ReasonerKind::Prior => Box::new(TopVNav::new(cfg.topvnav, Box::new(PriorReasoner::default()))),
+        ReasonerKind::Openai => {
+            let mut oc =
+                OpenAiConfig::new(r.base_url.as_deref().unwrap_or_default(), r.model.as_deref().unwrap_or_default());
+            oc.api_key = std::env::var(&r.api_key_env).ok().filter(|k| !k.is_empty());
+            oc.timeout = Duration::from_secs_f64(r.timeout_s.max(0.1));
+            oc.retries = r.retries;
+            oc.max_image_side = r.max_image_side;
+            oc.temperature = r.temperature;
+            oc.max_tokens = r.max_tokens;
+            oc.reasoning = match r.reasoning {
+                ReasoningMode::Image => Reasoning::Image,
+                ReasoningMode::Text => Reasoning::Text,
+            };
+            let mode: CacheMode = r.cache.parse().map_err(ConfigError::Invalid)?;
+            let dir = r.cache_dir.as_ref().map(PathBuf::from).unwrap_or_else(|| out.join("cache"));
+            oc.cache = (mode != CacheMode::Off).then_some((dir, mode));
+            let prompts = match &r.prompts_dir {
+                Some(d) => Prompts::load_dir(Path::new(d))
+                    .map_err(|e| ConfigError::Invalid(format!("cannot load prompts from {d}: {e}")))?,
+                None => Prompts::default(),
+            };
+            let client = OpenAiReasoner::new(oc, prompts);
+            Box::new(TopVNav::new(cfg.topvnav, Box::new(WithFallback::new(Box::new(client)))))
+        }
+    })
+}
+
+/// The detector of `cfg`.
+pub fn detector(cfg: &EvalConfig) -> Result<Box<dyn Detector>, ConfigError> {
+    let d = &cfg.detector;
+    Ok(match d.kind {
+        DetectorKind::GroundTruth => Box::new(d.ground_truth),
+        DetectorKind::Http => {
+            let url = d.url.as_deref().ok_or_else(|| ConfigError::Invalid("detector.url is missing".into()))?;
+            let mut hc = HttpDetectorConfig::new(url);
+            hc.timeout = Duration::from_secs_f64(d.timeout_s.max(0.01));
+            hc.min_score = d.min_score;
+            Box::new(HttpDetector::new(hc))
+        }
+    })
+}
+
+/// The agent of `cfg` looking for `goal`, stopping itself after at most `max_steps`.
+pub fn agent(cfg: &EvalConfig, goal: Category, out: &Path, max_steps: u32) -> Result<Agent, ConfigError> {
+    cfg.validate()?;
+    let mut agent_cfg = cfg.agent;
+    agent_cfg.max_steps = agent_cfg.max_steps.min(max_steps);
+    Ok(Agent::new(agent_cfg, goal, selector(cfg, out)?, detector(cfg)?))
+}
+
+/// A short name of the agent: `prior`, `frontier`, `openai:MODEL`, with the preset.
+pub fn label(cfg: &EvalConfig, preset: Option<&str>) -> String {
+    let base = match cfg.reasoner.kind {
+        ReasonerKind::Prior => "prior".to_string(),
+        ReasonerKind::Frontier => "frontier".to_string(),
+        ReasonerKind::Oracle => "oracle".to_string(),
+        ReasonerKind::Openai => format!("openai:{}", cfg.reasoner.model.as_deref().unwrap_or("?")),
+    };
+    match preset {
+        Some(p) => format!("{base} ({p})"),
+        None => base,
+    }
+}
+
+/// One decision's answers and layouts as JSON (what `--save-maps` writes beside the
+/// images, and what the Python bindings' `last_decision()` returns).
+pub fn decision_json(log: &DecisionLog) -> serde_json::Value {
+    serde_json::json!({
+        "step": log.step,
+        "layout": log.full.1,
+        "zoom": log.zoom.as_ref().map(|(z, _, l)| serde_json::json!({ "zoom": z, "layout": l })),
+        "markers": log.markers,
+        "region": log.region,
+        "target": log.target,
+        "scores": log.scores,
+        "goal": log.goal,
+        "fallback": log.fallback,
+    })
+}

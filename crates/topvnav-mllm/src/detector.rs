@@ -1,0 +1,267 @@
+//! The HTTP detector protocol (`--detector http`): the agent POSTs each RGB frame as a PNG
+//! with the category list and gets JSON detections back, so a Grounding DINO, YOLO or
+//! Mask R-CNN server in any language is a short wrapper (docs/detector-protocol.md).
+//!
+//! Request: `{"image": BASE64_PNG, "width": W, "height": H, "categories": [NAME, …]}`.
+//! Reply: `{"detections": [{"category": NAME, "score": S, "box": [x0, y0, x1, y1],
+//! "mask": MASK?}]}` with the box in pixels (exclusive ends) and the optional mask either
+//! `{"rle": {"size": [H, W], "counts": [n0, n1, …]}}` (COCO's uncompressed RLE:
+//! column-major runs, background first) or `{"polygon": [[x, y], …]}` (one ring, pixel
+//! coordinates). A failure (timeout, HTTP error, unreadable reply) is an error with a cause;
+//! the agent counts it and sees no detections in that frame.
+
+use crate::openai::{png_bytes, transport_error};
+use base64::Engine;
+use serde::Deserialize;
+use std::time::Duration;
+use topvnav_core::detection::{Detection, Detector, DetectorError};
+use topvnav_core::reasoner::ReasonerError;
+use topvnav_core::{Category, Observation};
+
+/// Where and how to reach a detection server.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HttpDetectorConfig {
+    /// The endpoint that takes the POST, e.g. `http://localhost:8001/detect`.
+    pub url: String,
+    /// Per-request timeout.
+    pub timeout: Duration,
+    /// Detections scoring below this are dropped.
+    pub min_score: f32,
+    /// Categories asked for when the agent asks for "all" (empty: the whole vocabulary).
+    pub categories: Vec<Category>,
+}
+
+impl HttpDetectorConfig {
+    /// Defaults for a server at `url`: 10 s timeout, score ≥ 0.5, every category.
+    pub fn new(url: &str) -> Self {
+        Self { url: url.to_string(), timeout: Duration::from_secs(10), min_score: 0.5, categories: Vec::new() }
+    }
+}
+
+/// The client.
+pub struct HttpDetector {
+    config: HttpDetectorConfig,
+    agent: ureq::Agent,
+    /// Requests sent.
+    pub requests: u32,
+}
+
+impl HttpDetector {
+    /// A client for `config`.
+    pub fn new(config: HttpDetectorConfig) -> Self {
+        let agent = ureq::AgentBuilder::new().timeout(config.timeout).build();
+        Self { config, agent, requests: 0 }
+    }
+}
+
+fn failed(cause: &'static str, message: impl Into<String>) -> DetectorError {
+    DetectorError::Failed { cause, message: message.into() }
+}
+
+impl Detector for HttpDetector {
+    fn detect(&mut self, obs: &Observation, categories: &[Category]) -> Result<Vec<Detection>, DetectorError> {
+        let asked: Vec<&str> = match (categories, self.config.categories.as_slice()) {
+            ([], []) => Category::ALL.iter().map(|c| c.name()).collect(),
+            ([], configured) => configured.iter().map(|c| c.name()).collect(),
+            (given, _) => given.iter().map(|c| c.name()).collect(),
+        };
+        let png = png_bytes(&obs.rgb, u32::MAX);
+        let body = serde_json::json!({
+            "image": base64::engine::general_purpose::STANDARD.encode(&png),
+            "width": obs.rgb.width,
+            "height": obs.rgb.height,
+            "categories": asked,
+        });
+        self.requests += 1;
+        let reply = match self
+            .agent
+            .post(&self.config.url)
+            .set("Content-Type", "application/json")
+            .send_string(&body.to_string())
+        {
+            Ok(r) => r,
+            Err(ureq::Error::Status(code, _)) => return Err(failed("http_error", format!("HTTP {code}"))),
+            Err(ureq::Error::Transport(t)) => {
+                return Err(match transport_error(&t) {
+                    ReasonerError::Timeout => failed("timeout", t.to_string()),
+                    other => failed("transport", other.to_string()),
+                })
+            }
+        };
+        let text = reply.into_string().map_err(|e| match e.kind() {
+            std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock => failed("timeout", e.to_string()),
+            _ => failed("transport", e.to_string()),
+        })?;
+        let mut dets = parse_detections(&text, obs.rgb.width, obs.rgb.height, self.config.min_score)
+            .map_err(|e| failed("unusable_reply", e))?;
+        if !categories.is_empty() {
+            dets.retain(|d| categories.contains(&d.category));
+        }
+        Ok(dets)
+    }
+}
+
+#[derive(Deserialize)]
+struct ReplyBody {
+    detections: Vec<RawDetection>,
+}
+
+#[derive(Deserialize)]
+struct RawDetection {
+    category: String,
+    score: f64,
+    #[serde(rename = "box")]
+    bbox: [f64; 4],
+    #[serde(default)]
+    mask: Option<RawMask>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RawMask {
+    Rle { size: [u32; 2], counts: Vec<u64> },
+    Polygon(Vec<[f64; 2]>),
+}
+
+/// The detections of a reply body for a `width` × `height` frame: boxes clipped to the
+/// frame, masks decoded to row-major pixel indices, categories outside the vocabulary and
+/// scores under `min_score` dropped. An error names what is wrong with the reply.
+pub fn parse_detections(body: &str, width: u32, height: u32, min_score: f32) -> Result<Vec<Detection>, String> {
+    let reply: ReplyBody = serde_json::from_str(body).map_err(|e| format!("not a detections reply: {e}"))?;
+    let mut out = Vec::new();
+    for (i, d) in reply.detections.into_iter().enumerate() {
+        let Ok(category) = d.category.parse::<Category>() else { continue };
+        if !d.score.is_finite() || !d.bbox.iter().all(|v| v.is_finite()) {
+            return Err(format!("detections[{i}]: non-finite score or box"));
+        }
+        if (d.score as f32) < min_score {
+            continue;
+        }
+        let clip = |v: f64, max: u32| v.clamp(0.0, f64::from(max));
+        let [x0, y0, x1, y1] = d.bbox;
+        let bbox = [
+            clip(x0.min(x1), width).floor() as u32,
+            clip(y0.min(y1), height).floor() as u32,
+            clip(x0.max(x1), width).ceil() as u32,
+            clip(y0.max(y1), height).ceil() as u32,
+        ];
+        if bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
+            continue;
+        }
+        let mask = match d.mask {
+            None => None,
+            Some(RawMask::Rle { size, counts }) => {
+                Some(decode_rle(size, &counts, width, height).map_err(|e| format!("detections[{i}].mask.rle: {e}"))?)
+            }
+            Some(RawMask::Polygon(points)) => Some(rasterize_polygon(&points, width, height)),
+        };
+        if mask.as_ref().is_some_and(Vec::is_empty) {
+            continue;
+        }
+        out.push(Detection { category, score: d.score.clamp(0.0, 1.0) as f32, bbox, mask });
+    }
+    Ok(out)
+}
+
+/// Row-major indices of the foreground of a COCO uncompressed RLE mask (`size = [h, w]`,
+/// runs over the column-major pixel order, alternating background and foreground, starting
+/// with background), which must cover exactly the `width` × `height` frame.
+pub fn decode_rle(size: [u32; 2], counts: &[u64], width: u32, height: u32) -> Result<Vec<u32>, String> {
+    let [h, w] = size;
+    if (h, w) != (height, width) {
+        return Err(format!("size [{h}, {w}] is not the frame's [{height}, {width}]"));
+    }
+    let total = u64::from(h) * u64::from(w);
+    let sum: u64 = counts.iter().try_fold(0u64, |a, &c| a.checked_add(c)).ok_or("runs overflow")?;
+    if sum != total {
+        return Err(format!("runs cover {sum} pixels, the frame has {total}"));
+    }
+    let mut out = Vec::new();
+    let mut k = 0u64;
+    for (i, &run) in counts.iter().enumerate() {
+        if i % 2 == 1 {
+            for j in k..k + run {
+                // Column-major index j → column j / h, row j % h.
+                let (col, row) = ((j / u64::from(h)) as u32, (j % u64::from(h)) as u32);
+                out.push(row * width + col);
+            }
+        }
+        k += run;
+    }
+    out.sort_unstable();
+    Ok(out)
+}
+
+/// Row-major indices of the pixels whose centres lie inside `polygon` (even-odd rule).
+pub fn rasterize_polygon(polygon: &[[f64; 2]], width: u32, height: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    if polygon.len() < 3 || polygon.iter().any(|p| !p[0].is_finite() || !p[1].is_finite()) {
+        return out;
+    }
+    let (lo, hi) = polygon.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[1]), hi.max(p[1])));
+    let v0 = lo.floor().max(0.0) as u32;
+    let v1 = (hi.ceil().max(0.0) as u32).min(height);
+    for v in v0..v1 {
+        let y = f64::from(v) + 0.5;
+        let mut xs: Vec<f64> = Vec::new();
+        for (i, a) in polygon.iter().enumerate() {
+            let b = polygon[(i + 1) % polygon.len()];
+            if (a[1] <= y) != (b[1] <= y) {
+                xs.push(a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]));
+            }
+        }
+        xs.sort_by(f64::total_cmp);
+        for pair in xs.chunks_exact(2) {
+            // Pixel u is inside when pair[0] <= u + 0.5 < pair[1].
+            let u0 = (pair[0] - 0.5).ceil().max(0.0) as u32;
+            let u1 = ((pair[1] - 0.5).ceil().max(0.0) as u32).min(width);
+            out.extend((u0..u1).map(|u| v * width + u));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rle_masks_decode_column_major() {
+        // A 3 × 4 frame (h = 3, w = 4): skip 4 (column 0 and row 0 of column 1), take 2
+        // (rows 1–2 of column 1), skip 3 (column 2), take 1 (row 0 of column 3), skip 2.
+        let px = decode_rle([3, 4], &[4, 2, 3, 1, 2], 4, 3).unwrap();
+        // (row 1, col 1) = 5, (row 2, col 1) = 9, (row 0, col 3) = 3.
+        assert_eq!(px, vec![3, 5, 9]);
+        assert!(decode_rle([3, 4], &[4, 2], 4, 3).unwrap_err().contains("cover 6"));
+        assert!(decode_rle([4, 3], &[12], 4, 3).unwrap_err().contains("not the frame"));
+    }
+
+    #[test]
+    fn polygons_cover_the_pixels_whose_centres_they_contain() {
+        // The square from (1, 1) to (3, 3) covers pixel centres (1.5, 1.5) … (2.5, 2.5).
+        let px = rasterize_polygon(&[[1.0, 1.0], [3.0, 1.0], [3.0, 3.0], [1.0, 3.0]], 5, 5);
+        assert_eq!(px, vec![6, 7, 11, 12]);
+        // A right triangle with legs of 4 px (x + y < 4): rows y = 0.5, 1.5, 2.5, 3.5 hold
+        // centres with x < 3.5, 2.5, 1.5, 0.5: 3 + 2 + 1 + 0 = 6 pixels.
+        let tri = rasterize_polygon(&[[0.0, 0.0], [4.0, 0.0], [0.0, 4.0]], 8, 8);
+        assert_eq!(tri.len(), 6, "{tri:?}");
+        assert!(rasterize_polygon(&[[0.0, 0.0], [1.0, 1.0]], 4, 4).is_empty());
+    }
+
+    #[test]
+    fn replies_are_read_and_bad_ones_named() {
+        let body = r#"{"detections": [
+            {"category": "chair", "score": 0.9, "box": [10.2, 20.7, 30.5, 40.0]},
+            {"category": "spaceship", "score": 0.99, "box": [0, 0, 5, 5]},
+            {"category": "bed", "score": 0.3, "box": [0, 0, 5, 5]},
+            {"category": "plant", "score": 0.8, "box": [-5, -5, 700, 500]}
+        ]}"#;
+        let d = parse_detections(body, 640, 480, 0.5).unwrap();
+        assert_eq!(d.len(), 2);
+        assert_eq!((d[0].category, d[0].bbox), (Category::Chair, [10, 20, 31, 40]));
+        assert_eq!(d[1].bbox, [0, 0, 640, 480]);
+        assert!(parse_detections("{\"boxes\": []}", 640, 480, 0.5).unwrap_err().contains("not a detections reply"));
+        let bad = r#"{"detections": [{"category": "chair", "score": 1, "box": [0,0,2,2], "mask": {"rle": {"size": [480, 640], "counts": [5]}}}]}"#;
+        assert!(parse_detections(bad, 640, 480, 0.5).unwrap_err().contains("detections[0].mask.rle"));
+    }
+}
