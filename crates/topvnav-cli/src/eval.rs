@@ -323,6 +323,7 @@ fn run_episode(
     let (mut t_sim, mut t_agent) = (Duration::ZERO, Duration::ZERO);
     let mut trajectory: Vec<WorldPoint> = vec![env.position()];
     let mut goals: Vec<WorldPoint> = Vec::new();
+    let mut actions = Vec::new();
     if let Some(dir) = maps.or_else(|| gif.and_then(Path::parent)) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
@@ -331,6 +332,7 @@ fn run_episode(
         let t = Instant::now();
         let before = agent.decisions;
         let action = if oracle { oracle_action(&env) } else { agent.act(env.observation()) };
+        actions.push(action);
         t_agent += t.elapsed();
         if agent.decisions > before {
             if let Some(g) = agent.current_goal() {
@@ -362,6 +364,7 @@ fn run_episode(
         start: ep.start,
         positions: trajectory.iter().map(|p| [p.x, p.y]).collect(),
         goals: goals.iter().map(|p| [p.x, p.y]).collect(),
+        actions,
     };
     std::fs::write(traj_dir.join("trajectory.json"), serde_json::to_string(&record)?)
         .with_context(|| format!("cannot write {}", traj_dir.join("trajectory.json").display()))?;
@@ -407,6 +410,9 @@ pub struct TrajectoryFile {
     pub positions: Vec<[f64; 2]>,
     /// Each decision's moving location.
     pub goals: Vec<[f64; 2]>,
+    /// The actions taken, in order.
+    #[serde(default)]
+    pub actions: Vec<topvnav_core::Action>,
 }
 
 /// The trajectory over the ground-truth plan: start (green), path (blue), stop point, the
@@ -432,24 +438,8 @@ fn save_decision(dir: &Path, log: &DecisionLog) -> Result<()> {
     if let Some((_, img, _)) = &log.zoom {
         save_rgb(img, &stem.with_extension("dms.png"))?;
     }
-    if let Some(vm) = &log.value_map {
-        let mut img = log.full.0.clone();
-        let l = &log.full.1;
-        let max = vm.values.iter().map(|v| v.2).fold(1e-12, f64::max);
-        let half = l.scale / l.map.cells_per_meter / 2.0;
-        let mut canvas =
-            topvnav_core::canvas::Canvas { image: std::mem::replace(&mut img, topvnav_core::RgbImage::new(0, 0)) };
-        for (_, w, v) in &vm.values {
-            let (x, y) = l.world_to_pixel(*w);
-            let t = (v / max).clamp(0.0, 1.0);
-            let c = [(255.0 * t) as u8, (80.0 * (1.0 - t)) as u8, (255.0 * (1.0 - t)) as u8];
-            canvas.fill_rect(x - half, y - half, x + half, y + half, c, 0.75);
-        }
-        if let Some(g) = log.goal {
-            let (x, y) = l.world_to_pixel(g);
-            canvas.ring(x, y, 10.0, 3.0, [0, 0, 0]);
-        }
-        save_rgb(&canvas.image, &stem.with_extension("value.png"))?;
+    if let Some(img) = assemble::value_map_picture(log) {
+        save_rgb(&img, &stem.with_extension("value.png"))?;
     }
     let json = assemble::decision_json(log);
     std::fs::write(stem.with_extension("json"), serde_json::to_string_pretty(&json)?)

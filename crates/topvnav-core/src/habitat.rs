@@ -126,6 +126,19 @@ impl DepthEncoding {
     }
 }
 
+/// The camera's tilt after `action` from `pitch`, radians: look_up and look_down tilt by
+/// `tilt_deg`, clamped to ±`max_tilt_deg`; other actions keep it. Habitat reports no tilt,
+/// so an agent fed by habitat-lab tracks it with this, the same rule the simulator applies.
+pub fn tilt_after(pitch: f64, action: Action, tilt_deg: f64, max_tilt_deg: f64) -> f64 {
+    let sign = match action {
+        Action::LookUp => 1.0,
+        Action::LookDown => -1.0,
+        _ => return pitch,
+    };
+    let max = max_tilt_deg.to_radians();
+    (pitch + sign * tilt_deg.to_radians()).clamp(-max, max)
+}
+
 /// The action of a habitat-lab ObjectNav action index (0 stop, 1 move_forward, 2 turn_left,
 /// 3 turn_right, 4 look_up, 5 look_down), or `None` for any other number.
 pub fn action_of_index(index: i64) -> Option<Action> {
@@ -205,5 +218,13 @@ mod tests {
         assert_eq!(action_of_index(5), Some(Action::LookDown));
         assert_eq!(action_of_index(6), None);
         assert_eq!(action_of_index(-1), None);
+        // Two looks up from level reach the 60° limit; a third stays there.
+        let mut p = 0.0;
+        for _ in 0..3 {
+            p = tilt_after(p, Action::LookUp, 30.0, 60.0);
+        }
+        assert!(close(p, PI / 3.0, 1e-12));
+        assert_eq!(tilt_after(p, Action::MoveForward, 30.0, 60.0), p);
+        assert!(close(tilt_after(0.0, Action::LookDown, 30.0, 60.0), -PI / 6.0, 1e-12));
     }
 }

@@ -83,9 +83,7 @@ pub fn apply(world: &World, cfg: &AgentConfig, state: &mut AgentState, action: A
             none
         }
         Action::LookUp | Action::LookDown => {
-            let sign = if action == Action::LookUp { 1.0 } else { -1.0 };
-            let max = cfg.max_tilt_deg.to_radians();
-            state.pitch = (state.pitch + sign * cfg.tilt_deg.to_radians()).clamp(-max, max);
+            state.pitch = topvnav_core::habitat::tilt_after(state.pitch, action, cfg.tilt_deg, cfg.max_tilt_deg);
             none
         }
         Action::MoveForward => {

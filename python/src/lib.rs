@@ -1,0 +1,481 @@
+//! `topvnav._native`: the Rust side of the Python package. The Python modules
+//! (`topvnav`, `topvnav.sim`, `topvnav.habitat`) wrap these classes with habitat-lab's
+//! dictionaries; everything of the method stays in Rust.
+//!
+//! Images come in as numpy arrays borrowed for the call and are copied once into the
+//! observation the agent keeps; images going out hand their Rust buffer to numpy (no
+//! second copy). Structured results (metrics, decisions, statistics) cross as JSON text.
+
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use std::path::{Path, PathBuf};
+use topvnav_core::agent::Agent;
+use topvnav_core::habitat::{action_of_index, tilt_after, DepthEncoding, GpsCompass, HabitatPose};
+use topvnav_core::{Action, CameraPose, Category, DepthImage, Observation, RgbImage, SemanticImage};
+use topvnav_eval::{assemble, EpisodeRecord, EvalConfig};
+use topvnav_sim::{Env, Episode, HouseCache, Split};
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn depth_encoding(name: &str) -> PyResult<DepthEncoding> {
+    match name {
+        "metres" | "meters" => Ok(DepthEncoding::Metres),
+        "normalized" | "normalised" => Ok(DepthEncoding::Normalized),
+        other => Err(value_error(format!("depth must be \"metres\" or \"normalized\", not {other:?}"))),
+    }
+}
+
+/// Parses TOML text into a configuration with a preset on top; `source` names it in errors.
+fn config_of(toml_text: &str, source: &str, preset: Option<&str>) -> PyResult<EvalConfig> {
+    let mut cfg = EvalConfig::from_toml(toml_text, source).map_err(value_error)?;
+    if let Some(p) = preset {
+        cfg.apply_preset(p).map_err(value_error)?;
+    }
+    cfg.validate().map_err(value_error)?;
+    Ok(cfg)
+}
+
+/// The shape of an array as (height, width, channels), accepting (H, W) for one channel.
+fn hwc(shape: &[usize], what: &str, channels: &[usize]) -> PyResult<(usize, usize, usize)> {
+    let (h, w, c) = match *shape {
+        [h, w] => (h, w, 1),
+        [h, w, c] => (h, w, c),
+        _ => return Err(value_error(format!("{what} must have shape (H, W, C), got {shape:?}"))),
+    };
+    if !channels.contains(&c) || h == 0 || w == 0 {
+        return Err(value_error(format!("{what} has shape {shape:?}; expected {channels:?} channels")));
+    }
+    Ok((h, w, c))
+}
+
+/// The TopV-Nav agent (or the frontier baseline) behind habitat-lab's Agent interface.
+#[pyclass(unsendable)]
+struct NativeAgent {
+    config: EvalConfig,
+    categories: Vec<Category>,
+    depth: DepthEncoding,
+    out: PathBuf,
+    agent: Option<Agent>,
+    semantic_categories: Vec<(u32, Category)>,
+    pitch: f64,
+    steps: u32,
+}
+
+#[pymethods]
+impl NativeAgent {
+    /// `config_toml`: the TOML of `topvnav eval --config` (may be empty); `preset`: an
+    /// ablation preset; `categories`: the dataset's goal names in `objectgoal` order;
+    /// `depth`: "metres" or "normalized"; `out`: where a model's reply cache lives.
+    #[new]
+    #[pyo3(signature = (config_toml, source, preset, categories, depth, out))]
+    fn new(
+        config_toml: &str,
+        source: &str,
+        preset: Option<&str>,
+        categories: Vec<String>,
+        depth: &str,
+        out: &str,
+    ) -> PyResult<Self> {
+        let config = config_of(config_toml, source, preset)?;
+        let categories = categories
+            .iter()
+            .map(|n| n.parse::<Category>().map_err(|e| value_error(format!("categories: {e}"))))
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Self {
+            config,
+            categories,
+            depth: depth_encoding(depth)?,
+            out: PathBuf::from(out),
+            agent: None,
+            semantic_categories: Vec::new(),
+            pitch: 0.0,
+            steps: 0,
+        })
+    }
+
+    /// Starts an episode looking for `goal` (a category name); `semantic` maps the scene's
+    /// semantic instance ids to category names (for the ground-truth detector).
+    #[pyo3(signature = (goal, semantic=None))]
+    fn reset(&mut self, goal: &str, semantic: Option<Vec<(u32, String)>>) -> PyResult<()> {
+        let goal: Category = goal.parse().map_err(value_error)?;
+        let mut sem: Vec<(u32, Category)> =
+            semantic.unwrap_or_default().into_iter().filter_map(|(id, n)| Some((id, n.parse().ok()?))).collect();
+        sem.sort_unstable_by_key(|(id, _)| *id);
+        sem.dedup_by_key(|(id, _)| *id);
+        self.semantic_categories = sem;
+        let max_steps = self.config.sim.agent.max_steps as u32;
+        self.agent = Some(assemble::agent(&self.config, goal, &self.out, max_steps).map_err(value_error)?);
+        self.pitch = 0.0;
+        self.steps = 0;
+        Ok(())
+    }
+
+    /// The goal category name of a dataset `objectgoal` index.
+    fn category_of_index(&self, index: i64) -> PyResult<&'static str> {
+        usize::try_from(index).ok().and_then(|i| self.categories.get(i)).map(|c| c.name()).ok_or_else(|| {
+            value_error(format!("objectgoal {index} is not an index into {} categories", self.categories.len()))
+        })
+    }
+
+    /// One step: `rgb` (H, W, 3) uint8, `depth` (H, W[, 1]) float32, `gps` [forward, right],
+    /// `compass` radians, optional `semantic` (H, W[, 1]) uint32 instance ids. Returns the
+    /// action index (0 stop … 5 look_down).
+    #[pyo3(signature = (rgb, depth, gps, compass, semantic=None))]
+    fn act(
+        &mut self,
+        rgb: PyReadonlyArrayDyn<'_, u8>,
+        depth: PyReadonlyArrayDyn<'_, f32>,
+        gps: [f32; 2],
+        compass: f32,
+        semantic: Option<PyReadonlyArrayDyn<'_, u32>>,
+    ) -> PyResult<usize> {
+        let (h, w, _) = hwc(rgb.shape(), "rgb", &[3])?;
+        let (dh, dw, _) = hwc(depth.shape(), "depth", &[1])?;
+        if (dh, dw) != (h, w) {
+            return Err(value_error(format!("depth is {dh}×{dw} but rgb is {h}×{w}")));
+        }
+        let s = self.config.sim.sensors;
+        let rgb_data = rgb.as_slice().map_err(|_| value_error("rgb must be C-contiguous"))?.to_vec();
+        let depth_data: Vec<f32> = depth
+            .as_slice()
+            .map_err(|_| value_error("depth must be C-contiguous"))?
+            .iter()
+            .map(|&v| if v.is_finite() { self.depth.decode(v, s.min_depth, s.max_depth) } else { s.max_depth })
+            .collect();
+        let semantic = match semantic {
+            None => None,
+            Some(a) => {
+                let (sh, sw, _) = hwc(a.shape(), "semantic", &[1])?;
+                if (sh, sw) != (h, w) {
+                    return Err(value_error(format!("semantic is {sh}×{sw} but rgb is {h}×{w}")));
+                }
+                if self.semantic_categories.is_empty()
+                    && self.config.detector.kind == topvnav_eval::DetectorKind::GroundTruth
+                {
+                    return Err(value_error(
+                        "semantic ids were given but no semantic_categories: the ground-truth detector cannot tell \
+                         what they are; call reset(goal, semantic_categories={id: name}) (topvnav.sim.Env's \
+                         semantic_categories(), or the scene's semantic annotations)",
+                    ));
+                }
+                let ids = a.as_slice().map_err(|_| value_error("semantic must be C-contiguous"))?.to_vec();
+                Some(SemanticImage {
+                    width: w as u32,
+                    height: h as u32,
+                    ids,
+                    categories: self.semantic_categories.clone(),
+                })
+            }
+        };
+        let reading = GpsCompass { gps, compass };
+        let mut intrinsics = s.intrinsics();
+        intrinsics.width = w as u32;
+        intrinsics.height = h as u32;
+        let obs = Observation {
+            rgb: RgbImage { width: w as u32, height: h as u32, data: rgb_data },
+            depth: DepthImage {
+                width: w as u32,
+                height: h as u32,
+                data: depth_data,
+                min: s.min_depth,
+                max: s.max_depth,
+            },
+            semantic,
+            camera: CameraPose { pose: reading.episode_pose(), height: s.camera_height, pitch: self.pitch },
+            intrinsics,
+        };
+        let agent = self.agent.as_mut().ok_or_else(|| PyRuntimeError::new_err("call reset(goal) before act()"))?;
+        let action = agent.act(&obs);
+        let a = &self.config.sim.agent;
+        self.pitch = tilt_after(self.pitch, action, a.tilt_deg, a.max_tilt_deg);
+        self.steps += 1;
+        Ok(action.index())
+    }
+
+    /// The latest decision's answers, layout and markers as JSON (None before the first).
+    fn last_decision_json(&self) -> Option<String> {
+        let log = self.agent.as_ref()?.selector().last_log()?;
+        Some(assemble::decision_json(log).to_string())
+    }
+
+    /// The latest decision's pictures: (AVPG, DMS view or None, value map or None), each
+    /// (H, W, 3) uint8, and the value map's candidates as (N, 3) [x, y, P] in map metres.
+    #[allow(clippy::type_complexity)]
+    fn last_decision_images<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<
+        Option<(
+            Bound<'py, PyArray3<u8>>,
+            Option<Bound<'py, PyArray3<u8>>>,
+            Option<Bound<'py, PyArray3<u8>>>,
+            Bound<'py, PyArray2<f64>>,
+        )>,
+    > {
+        let Some(log) = self.agent.as_ref().and_then(|a| a.selector().last_log()) else { return Ok(None) };
+        let avpg = image_array(py, log.full.0.clone())?;
+        let dms = log.zoom.as_ref().map(|(_, img, _)| image_array(py, img.clone())).transpose()?;
+        let value = assemble::value_map_picture(log).map(|img| image_array(py, img)).transpose()?;
+        let rows: Vec<f64> = log
+            .value_map
+            .as_ref()
+            .map(|vm| vm.values.iter().flat_map(|(_, w, p)| [w.x, w.y, *p]).collect())
+            .unwrap_or_default();
+        let n = rows.len() / 3;
+        let values = Array2::from_shape_vec((n, 3), rows).map_err(value_error)?.into_pyarray(py);
+        Ok(Some((avpg, dms, value, values)))
+    }
+
+    /// Decisions, reasoner calls, fallbacks and detector failures of this episode, as JSON.
+    fn stats_json(&self) -> String {
+        let Some(a) = self.agent.as_ref() else { return "{}".into() };
+        let s = a.selector().stats();
+        serde_json::json!({
+            "decisions": a.decisions,
+            "reasoner_calls": s.calls,
+            "fallbacks": s.fallbacks,
+            "detector_failures": a.detector_failures,
+            "collisions_seen": a.collisions,
+            "steps": self.steps,
+        })
+        .to_string()
+    }
+
+    /// The resolved configuration as TOML.
+    fn config_toml(&self) -> String {
+        toml::to_string(&self.config).unwrap_or_default()
+    }
+
+    /// A short name of the agent (`prior`, `frontier`, `openai:MODEL`).
+    fn label(&self) -> String {
+        assemble::label(&self.config, None)
+    }
+}
+
+fn image_array(py: Python<'_>, img: RgbImage) -> PyResult<Bound<'_, PyArray3<u8>>> {
+    let (w, h) = (img.width as usize, img.height as usize);
+    Ok(Array3::from_shape_vec((h, w, 3), img.data).map_err(value_error)?.into_pyarray(py))
+}
+
+/// The built-in simulator with habitat-lab's ObjectNav observations.
+#[pyclass(unsendable)]
+struct NativeEnv {
+    config: EvalConfig,
+    episodes: Vec<Episode>,
+    base: PathBuf,
+    houses: HouseCache,
+    depth: DepthEncoding,
+    next: usize,
+    env: Option<Env>,
+}
+
+type ObsTuple<'py> = (Bound<'py, PyArray3<u8>>, Bound<'py, PyArray3<f32>>, Bound<'py, PyArray3<u32>>, [f32; 2], f32);
+
+#[pymethods]
+impl NativeEnv {
+    /// `split`: a built-in split name or a split file; `episode_ids`: only these, in this
+    /// order (None: all); `config_toml`: `[sim]` settings are used; `depth`: the encoding.
+    #[new]
+    #[pyo3(signature = (split, episode_ids, config_toml, source, depth))]
+    fn new(
+        split: &str,
+        episode_ids: Option<Vec<String>>,
+        config_toml: &str,
+        source: &str,
+        depth: &str,
+    ) -> PyResult<Self> {
+        let config = EvalConfig::from_toml(config_toml, source).map_err(value_error)?;
+        let s = Split::named_or_file(split).map_err(value_error)?;
+        let episodes = match episode_ids {
+            None => s.episodes.clone(),
+            Some(ids) => ids
+                .iter()
+                .map(|id| {
+                    s.episodes
+                        .iter()
+                        .find(|e| &e.id == id)
+                        .cloned()
+                        .ok_or_else(|| value_error(format!("split {} has no episode {id}", s.name)))
+                })
+                .collect::<PyResult<Vec<_>>>()?,
+        };
+        let base = Path::new(split).parent().map(Path::to_path_buf).unwrap_or_default();
+        Ok(Self {
+            config,
+            episodes,
+            base,
+            houses: HouseCache::default(),
+            depth: depth_encoding(depth)?,
+            next: 0,
+            env: None,
+        })
+    }
+
+    /// The episodes as JSON: `[{"episode_id", "scene_id", "object_category", ...}]`.
+    fn episodes_json(&self) -> String {
+        let list: Vec<serde_json::Value> = self
+            .episodes
+            .iter()
+            .map(|e| {
+                serde_json::json!({
+                    "episode_id": e.id,
+                    "scene_id": e.scene.to_string(),
+                    "object_category": e.goal.name(),
+                    "start_position": [e.start.position.x, e.start.position.y],
+                    "start_heading": e.start.heading,
+                    "geodesic_distance": e.geodesic_distance,
+                })
+            })
+            .collect();
+        serde_json::Value::Array(list).to_string()
+    }
+
+    /// Starts the next episode (cycling, as habitat-lab's iterator does); returns its index.
+    fn reset(&mut self) -> PyResult<usize> {
+        if self.episodes.is_empty() {
+            return Err(value_error("this environment has no episodes"));
+        }
+        let i = self.next % self.episodes.len();
+        self.next += 1;
+        let ep = self.episodes[i].clone();
+        let house = self.houses.get(&ep.scene, &self.base, &self.config.sim.agent).map_err(value_error)?;
+        self.env = Some(Env::new(house, self.config.sim, ep).map_err(value_error)?);
+        Ok(i)
+    }
+
+    /// Applies an action index.
+    fn step(&mut self, action: i64) -> PyResult<()> {
+        let a: Action = action_of_index(action).ok_or_else(|| value_error(format!("no action has index {action}")))?;
+        self.current()?.step(a);
+        Ok(())
+    }
+
+    /// Whether the episode has ended.
+    fn episode_over(&self) -> PyResult<bool> {
+        Ok(self.current_ref()?.end().is_some())
+    }
+
+    /// The current observation: rgb (H, W, 3), depth (H, W, 1) in the chosen encoding,
+    /// semantic (H, W, 1) instance ids, gps, compass.
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<ObsTuple<'py>> {
+        let env = self.current_ref()?;
+        let obs = env.observation();
+        let (w, h) = (obs.rgb.width as usize, obs.rgb.height as usize);
+        let rgb = Array3::from_shape_vec((h, w, 3), obs.rgb.data.clone()).map_err(value_error)?.into_pyarray(py);
+        let (lo, hi) = (obs.depth.min, obs.depth.max);
+        let d: Vec<f32> = obs.depth.data.iter().map(|&v| self.depth.encode(v, lo, hi)).collect();
+        let depth = Array3::from_shape_vec((h, w, 1), d).map_err(value_error)?.into_pyarray(py);
+        let ids = obs.semantic.as_ref().map(|s| s.ids.clone()).unwrap_or_else(|| vec![0; w * h]);
+        let semantic = Array3::from_shape_vec((h, w, 1), ids).map_err(value_error)?.into_pyarray(py);
+        let r = env.gps_compass();
+        Ok((rgb, depth, semantic, r.gps, r.compass))
+    }
+
+    /// The scene's semantic instance ids with their category names.
+    fn semantic_categories(&self) -> PyResult<Vec<(u32, &'static str)>> {
+        let env = self.current_ref()?;
+        Ok(env.house().world.scene.objects.iter().map(|o| (o.id, o.category.name())).collect())
+    }
+
+    /// The metrics so far as JSON (habitat-lab's names plus topvnav's record fields).
+    fn metrics_json(&self) -> PyResult<String> {
+        let env = self.current_ref()?;
+        let m = env.metrics();
+        let ep = env.episode();
+        Ok(serde_json::json!({
+            "episode_id": ep.id,
+            "scene": ep.scene.to_string(),
+            "goal_category": ep.goal.name(),
+            "success": m.success,
+            "spl": m.spl,
+            "soft_spl": m.soft_spl,
+            "distance_to_goal": m.distance_to_goal,
+            "steps": m.steps,
+            "path_length": m.path_length,
+            "geodesic_distance": m.geodesic_distance,
+            "collisions": env.collisions(),
+            "end_reason": env.end(),
+            "goal_seen_step": env.goal_seen_at(),
+        })
+        .to_string())
+    }
+}
+
+impl NativeEnv {
+    fn current(&mut self) -> PyResult<&mut Env> {
+        self.env.as_mut().ok_or_else(|| PyRuntimeError::new_err("call reset() first"))
+    }
+
+    fn current_ref(&self) -> PyResult<&Env> {
+        self.env.as_ref().ok_or_else(|| PyRuntimeError::new_err("call reset() first"))
+    }
+}
+
+/// Checks one episode record (JSON) against `episodes.jsonl`'s schema and returns it as
+/// the line `topvnav eval` would write.
+#[pyfunction]
+fn record_line(record_json: &str) -> PyResult<String> {
+    let r: EpisodeRecord =
+        serde_json::from_str(record_json).map_err(|e| value_error(format!("episode record: {e}")))?;
+    Ok(r.to_line())
+}
+
+/// The finished episode ids of `episodes.jsonl` (a torn last line is repaired).
+#[pyfunction]
+fn finished_ids(path: &str) -> PyResult<Vec<String>> {
+    let recs = topvnav_eval::load_finished(Path::new(path)).map_err(value_error)?;
+    Ok(recs.into_iter().map(|r| r.episode_id).collect())
+}
+
+/// Writes `summary.json` for the records in `episodes.jsonl` beside it; returns its JSON.
+#[pyfunction]
+fn write_summary(jsonl: &str, split: &str, label: &str) -> PyResult<String> {
+    let path = Path::new(jsonl);
+    let recs = topvnav_eval::load_finished(path).map_err(value_error)?;
+    let summary = topvnav_eval::summarise(split, label, &recs);
+    let text = serde_json::to_string_pretty(&summary).map_err(value_error)?;
+    let out = path.with_file_name("summary.json");
+    std::fs::write(&out, &text).map_err(|e| value_error(format!("cannot write {}: {e}", out.display())))?;
+    Ok(text)
+}
+
+/// A Habitat pose (position [x, y, z], rotation quaternion [x, y, z, w]) in topvnav's world
+/// frame: (east, north, heading radians counter-clockwise from east).
+#[pyfunction]
+fn habitat_to_world(position: [f64; 3], rotation: [f64; 4]) -> (f64, f64, f64) {
+    let p = HabitatPose { position, yaw: HabitatPose::yaw_of_quaternion(rotation) }.to_world();
+    (p.position.x, p.position.y, p.heading)
+}
+
+/// The goal names of the HM3D (6) or MP3D (21) ObjectNav datasets, in their index order.
+#[pyfunction]
+fn dataset_categories(name: &str) -> PyResult<Vec<&'static str>> {
+    match name {
+        "hm3d" => Ok(topvnav_core::category::HM3D_GOALS.iter().map(|c| c.name()).collect()),
+        "mp3d" => Ok(topvnav_core::category::MP3D_GOALS.iter().map(|c| c.name()).collect()),
+        other => Err(value_error(format!("categories must be \"hm3d\", \"mp3d\" or a list of names, not {other:?}"))),
+    }
+}
+
+/// The ablation presets as (name, description).
+#[pyfunction]
+fn presets() -> Vec<(&'static str, &'static str)> {
+    topvnav_eval::PRESETS.to_vec()
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeAgent>()?;
+    m.add_class::<NativeEnv>()?;
+    m.add_function(wrap_pyfunction!(record_line, m)?)?;
+    m.add_function(wrap_pyfunction!(finished_ids, m)?)?;
+    m.add_function(wrap_pyfunction!(write_summary, m)?)?;
+    m.add_function(wrap_pyfunction!(habitat_to_world, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset_categories, m)?)?;
+    m.add_function(wrap_pyfunction!(presets, m)?)?;
+    Ok(())
+}
