@@ -19,7 +19,7 @@ pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, C
     let r = &cfg.reasoner;
     Ok(match r.kind {
         ReasonerKind::Frontier | ReasonerKind::Oracle => Box::new(NearestFrontier),
-        ReasonerKind::Prior => Box::new(TopVNav::new(cfg.topvnav, Box::new(PriorReasoner::default()))),
+        ReasonerKind::Prior => Box::new(TopVNav::new(cfg.topvnav, Box::new(prior(cfg)))),
         ReasonerKind::Openai => {
             let mut oc =
                 OpenAiConfig::new(r.base_url.as_deref().unwrap_or_default(), r.model.as_deref().unwrap_or_default());
@@ -42,9 +42,16 @@ pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, C
                 None => Prompts::default(),
             };
             let client = OpenAiReasoner::new(oc, prompts);
-            Box::new(TopVNav::new(cfg.topvnav, Box::new(WithFallback::new(Box::new(client)))))
+            Box::new(TopVNav::new(cfg.topvnav, Box::new(WithFallback::with_backup(Box::new(client), prior(cfg)))))
         }
     })
+}
+
+/// The built-in reasoner with `cfg`'s settings.
+fn prior(cfg: &EvalConfig) -> PriorReasoner {
+    let mut p = PriorReasoner::default();
+    p.config.distance_scale = cfg.reasoner.prior_distance_scale.max(0.0);
+    p
 }
 
 /// The detector of `cfg`.

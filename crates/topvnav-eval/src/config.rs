@@ -65,6 +65,10 @@ pub struct ReasonerConfig {
     pub cache_dir: Option<String>,
     /// Folder with prompt templates overriding the built-in ones.
     pub prompts_dir: Option<String>,
+    /// The built-in reasoner's distance discount of marker scores, metres (0, the default:
+    /// none): α is multiplied by exp(−d / scale) for a marker d metres away. Also used when
+    /// it answers for a model that failed.
+    pub prior_distance_scale: f64,
 }
 
 impl Default for ReasonerConfig {
@@ -83,6 +87,7 @@ impl Default for ReasonerConfig {
             cache: "readwrite".into(),
             cache_dir: None,
             prompts_dir: None,
+            prior_distance_scale: topvnav_mllm::prior::DEFAULT_DISTANCE_SCALE,
         }
     }
 }

@@ -21,7 +21,12 @@ pub struct WithFallback {
 impl WithFallback {
     /// `primary`, falling back to the prior reasoner.
     pub fn new(primary: Box<dyn Reasoner>) -> Self {
-        Self { primary, backup: PriorReasoner::default(), calls: 0, fallbacks: BTreeMap::new() }
+        Self::with_backup(primary, PriorReasoner::default())
+    }
+
+    /// `primary`, falling back to `backup`.
+    pub fn with_backup(primary: Box<dyn Reasoner>, backup: PriorReasoner) -> Self {
+        Self { primary, backup, calls: 0, fallbacks: BTreeMap::new() }
     }
 
     fn note(&mut self, e: &ReasonerError) {

@@ -258,6 +258,29 @@ fn the_prior_prefers_the_sink_for_a_toilet_and_the_sofa_for_a_tv() {
     let _ = f.map.geometry;
 }
 
+#[test]
+fn the_priors_scores_fall_off_with_distance_as_exp_of_minus_d_over_the_scale() {
+    let f = fixture();
+    let mut blind = PriorReasoner::default();
+    blind.config.distance_scale = 0.0;
+    assert_eq!(PriorReasoner::default().config.distance_scale, 0.0, "distance-blind by default");
+    let mut near = PriorReasoner::default();
+    near.config.distance_scale = 12.0;
+    // The agent stands 1 m east of the sink's marker side of the map.
+    let at = Pose::new(WorldPoint::new(3.0, 1.0), 0.0);
+    let mut q = query(&f, Category::Toilet, H);
+    q.context.agent = at;
+    let s0 = blind.score_markers(&q).unwrap().answer.scores;
+    let s12 = near.score_markers(&q).unwrap().answer.scores;
+    for ((id, a0), (id12, a12)) in s0.iter().zip(&s12) {
+        assert_eq!(id, id12);
+        let m = f.markers.iter().find(|m| m.id == *id).unwrap();
+        let want = a0 * (-m.centroid.distance(at.position) / 12.0).exp();
+        assert!((a12 - want).abs() < 1e-12, "marker {id}: {a12} vs {want}");
+        assert!(*a12 < *a0, "every marker is some way off");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
