@@ -15,7 +15,7 @@ use crate::geometry::{wrap_angle, Pose, WorldPoint};
 use crate::map::{cell_flags, MapConfig, TopViewMap};
 use crate::objects::{ObjectConfig, ObjectInstance, ObjectMap};
 use crate::observation::{CameraPose, Observation};
-use crate::policy::{Plan, Planner, PlannerConfig};
+use crate::policy::{Planner, PlannerConfig};
 use serde::{Deserialize, Serialize};
 
 /// Settings of the agent.
@@ -52,6 +52,9 @@ pub struct AgentConfig {
     /// When no decision is possible (no reachable frontier), turn in place this many times
     /// looking for one before giving up with a stop.
     pub search_turns: u32,
+    /// When no frontier is reachable with the agent's radius, plan with the planner's
+    /// `squeeze_radius` for this many steps before searching and giving up (0: never).
+    pub squeeze_steps: u32,
     /// Lay the map's grid parallel to the walls ([`crate::alignment`]): the poses the agent
     /// is given (relative to the episode's start, as in Habitat) are turned by the walls'
     /// direction, read off the first frame that shows a wall (at the latest after the
@@ -77,6 +80,7 @@ impl Default for AgentConfig {
             max_steps: 500,
             initial_turns: 12,
             search_turns: 12,
+            squeeze_steps: 100,
             manhattan_alignment: true,
             alignment: AlignmentConfig::default(),
         }
@@ -172,6 +176,10 @@ pub struct Agent {
     selector: Box<dyn GoalSelector>,
     detector: Box<dyn Detector>,
     planner: Planner,
+    /// The planner with the squeeze radius.
+    squeeze: Planner,
+    /// Plans use the squeeze radius before this step.
+    squeezing_until: u32,
     map: Option<TopViewMap>,
     objects: ObjectMap,
     history: Vec<WorldPoint>,
@@ -186,6 +194,8 @@ pub struct Agent {
     pub collisions: u32,
     /// Times stuck detection dropped the moving location.
     pub stuck: u32,
+    /// Times the agent switched to the squeeze radius because nothing was reachable.
+    pub squeezes: u32,
     /// Frames the detector failed on, by cause ([`crate::detection::DetectorError::cause`]);
     /// such a frame has no detections.
     pub detector_failures: std::collections::BTreeMap<String, u32>,
@@ -218,6 +228,9 @@ impl Agent {
     ) -> Self {
         Self {
             planner: Planner::new(config.planner),
+            squeeze: Planner::new(PlannerConfig { agent_radius: config.planner.squeeze_radius, ..config.planner }),
+            squeezing_until: 0,
+            squeezes: 0,
             config,
             goal,
             selector,
@@ -470,8 +483,9 @@ impl Agent {
                 return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
             }
             let tolerance = if in_sight { self.config.stop_distance * 0.8 } else { 0.3 };
-            if let Some(plan) = self.planner.plan(map, p, near, tolerance) {
-                if let Some(a) = self.planner.action(pose, &plan) {
+            let planner = if self.step < self.squeezing_until { &self.squeeze } else { &self.planner };
+            if let Some(plan) = planner.plan(map, p, near, tolerance) {
+                if let Some(a) = planner.action(pose, &plan) {
                     return a;
                 }
             }
@@ -497,9 +511,10 @@ impl Agent {
         }
         // 2. Explore: decide when needed, then follow the plan.
         self.last_frontiers = frontiers(map, self.config.min_frontier_cells);
-        for attempt in 0..2 {
+        for attempt in 0..3 {
+            let planner = if self.step < self.squeezing_until { &self.squeeze } else { &self.planner };
             let arrived = self.current.as_ref().is_some_and(|d| d.goal.distance(p) <= d.tolerance + 0.1);
-            if self.current.is_none() || arrived || self.since_decision >= self.config.decision_interval || attempt == 1
+            if self.current.is_none() || arrived || self.since_decision >= self.config.decision_interval || attempt >= 1
             {
                 let ctx = DecisionContext {
                     map,
@@ -508,7 +523,7 @@ impl Agent {
                     pose,
                     history: &self.history,
                     goal: self.goal,
-                    planner: &self.planner,
+                    planner,
                     step: self.step,
                 };
                 self.current = self.selector.select(&ctx);
@@ -516,13 +531,26 @@ impl Agent {
                 self.since_decision = 0;
             }
             let Some(goal) = self.current.clone() else {
-                // No reachable frontier: look around, then give up.
+                // No reachable frontier for the full body: the map may draw a door or a gap
+                // between furniture narrower than it is. Decide again with the narrower
+                // squeeze body for a while before giving up.
+                let squeeze = self.config.planner.squeeze_radius;
+                if self.step >= self.squeezing_until
+                    && self.config.squeeze_steps > 0
+                    && squeeze > 0.0
+                    && squeeze < self.config.planner.agent_radius
+                {
+                    self.squeezing_until = self.step + self.config.squeeze_steps;
+                    self.squeezes += 1;
+                    continue;
+                }
+                // Still nothing: look around, then give up.
                 self.searching += 1;
                 return if self.searching <= self.config.search_turns { Action::TurnLeft } else { Action::Stop };
             };
             self.searching = 0;
-            if let Some(plan) = self.planner.plan(map, p, goal.goal, goal.tolerance) {
-                if let Some(a) = self.follow(pose, &plan) {
+            if let Some(plan) = planner.plan(map, p, goal.goal, goal.tolerance) {
+                if let Some(a) = planner.action(pose, &plan) {
                     self.since_decision += 1;
                     return a;
                 }
@@ -530,10 +558,6 @@ impl Agent {
             self.current = None;
         }
         Action::TurnLeft
-    }
-
-    fn follow(&self, pose: Pose, plan: &Plan) -> Option<Action> {
-        self.planner.action(pose, plan)
     }
 }
 

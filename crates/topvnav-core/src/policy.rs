@@ -31,6 +31,9 @@ pub struct PlannerConfig {
     pub turn_deg: f64,
     /// The window planned over extends this far beyond the explored area, metres.
     pub window_margin: f64,
+    /// The narrower radius the agent plans with when nothing is reachable with
+    /// `agent_radius` (the map draws doors and gaps a little narrower than they are), metres.
+    pub squeeze_radius: f64,
 }
 
 impl Default for PlannerConfig {
@@ -43,6 +46,7 @@ impl Default for PlannerConfig {
             lookahead: 0.45,
             turn_deg: 30.0,
             window_margin: 3.0,
+            squeeze_radius: 0.13,
         }
     }
 }
@@ -358,5 +362,30 @@ mod tests {
             }
         }
         assert!(planner.plan(&map, from, goal, 0.1).is_none());
+    }
+
+    #[test]
+    fn a_door_too_narrow_for_the_body_is_passed_with_the_squeeze_radius() {
+        // Two 3 m × 4 m rooms side by side, split by a 0.2 m wall at x ∈ [2.9, 3.1] with a
+        // 0.30 m door at y ∈ [1.85, 2.15]. The full radius (0.18 m) needs 0.36 m: shut. The
+        // squeeze radius (0.13 m) needs 0.26 m: open, and the path runs straight through the
+        // door, from (1, 2) to (5, 2): 4 m (a little more on the 5 cm grid).
+        let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(3.0, 2.0));
+        let g = map.geometry;
+        for i in 0..(g.size * g.size) as usize {
+            let c = g.cell_at(i);
+            let p = g.center(c);
+            let inside = (0.0..6.0).contains(&p.x) && (0.0..4.0).contains(&p.y);
+            let wall = (2.9..3.1).contains(&p.x) && !(1.85..2.15).contains(&p.y);
+            let flags = if inside && !wall { cell_flags::FREE } else { cell_flags::OBSTACLE };
+            map.mark(c, cell_flags::EXPLORED | flags);
+        }
+        let (from, goal) = (WorldPoint::new(1.0, 2.0), WorldPoint::new(5.0, 2.0));
+        let full = Planner::default();
+        assert!(full.plan(&map, from, goal, 0.1).is_none(), "the body does not fit the door");
+        let squeeze = Planner::new(PlannerConfig { agent_radius: full.config.squeeze_radius, ..full.config });
+        let plan = squeeze.plan(&map, from, goal, 0.1).expect("the squeeze body fits");
+        assert!(plan.length > 3.85 && plan.length < 4.3, "{}", plan.length);
+        assert!(plan.path.iter().any(|p| (p.x - 3.0).abs() < 0.05 && (p.y - 2.0).abs() < 0.05));
     }
 }

@@ -130,3 +130,12 @@ fn topvnav_agent_step(b: Bencher) {
 fn empty_map_allocation(b: Bencher) {
     b.bench(|| TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0)).raw().len());
 }
+
+/// Manhattan alignment's wall-direction estimate from one 640 × 480 depth frame (chords
+/// along five rows at the horizon, histogram and circular mean).
+#[divan::bench]
+fn wall_direction_one_frame(b: Bencher) {
+    let (obs, _, _) = explored();
+    let cfg = topvnav_core::alignment::AlignmentConfig::default();
+    b.bench(|| topvnav_core::alignment::wall_direction(black_box(&obs), obs.camera.pose, &cfg));
+}

@@ -1,22 +1,15 @@
 //! The exploring agent end to end on the simulator: it finds goals, and it is deterministic.
 
-use topvnav_core::agent::{Agent, AgentConfig, NearestFrontier};
-use topvnav_core::detection::GroundTruthDetector;
+mod common;
+
+use topvnav_core::agent::AgentConfig;
 use topvnav_core::Action;
-use topvnav_sim::{Env, HouseCache, SimConfig, Split};
+use topvnav_sim::{HouseCache, Split};
 
 fn run(id: &str) -> (bool, Vec<Action>, f64) {
     let split = Split::named_or_file("val-mini").unwrap();
     let ep = split.episodes.iter().find(|e| e.id == id).unwrap().clone();
-    let cfg = SimConfig::default();
-    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
-    let mut env = Env::new(house, cfg, ep.clone()).unwrap();
-    let mut agent = Agent::new(
-        AgentConfig::default(),
-        ep.goal,
-        Box::new(NearestFrontier),
-        Box::new(GroundTruthDetector::default()),
-    );
+    let (mut env, mut agent) = common::frontier_episode(&HouseCache::default(), &ep, AgentConfig::default());
     let mut actions = Vec::new();
     while env.end().is_none() {
         let a = agent.act(env.observation());

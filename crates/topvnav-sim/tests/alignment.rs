@@ -1,12 +1,13 @@
 //! Manhattan alignment on the simulator: the agent, given only poses relative to the
 //! episode's start, finds the houses' wall direction and lays its map parallel to it.
 
-use topvnav_core::agent::{Agent, AgentConfig, NearestFrontier};
+mod common;
+
+use topvnav_core::agent::AgentConfig;
 use topvnav_core::alignment::quarter_turn_residue;
-use topvnav_core::detection::GroundTruthDetector;
 use topvnav_core::geometry::wrap_angle;
 use topvnav_core::Action;
-use topvnav_sim::{Env, HouseCache, SimConfig, Split};
+use topvnav_sim::{HouseCache, Split};
 
 /// The built-in houses are built along the world's axes, so in the episode frame (the
 /// start facing +x) their walls run at −(start heading) modulo 90°.
@@ -14,17 +15,9 @@ use topvnav_sim::{Env, HouseCache, SimConfig, Split};
 fn the_agent_finds_the_wall_direction_of_every_val_mini_start() {
     let split = Split::named_or_file("val-mini").unwrap();
     let houses = HouseCache::default();
-    let cfg = SimConfig::default();
     let mut late = 0;
     for ep in &split.episodes {
-        let house = houses.get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
-        let mut env = Env::new(house, cfg, ep.clone()).unwrap();
-        let mut agent = Agent::new(
-            AgentConfig::default(),
-            ep.goal,
-            Box::new(NearestFrontier),
-            Box::new(GroundTruthDetector::default()),
-        );
+        let (mut env, mut agent) = common::frontier_episode(&houses, ep, AgentConfig::default());
         let mut steps = 0;
         let mut heading = 0.0;
         while agent.alignment().is_none() {
@@ -52,11 +45,8 @@ fn the_agent_finds_the_wall_direction_of_every_val_mini_start() {
 fn alignment_can_be_switched_off() {
     let split = Split::named_or_file("val-mini").unwrap();
     let ep = split.episodes[1].clone();
-    let cfg = SimConfig::default();
-    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
-    let env = Env::new(house, cfg, ep.clone()).unwrap();
     let agent_cfg = AgentConfig { manhattan_alignment: false, ..AgentConfig::default() };
-    let mut agent = Agent::new(agent_cfg, ep.goal, Box::new(NearestFrontier), Box::new(GroundTruthDetector::default()));
+    let (env, mut agent) = common::frontier_episode(&HouseCache::default(), &ep, agent_cfg);
     agent.act(env.observation());
     assert_eq!(agent.alignment(), Some(0.0));
     assert_eq!(agent.pose().unwrap(), env.observation().camera.pose);

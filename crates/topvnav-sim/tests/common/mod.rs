@@ -31,3 +31,22 @@ pub fn closed_room(corners: &[(f64, f64)], objects: Vec<Object>) -> Scene {
 pub fn block(id: u32, category: Category, center: (f64, f64), size: [f64; 3]) -> Object {
     Object { id, category, boxes: vec![ObjectBox { center: p(center.0, center.1), size, yaw: 0.0, elevation: 0.0 }] }
 }
+
+/// Episode `ep` of its split in a fresh environment with the default configuration, and
+/// the nearest-frontier agent with ground-truth detection and `config`.
+pub fn frontier_episode(
+    houses: &topvnav_sim::HouseCache,
+    ep: &topvnav_sim::Episode,
+    config: topvnav_core::agent::AgentConfig,
+) -> (topvnav_sim::Env, topvnav_core::agent::Agent) {
+    let cfg = topvnav_sim::SimConfig::default();
+    let house = houses.get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
+    let env = topvnav_sim::Env::new(house, cfg, ep.clone()).unwrap();
+    let agent = topvnav_core::agent::Agent::new(
+        config,
+        ep.goal,
+        Box::new(topvnav_core::agent::NearestFrontier),
+        Box::new(topvnav_core::detection::GroundTruthDetector::default()),
+    );
+    (env, agent)
+}
