@@ -531,34 +531,51 @@ impl Agent {
                 self.since_decision = 0;
             }
             let Some(goal) = self.current.clone() else {
-                // No reachable frontier for the full body: the map may draw a door or a gap
-                // between furniture narrower than it is. Decide again with the narrower
-                // squeeze body for a while before giving up.
-                let squeeze = self.config.planner.squeeze_radius;
-                if self.step >= self.squeezing_until
-                    && self.config.squeeze_steps > 0
-                    && squeeze > 0.0
-                    && squeeze < self.config.planner.agent_radius
-                {
-                    self.squeezing_until = self.step + self.config.squeeze_steps;
-                    self.squeezes += 1;
-                    continue;
+                match nothing_reachable(
+                    &self.config,
+                    self.step,
+                    &mut self.squeezing_until,
+                    &mut self.squeezes,
+                    &mut self.searching,
+                ) {
+                    Some(a) => return a,
+                    None => continue,
                 }
-                // Still nothing: look around, then give up.
-                self.searching += 1;
-                return if self.searching <= self.config.search_turns { Action::TurnLeft } else { Action::Stop };
             };
-            self.searching = 0;
             if let Some(plan) = planner.plan(map, p, goal.goal, goal.tolerance) {
                 if let Some(a) = planner.action(pose, &plan) {
+                    self.searching = 0;
                     self.since_decision += 1;
                     return a;
                 }
             }
             self.current = None;
         }
-        Action::TurnLeft
+        // Every decision named a place no path leads to: the same as none at all.
+        nothing_reachable(&self.config, self.step, &mut self.squeezing_until, &mut self.squeezes, &mut self.searching)
+            .unwrap_or(Action::TurnLeft)
     }
+}
+
+/// What the agent does when no moving location can be reached: first plan with the narrower
+/// squeeze body for `squeeze_steps` (the map may draw a door or a gap between furniture a
+/// little narrower than it is; `None`: decide again now), then look around for
+/// `search_turns`, then give up with a stop.
+fn nothing_reachable(
+    cfg: &AgentConfig,
+    step: u32,
+    squeezing_until: &mut u32,
+    squeezes: &mut u32,
+    searching: &mut u32,
+) -> Option<Action> {
+    let squeeze = cfg.planner.squeeze_radius;
+    if step >= *squeezing_until && cfg.squeeze_steps > 0 && squeeze > 0.0 && squeeze < cfg.planner.agent_radius {
+        *squeezing_until = step + cfg.squeeze_steps;
+        *squeezes += 1;
+        return None;
+    }
+    *searching += 1;
+    Some(if *searching <= cfg.search_turns { Action::TurnLeft } else { Action::Stop })
 }
 
 /// `p` turned counter-clockwise by `angle` about the origin.
