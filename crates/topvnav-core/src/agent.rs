@@ -371,32 +371,8 @@ impl Agent {
         }
         let camera = self.to_map(obs.camera);
         let pose = camera.pose;
-        let map = self.map.get_or_insert_with(|| TopViewMap::new(cfg.map, pose.position));
-        // A forward step that barely moved hit something: block the cells in front.
         if self.last_action == Some(Action::MoveForward) {
-            if let Some(prev) = self.history.last() {
-                if prev.distance(pose.position) >= cfg.collision_move {
-                    self.blocked_in_a_row = 0;
-                }
-                if prev.distance(pose.position) < cfg.collision_move {
-                    self.collisions += 1;
-                    self.blocked_in_a_row += 1;
-                    // Pinned against something the map does not show: turn away and step
-                    // out before planning again (a queued manoeuvre, popped from the end).
-                    if self.blocked_in_a_row >= 3 {
-                        self.blocked_in_a_row = 0;
-                        self.pending = vec![Action::MoveForward, Action::TurnLeft, Action::TurnLeft, Action::TurnLeft];
-                    }
-                    let ahead = pose.position + pose.forward() * (cfg.planner.agent_radius + 0.05);
-                    for side in [-0.1, 0.0, 0.1] {
-                        let q = ahead + pose.forward().perp() * side;
-                        if let Some(c) = map.geometry.cell_of(q) {
-                            map.mark(c, cell_flags::BLOCKED | cell_flags::EXPLORED);
-                        }
-                    }
-                    self.current = None;
-                }
-            }
+            self.note_forward_step(pose);
         }
         self.perceive(obs, camera, self.step);
         self.step += 1;
@@ -409,6 +385,33 @@ impl Agent {
             self.mode = Mode::Done;
         }
         action
+    }
+
+    /// After a forward step: one that barely moved hit something, so the cells in front
+    /// are blocked; three in a row queue an escape manoeuvre.
+    fn note_forward_step(&mut self, pose: Pose) {
+        let cfg = self.config;
+        let (Some(map), Some(prev)) = (self.map.as_mut(), self.history.last()) else { return };
+        if prev.distance(pose.position) >= cfg.collision_move {
+            self.blocked_in_a_row = 0;
+            return;
+        }
+        self.collisions += 1;
+        self.blocked_in_a_row += 1;
+        // Pinned against something the map does not show: turn away and step out before
+        // planning again (a queued manoeuvre, popped from the end).
+        if self.blocked_in_a_row >= 3 {
+            self.blocked_in_a_row = 0;
+            self.pending = vec![Action::MoveForward, Action::TurnLeft, Action::TurnLeft, Action::TurnLeft];
+        }
+        let ahead = pose.position + pose.forward() * (cfg.planner.agent_radius + 0.05);
+        for side in [-0.1, 0.0, 0.1] {
+            let q = ahead + pose.forward().perp() * side;
+            if let Some(c) = map.geometry.cell_of(q) {
+                map.mark(c, cell_flags::BLOCKED | cell_flags::EXPLORED);
+            }
+        }
+        self.current = None;
     }
 
     /// Maps one frame seen from `camera` (map frame) at `step`: occupancy, detections,

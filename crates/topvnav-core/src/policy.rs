@@ -316,23 +316,28 @@ mod tests {
     use super::*;
     use crate::map::{cell_flags, MapConfig};
 
-    #[test]
-    fn the_path_goes_around_an_obstacle() {
-        // A free 6 m × 4 m area walled all round (else the planner could go around through
-        // unknown space), with a 0.2 m-thick wall across x ∈ [2.9, 3.1] for y < 3.0,
-        // leaving a gap at the top (y ∈ [3, 4]).
+    /// A 200-cell map around (3, 2): the 6 m × 4 m area x ∈ [0, 6), y ∈ [0, 4) explored,
+    /// free except where `wall` holds, and obstacles all round (else the planner could go
+    /// around through unknown space).
+    fn walled_area(wall: impl Fn(WorldPoint) -> bool) -> TopViewMap {
         let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(3.0, 2.0));
         let g = map.geometry;
         for i in 0..(g.size * g.size) as usize {
             let c = g.cell_at(i);
             let p = g.center(c);
-            if (0.0..6.0).contains(&p.x) && (0.0..4.0).contains(&p.y) {
-                let wall = (2.9..3.1).contains(&p.x) && p.y < 3.0;
-                map.mark(c, cell_flags::EXPLORED | if wall { cell_flags::OBSTACLE } else { cell_flags::FREE });
-            } else {
-                map.mark(c, cell_flags::EXPLORED | cell_flags::OBSTACLE);
-            }
+            let inside = (0.0..6.0).contains(&p.x) && (0.0..4.0).contains(&p.y);
+            let flags = if inside && !wall(p) { cell_flags::FREE } else { cell_flags::OBSTACLE };
+            map.mark(c, cell_flags::EXPLORED | flags);
         }
+        map
+    }
+
+    #[test]
+    fn the_path_goes_around_an_obstacle() {
+        // A 0.2 m-thick wall across x ∈ [2.9, 3.1] for y < 3.0, leaving a gap at the top
+        // (y ∈ [3, 4]).
+        let mut map = walled_area(|p| (2.9..3.1).contains(&p.x) && p.y < 3.0);
+        let g = map.geometry;
         let planner = Planner::default();
         let from = WorldPoint::new(1.0, 1.0);
         let goal = WorldPoint::new(5.0, 1.0);
@@ -370,16 +375,7 @@ mod tests {
         // 0.30 m door at y ∈ [1.85, 2.15]. The full radius (0.18 m) needs 0.36 m: shut. The
         // squeeze radius (0.13 m) needs 0.26 m: open, and the path runs straight through the
         // door, from (1, 2) to (5, 2): 4 m (a little more on the 5 cm grid).
-        let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(3.0, 2.0));
-        let g = map.geometry;
-        for i in 0..(g.size * g.size) as usize {
-            let c = g.cell_at(i);
-            let p = g.center(c);
-            let inside = (0.0..6.0).contains(&p.x) && (0.0..4.0).contains(&p.y);
-            let wall = (2.9..3.1).contains(&p.x) && !(1.85..2.15).contains(&p.y);
-            let flags = if inside && !wall { cell_flags::FREE } else { cell_flags::OBSTACLE };
-            map.mark(c, cell_flags::EXPLORED | flags);
-        }
+        let map = walled_area(|p| (2.9..3.1).contains(&p.x) && !(1.85..2.15).contains(&p.y));
         let (from, goal) = (WorldPoint::new(1.0, 2.0), WorldPoint::new(5.0, 2.0));
         let full = Planner::default();
         assert!(full.plan(&map, from, goal, 0.1).is_none(), "the body does not fit the door");
