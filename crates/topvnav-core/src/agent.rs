@@ -106,6 +106,10 @@ pub struct DecisionContext<'a> {
     pub planner: &'a Planner,
     /// The step number.
     pub step: u32,
+    /// The moving location still being followed when this is a periodic re-decision (the
+    /// decision interval ran out before arrival); `None` after arrival, a failed plan or
+    /// stuck detection. Selectors may keep it rather than turn back and forth.
+    pub current: Option<WorldPoint>,
 }
 
 /// A moving location chosen by a decision.
@@ -376,10 +380,18 @@ impl Agent {
         }
         self.perceive(obs, camera, self.step);
         self.step += 1;
+        let squeezes = self.squeezes;
         let action = match self.pending.pop() {
             Some(a) if self.step < self.config.max_steps => a,
             _ => self.choose(pose),
         };
+        // A squeeze began: nothing was reachable, and collision marks (a bump in a door)
+        // may be what closed the way, so they are forgotten; bumps from now on mark anew.
+        if self.squeezes > squeezes {
+            if let Some(m) = self.map.as_mut() {
+                m.forget(cell_flags::BLOCKED);
+            }
+        }
         self.last_action = Some(action);
         if action == Action::Stop {
             self.mode = Mode::Done;
@@ -528,6 +540,7 @@ impl Agent {
                     goal: self.goal,
                     planner,
                     step: self.step,
+                    current: self.current.as_ref().filter(|_| attempt == 0 && !arrived).map(|d| d.goal),
                 };
                 self.current = self.selector.select(&ctx);
                 self.decisions += 1;
@@ -597,4 +610,60 @@ pub fn line_of_sight(map: &TopViewMap, a: WorldPoint, b: WorldPoint, skip: f64) 
         let q = a + (b - a) * (i as f64 * step / d.max(1e-9));
         map.geometry.cell_of(q).is_none_or(|c| !map.is_obstacle(c))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::detection::GroundTruthDetector;
+    use crate::map::walled_area;
+    use crate::observation::{DepthImage, Intrinsics, RgbImage};
+
+    /// Names a place far outside any map.
+    struct Unreachable;
+
+    impl GoalSelector for Unreachable {
+        fn select(&mut self, _: &DecisionContext) -> Option<Decision> {
+            Some(Decision { goal: WorldPoint::new(400.0, 400.0), tolerance: 0.3 })
+        }
+        fn name(&self) -> &'static str {
+            "unreachable"
+        }
+    }
+
+    /// A frame that sees nothing (every depth at the sensor's range), at `p`.
+    fn blank(p: WorldPoint) -> Observation {
+        let k = Intrinsics { width: 64, height: 48, hfov: 79f64.to_radians() };
+        Observation {
+            rgb: RgbImage::new(k.width, k.height),
+            depth: DepthImage { width: k.width, height: k.height, data: vec![5.0; 64 * 48], min: 0.5, max: 5.0 },
+            semantic: None,
+            camera: CameraPose { pose: Pose::new(p, 0.0), height: 0.88, pitch: 0.0 },
+            intrinsics: k,
+        }
+    }
+
+    #[test]
+    fn collision_marks_are_forgotten_when_the_squeeze_begins() {
+        let cfg = AgentConfig { initial_turns: 0, manhattan_alignment: false, ..AgentConfig::default() };
+        let mut agent =
+            Agent::new(cfg, Category::Toilet, Box::new(Unreachable), Box::new(GroundTruthDetector::default()));
+        // A room with three collision marks in it (a bumped door, say).
+        let mut map = walled_area(|_| false);
+        for x in [2.0, 2.05, 2.1] {
+            map.mark(map.geometry.cell_of(WorldPoint::new(x, 2.0)).unwrap(), cell_flags::BLOCKED);
+        }
+        agent.map = Some(map);
+        let blocked = |a: &Agent| a.map().unwrap().raw().iter().filter(|f| **f & cell_flags::BLOCKED != 0).count();
+        assert_eq!(blocked(&agent), 3);
+        // The first step: nothing is reachable, so the squeeze begins, and the marks go.
+        let a = agent.act(&blank(WorldPoint::new(1.0, 1.0)));
+        assert_eq!((a, agent.squeezes), (Action::TurnLeft, 1));
+        assert_eq!(blocked(&agent), 0);
+        // Obstacles seen by the camera stay: the room's walls are still there.
+        assert!(agent
+            .map()
+            .unwrap()
+            .is_obstacle(agent.map().unwrap().geometry.cell_of(WorldPoint::new(-0.5, 2.0)).unwrap()));
+    }
 }

@@ -219,6 +219,12 @@ impl TopViewMap {
         }
     }
 
+    /// Clears `flag` from every cell (e.g. [`cell_flags::BLOCKED`], when collision marks
+    /// may have closed the only way on).
+    pub fn forget(&mut self, flag: u8) {
+        self.flags.iter_mut().for_each(|f| *f &= !flag);
+    }
+
     /// The explored cells' bounding box `(min, max)` as world points, if anything was seen.
     pub fn explored_bounds(&self) -> Option<(WorldPoint, WorldPoint)> {
         self.bounds.map(|(r0, c0, r1, c1)| {
@@ -336,4 +342,21 @@ impl TopViewMap {
             self.mark(c, cell_flags::VISITED);
         }
     }
+}
+
+/// A 200-cell map around (3, 2) for tests: the 6 m × 4 m area x ∈ [0, 6), y ∈ [0, 4)
+/// explored, free except where `wall` holds, and obstacles all round (else a planner could
+/// go around through unknown space).
+#[cfg(test)]
+pub(crate) fn walled_area(wall: impl Fn(WorldPoint) -> bool) -> TopViewMap {
+    let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(3.0, 2.0));
+    let g = map.geometry;
+    for i in 0..(g.size * g.size) as usize {
+        let c = g.cell_at(i);
+        let p = g.center(c);
+        let inside = (0.0..6.0).contains(&p.x) && (0.0..4.0).contains(&p.y);
+        let flags = if inside && !wall(p) { cell_flags::FREE } else { cell_flags::OBSTACLE };
+        map.mark(c, cell_flags::EXPLORED | flags);
+    }
+    map
 }

@@ -314,23 +314,7 @@ const NEIGHBOURS: [(i32, i32, f32); 8] = [
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::map::{cell_flags, MapConfig};
-
-    /// A 200-cell map around (3, 2): the 6 m × 4 m area x ∈ [0, 6), y ∈ [0, 4) explored,
-    /// free except where `wall` holds, and obstacles all round (else the planner could go
-    /// around through unknown space).
-    fn walled_area(wall: impl Fn(WorldPoint) -> bool) -> TopViewMap {
-        let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(3.0, 2.0));
-        let g = map.geometry;
-        for i in 0..(g.size * g.size) as usize {
-            let c = g.cell_at(i);
-            let p = g.center(c);
-            let inside = (0.0..6.0).contains(&p.x) && (0.0..4.0).contains(&p.y);
-            let flags = if inside && !wall(p) { cell_flags::FREE } else { cell_flags::OBSTACLE };
-            map.mark(c, cell_flags::EXPLORED | flags);
-        }
-        map
-    }
+    use crate::map::{cell_flags, walled_area};
 
     #[test]
     fn the_path_goes_around_an_obstacle() {

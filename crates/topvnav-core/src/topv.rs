@@ -39,6 +39,16 @@ pub struct TopVNavConfig {
     /// compete, as the paper describes; 1.5 was tried (val first 100: SR 83% vs 85%,
     /// val-mini 93% vs 90%: inconclusive) and is left as an option.
     pub frontier_reach: f64,
+    /// Hysteresis of periodic re-decisions: the moving location still being followed is
+    /// kept while its fused value is at least this share of the new argmax's (0: always
+    /// take the new argmax). Not in the paper; it stops an agent whose markers score
+    /// alike from crossing the house back and forth at every decision interval.
+    pub commitment: f64,
+    /// When no marker scores above this, no area looks more promising than another and the
+    /// fused map's argmax is arbitrary: the decision goes to the nearest frontier instead
+    /// (0, the default: always fuse). Not in the paper; 0.25 was measured on the first 229
+    /// `val` episodes and lost SR (84.7% → 84.3%) and SPL (0.457 → 0.435), so it is off.
+    pub explore_below: f64,
 }
 
 impl Default for TopVNavConfig {
@@ -54,6 +64,8 @@ impl Default for TopVNavConfig {
             goal_tolerance: 0.3,
             visited_radius: 0.75,
             frontier_reach: 0.0,
+            commitment: 0.8,
+            explore_below: 0.0,
         }
     }
 }
@@ -81,6 +93,8 @@ pub struct DecisionLog {
     pub goal: Option<WorldPoint>,
     /// Why the decision fell back to the nearest frontier, if it did.
     pub fallback: Option<String>,
+    /// Whether the decision kept the moving location being followed ([`TopVNavConfig::commitment`]).
+    pub kept: bool,
 }
 
 /// The TopV-Nav decision maker.
@@ -90,13 +104,15 @@ pub struct TopVNav {
     reasoner: Box<dyn Reasoner>,
     last: Option<DecisionLog>,
     fallbacks: u32,
+    all_visited: u32,
+    unpromising: u32,
     calls: u32,
 }
 
 impl TopVNav {
     /// TopV-Nav asking `reasoner`.
     pub fn new(config: TopVNavConfig, reasoner: Box<dyn Reasoner>) -> Self {
-        Self { config, reasoner, last: None, fallbacks: 0, calls: 0 }
+        Self { config, reasoner, last: None, fallbacks: 0, all_visited: 0, unpromising: 0, calls: 0 }
     }
 
     /// The latest decision.
@@ -115,6 +131,12 @@ impl GoalSelector for TopVNav {
         s.calls = self.calls;
         if self.fallbacks > 0 {
             *s.fallbacks.entry("decision_to_frontier".into()).or_default() += self.fallbacks;
+        }
+        for (cause, n) in [("all_visited_to_frontier", self.all_visited), ("unpromising_to_frontier", self.unpromising)]
+        {
+            if n > 0 {
+                *s.fallbacks.entry(cause.into()).or_default() += n;
+            }
         }
         s
     }
@@ -158,6 +180,7 @@ impl GoalSelector for TopVNav {
             value_map: None,
             goal: None,
             fallback: None,
+            kept: false,
         };
         // DMS: where to look closer, and how much.
         if cfg.dms {
@@ -210,13 +233,34 @@ impl GoalSelector for TopVNav {
             .into_iter()
             .filter(|(_, w)| w.distance(p) >= cfg.min_goal_distance)
             .collect();
-        // Prefer places not yet visited, so that decisions push exploration forward.
+        // Only places not yet visited, so that decisions push exploration forward.
+        let reachable = candidates.len();
         let fresh: Vec<_> = candidates
-            .iter()
-            .copied()
+            .into_iter()
             .filter(|(_, w)| ctx.history.iter().all(|h| h.distance(*w) > cfg.visited_radius))
             .collect();
-        let candidates = if fresh.is_empty() { candidates } else { fresh };
+        let flat = cfg.explore_below > 0.0 && scored.iter().all(|(_, a)| *a < cfg.explore_below);
+        if flat && !ctx.frontiers.is_empty() {
+            if let Some(d) = NearestFrontier.select(ctx) {
+                self.unpromising += 1;
+                log.fallback = Some("no marker scored above explore_below: nearest frontier".into());
+                log.goal = Some(d.goal);
+                self.last = Some(log);
+                return Some(d);
+            }
+        }
+        // Every reachable place already walked past (a false obstacle or a bumped door may
+        // have closed the way on): the value map can only send the agent back and forth
+        // between visited places, so the nearest frontier decides.
+        if fresh.is_empty() && reachable > 0 {
+            self.all_visited += 1;
+            log.fallback = Some("every reachable place was visited: nearest frontier".into());
+            let decision = NearestFrontier.select(ctx);
+            log.goal = decision.as_ref().map(|d| d.goal);
+            self.last = Some(log);
+            return decision;
+        }
+        let candidates = fresh;
         let near_frontier: Vec<_> = if cfg.frontier_reach > 0.0 {
             candidates
                 .iter()
@@ -230,7 +274,14 @@ impl GoalSelector for TopVNav {
         let target = log.target.as_ref().map(|t| t.answer.target);
         let goal = if cfg.ptd && cfg.fusion.fusion == Fusion::Gaussian && (target.is_some() || !scored.is_empty()) {
             let vm = ptd::ValueMap::new(ptd::bumps(&scored, target, &cfg.fusion), candidates);
-            let g = vm.argmax();
+            let mut g = vm.argmax();
+            if let (Some(cur), Some(best)) = (ctx.current.filter(|_| cfg.commitment > 0.0), vm.best) {
+                let still = vm.values.iter().find(|v| v.1.distance(cur) <= 0.5 / ctx.map.geometry.cells_per_meter);
+                if let Some(&(_, w, _)) = still.filter(|v| v.2 >= cfg.commitment * vm.values[best].2) {
+                    g = Some(w);
+                    log.kept = true;
+                }
+            }
             log.value_map = Some(vm);
             g
         } else {
@@ -249,5 +300,161 @@ impl GoalSelector for TopVNav {
         log.goal = decision.as_ref().map(|d| d.goal);
         self.last = Some(log);
         decision
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::DecisionContext;
+    use crate::category::Category;
+    use crate::frontier::Frontier;
+    use crate::geometry::Pose;
+    use crate::map::{walled_area, TopViewMap};
+    use crate::policy::Planner;
+    use crate::reasoner::{ReasonerError, Reply};
+
+    /// Answers every question the same way: this target, this α for every marker.
+    struct Scripted(WorldPoint, f64);
+
+    impl Reasoner for Scripted {
+        fn name(&self) -> String {
+            "scripted".into()
+        }
+        fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
+            Ok(Reply::plain(RegionAnswer { center: q.context.agent.position }))
+        }
+        fn predict_target(&mut self, _: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
+            Ok(Reply::plain(TargetAnswer { target: self.0 }))
+        }
+        fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
+            Ok(Reply::plain(MarkerScores { scores: q.context.markers.iter().map(|m| (m.id, self.1)).collect() }))
+        }
+    }
+
+    /// The paper's decision (none of this implementation's additions), DMS off.
+    fn paper() -> TopVNavConfig {
+        TopVNavConfig { dms: false, commitment: 0.0, explore_below: 0.0, ..TopVNavConfig::default() }
+    }
+
+    /// A one-cell frontier at the centre of the cell holding `p`.
+    fn frontier_at(map: &TopViewMap, p: WorldPoint) -> Frontier {
+        let g = map.geometry;
+        let c = g.cell_of(p).expect("on the map");
+        Frontier { cells: vec![c], midpoint: c, midpoint_world: g.center(c) }
+    }
+
+    /// One decision in the free 6 m × 4 m room with the agent at (1, 1), every marker
+    /// scored 0.
+    fn decide(
+        config: TopVNavConfig,
+        target: WorldPoint,
+        frontier: WorldPoint,
+        history: &[WorldPoint],
+        current: Option<WorldPoint>,
+    ) -> (Option<WorldPoint>, DecisionLog) {
+        decide_scored(config, target, 0.0, frontier, history, current)
+    }
+
+    /// [`decide`] with every marker scored `alpha`.
+    fn decide_scored(
+        config: TopVNavConfig,
+        target: WorldPoint,
+        alpha: f64,
+        frontier: WorldPoint,
+        history: &[WorldPoint],
+        current: Option<WorldPoint>,
+    ) -> (Option<WorldPoint>, DecisionLog) {
+        let map = walled_area(|_| false);
+        let frontiers = [frontier_at(&map, frontier)];
+        let planner = Planner::default();
+        let ctx = DecisionContext {
+            map: &map,
+            objects: &[],
+            frontiers: &frontiers,
+            pose: Pose::new(WorldPoint::new(1.0, 1.0), 0.0),
+            history,
+            goal: Category::Toilet,
+            planner: &planner,
+            step: 50,
+            current,
+        };
+        let mut t = TopVNav::new(config, Box::new(Scripted(target, alpha)));
+        let goal = t.select(&ctx).map(|d| d.goal);
+        (goal, t.last_decision().cloned().expect("a decision log"))
+    }
+
+    #[test]
+    fn a_periodic_redecision_keeps_the_current_location_while_it_is_worth_the_share() {
+        // The lone frontier is the only (fallback) marker, scored 0; the target's bump
+        // peaks 0.5 at (5.01, 2.01) with σ = |target − marker| / √(2 ln 10): the marker sits
+        // at the cell centre (1.025, 3.525), 4.2633 m away, so σ = 1.9867 m. The location
+        // being followed, the cell centre (3.025, 2.025), is 1.9851 m from the target: its
+        // value is exp(−1.9851² / 2σ²) = 0.6070 of the best cell's (at (5.025, 2.025),
+        // 0.99994 of the peak).
+        let target = WorldPoint::new(5.01, 2.01);
+        let frontier = WorldPoint::new(1.0, 3.5);
+        let g = walled_area(|_| false).geometry;
+        let current = g.center(g.cell_of(WorldPoint::new(3.0, 2.0)).unwrap());
+        let h = [WorldPoint::new(1.0, 1.0)];
+        let with = |commitment| TopVNavConfig { commitment, ..paper() };
+        let (kept, log) = decide(with(0.55), target, frontier, &h, Some(current));
+        assert_eq!(kept, Some(current));
+        assert!(log.kept);
+        let vm = log.value_map.expect("Gaussian fusion");
+        let best = vm.values[vm.best.unwrap()].2;
+        let here = vm.values.iter().find(|v| v.1 == current).unwrap().2;
+        assert!((here / best - 0.6070).abs() < 1e-4, "{}", here / best);
+        // Asking for more than 0.607 of the best, or no commitment, or no location being
+        // followed: the new argmax, the target's cell.
+        let argmax = g.center(g.cell_of(target).unwrap());
+        for (c, cur) in [(0.65, Some(current)), (0.0, Some(current)), (0.55, None)] {
+            let (goal, log) = decide(with(c), target, frontier, &h, cur);
+            assert_eq!(goal, Some(argmax), "commitment {c}, current {cur:?}");
+            assert!(!log.kept);
+        }
+    }
+
+    #[test]
+    fn when_every_reachable_place_was_visited_the_decision_goes_to_the_nearest_frontier() {
+        let target = WorldPoint::new(1.01, 3.01);
+        let frontier = WorldPoint::new(5.5, 3.5);
+        let g = walled_area(|_| false).geometry;
+        // A fresh room: the value map's argmax, the target's cell.
+        let (goal, log) = decide(paper(), target, frontier, &[WorldPoint::new(1.0, 1.0)], None);
+        assert_eq!(goal, Some(g.center(g.cell_of(target).unwrap())));
+        assert!(log.fallback.is_none());
+        // Walked all over (every cell within 0.354 m of a path point, visited_radius 0.75):
+        // no fresh cell is left, and the nearest frontier is the way on.
+        let walked: Vec<WorldPoint> = (0..12)
+            .flat_map(|i| (0..8).map(move |j| WorldPoint::new(0.25 + 0.5 * f64::from(i), 0.25 + 0.5 * f64::from(j))))
+            .collect();
+        let (goal, log) = decide(paper(), target, frontier, &walked, None);
+        assert_eq!(goal, Some(g.center(g.cell_of(frontier).unwrap())));
+        assert!(log.fallback.as_deref().is_some_and(|f| f.contains("visited")), "{:?}", log.fallback);
+        assert!(log.value_map.is_none());
+    }
+
+    #[test]
+    fn when_no_marker_looks_promising_the_decision_goes_to_the_nearest_frontier() {
+        let target = WorldPoint::new(1.01, 3.01);
+        let frontier = WorldPoint::new(5.5, 3.5);
+        let g = walled_area(|_| false).geometry;
+        let h = [WorldPoint::new(1.0, 1.0)];
+        let below = |explore_below| TopVNavConfig { explore_below, ..paper() };
+        let at_frontier = Some(g.center(g.cell_of(frontier).unwrap()));
+        let at_target = g.center(g.cell_of(target).unwrap());
+        // Every marker scored 0.2: under 0.25 nobody's area stands out, so nearest frontier.
+        let (goal, log) = decide_scored(below(0.25), target, 0.2, frontier, &h, None);
+        assert_eq!(goal, at_frontier);
+        assert!(log.fallback.as_deref().is_some_and(|f| f.contains("explore_below")), "{:?}", log.fallback);
+        // Scored 0.3, or the switch off: the fused map decides.
+        for (cfg, alpha) in [(below(0.25), 0.3), (below(0.0), 0.2)] {
+            let (goal, log) = decide_scored(cfg, target, alpha, frontier, &h, None);
+            assert!(log.fallback.is_none());
+            // α = 0.3 at the frontier's marker pulls the argmax a little its way, but the
+            // target's bump (0.5) wins near the target.
+            assert!(goal.unwrap().distance(at_target) < 0.5, "{goal:?} α {alpha}");
+        }
     }
 }

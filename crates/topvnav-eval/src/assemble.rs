@@ -51,6 +51,8 @@ pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, C
 fn prior(cfg: &EvalConfig) -> PriorReasoner {
     let mut p = PriorReasoner::default();
     p.config.distance_scale = cfg.reasoner.prior_distance_scale.max(0.0);
+    p.config.tried_radius = cfg.reasoner.prior_tried_radius.max(0.0);
+    p.config.tried_weight = cfg.reasoner.prior_tried_weight.clamp(0.0, 1.0);
     p
 }
 
@@ -104,6 +106,7 @@ pub fn decision_json(log: &DecisionLog) -> serde_json::Value {
         "scores": log.scores,
         "goal": log.goal,
         "fallback": log.fallback,
+        "kept": log.kept,
     })
 }
 

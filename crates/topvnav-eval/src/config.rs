@@ -69,6 +69,11 @@ pub struct ReasonerConfig {
     /// none): α is multiplied by exp(−d / scale) for a marker d metres away. Also used when
     /// it answers for a model that failed.
     pub prior_distance_scale: f64,
+    /// The built-in reasoner counts a frontier the drawn path already passed this close to
+    /// (and that is still a frontier) as a pocket it cannot see into, metres (0: off).
+    pub prior_tried_radius: f64,
+    /// What such a tried frontier still counts towards its area's score, in [0, 1].
+    pub prior_tried_weight: f64,
 }
 
 impl Default for ReasonerConfig {
@@ -88,6 +93,8 @@ impl Default for ReasonerConfig {
             cache_dir: None,
             prompts_dir: None,
             prior_distance_scale: topvnav_mllm::prior::DEFAULT_DISTANCE_SCALE,
+            prior_tried_radius: topvnav_mllm::prior::DEFAULT_TRIED_RADIUS,
+            prior_tried_weight: topvnav_mllm::prior::DEFAULT_TRIED_WEIGHT,
         }
     }
 }
@@ -196,6 +203,10 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("beta-0.4", "full with β = 0.4"),
     ("beta-0.5", "full with β = 0.5"),
     ("beta-0.6", "full with β = 0.6"),
+    (
+        "paper-decision",
+        "full, deciding exactly as the paper describes: no commitment to the location being followed, no nearest frontier when no marker looks promising, tried frontiers count fully",
+    ),
 ];
 
 impl EvalConfig {
@@ -270,6 +281,11 @@ impl EvalConfig {
             "beta-0.4" => t.fusion.beta = 0.4,
             "beta-0.5" => t.fusion.beta = 0.5,
             "beta-0.6" => t.fusion.beta = 0.6,
+            "paper-decision" => {
+                t.commitment = 0.0;
+                t.explore_below = 0.0;
+                self.reasoner.prior_tried_radius = 0.0;
+            }
             other => {
                 let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
                 return Err(ConfigError::UnknownPreset { name: other.to_string(), known: names.join(", ") });
@@ -306,5 +322,22 @@ mod tests {
             p.apply_preset(name).unwrap();
         }
         assert!(p.apply_preset("nope").is_err());
+    }
+
+    #[test]
+    fn the_paper_decision_preset_switches_off_every_addition_and_nothing_else() {
+        let full = EvalConfig::default();
+        assert_eq!((full.topvnav.commitment, full.topvnav.explore_below), (0.8, 0.0));
+        assert_eq!((full.reasoner.prior_tried_radius, full.reasoner.prior_tried_weight), (1.0, 0.25));
+        let mut paper = EvalConfig::default();
+        paper.apply_preset("paper-decision").unwrap();
+        assert_eq!(
+            (paper.topvnav.commitment, paper.topvnav.explore_below, paper.reasoner.prior_tried_radius),
+            (0.0, 0.0, 0.0)
+        );
+        // Everything else as the full method.
+        paper.topvnav.commitment = full.topvnav.commitment;
+        paper.reasoner.prior_tried_radius = full.reasoner.prior_tried_radius;
+        assert_eq!(paper, full);
     }
 }

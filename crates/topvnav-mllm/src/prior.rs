@@ -5,8 +5,9 @@
 //! It is a strong offline stand-in for an MLLM, not an MLLM: it knows that toilets are in
 //! bathrooms and that sinks suggest bathrooms or kitchens, infers which rooms the objects
 //! near each marker suggest, scores markers by how likely the goal is there (more when the
-//! area still has frontiers to explore), predicts the target just beyond the frontier of
-//! the most promising area, and picks the DMS region where text boxes crowd most. Scores can
+//! area still has frontiers to explore, less for a frontier the drawn path already passed
+//! close to without clearing it), predicts the target just beyond the frontier of the most
+//! promising area, and picks the DMS region where text boxes crowd most. Scores can
 //! be made to fall off with the marker's distance from the agent (`distance_scale`, off).
 //! Deterministic: the same query always gets the same answer.
 
@@ -75,6 +76,13 @@ pub fn rooms_of(c: Category) -> &'static [(Room, f64)] {
 /// other 300 (80.0% → 78.7%) and overall (83.0% → 81.8%), so the scores stay distance-blind.
 pub const DEFAULT_DISTANCE_SCALE: f64 = 0.0;
 
+/// The default radius within which the drawn path makes a frontier "tried", metres
+/// (measured on `val` together with TopV-Nav's commitment 0.8: SR 85.4% → 85.8%).
+pub const DEFAULT_TRIED_RADIUS: f64 = 1.0;
+
+/// What a tried frontier still counts by default.
+pub const DEFAULT_TRIED_WEIGHT: f64 = 0.25;
+
 /// Settings of the prior reasoner.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PriorConfig {
@@ -91,6 +99,11 @@ pub struct PriorConfig {
     /// Distance discount of the marker scores, metres: α is multiplied by
     /// exp(−d / `distance_scale`) for a marker d metres from the agent (0: no discount).
     pub distance_scale: f64,
+    /// A frontier whose midpoint the drawn path already passes this close to, metres, and
+    /// that is still a frontier is a pocket the camera cannot see into.
+    pub tried_radius: f64,
+    /// What such a tried frontier still counts, in [0, 1].
+    pub tried_weight: f64,
 }
 
 impl Default for PriorConfig {
@@ -102,6 +115,8 @@ impl Default for PriorConfig {
             beyond: 1.0,
             crowd_px: 120.0,
             distance_scale: DEFAULT_DISTANCE_SCALE,
+            tried_radius: DEFAULT_TRIED_RADIUS,
+            tried_weight: DEFAULT_TRIED_WEIGHT,
         }
     }
 }
@@ -133,18 +148,32 @@ impl PriorReasoner {
         hit / (total + self.config.uncertainty)
     }
 
+    /// What frontier `i` still promises, in [0, 1]: 1, or `tried_weight` when the path
+    /// already went within `tried_radius` of it and it is still a frontier (a pocket
+    /// behind furniture the camera cannot see into).
+    pub fn openness(&self, q: &Query, i: usize) -> f64 {
+        let f = &q.context.frontiers[i];
+        let r = self.config.tried_radius;
+        let tried = r > 0.0 && q.context.history.iter().any(|h| h.distance(f.midpoint_world) <= r);
+        if tried {
+            self.config.tried_weight
+        } else {
+            1.0
+        }
+    }
+
     /// α for every marker: likelihood of the goal's rooms around it, raised when the area
-    /// still has frontiers (the goal may be just out of sight there), discounted with the
-    /// marker's distance from the agent (a promising area far away costs the steps it takes
-    /// to get there, which a model reading the map would weigh too).
+    /// still has frontiers (the goal may be just out of sight there; a tried frontier counts
+    /// `tried_weight`), optionally discounted with the marker's distance from the agent
+    /// (`distance_scale`).
     pub fn scores(&self, q: &Query) -> Vec<(u32, f64)> {
         let nf = q.context.frontiers.len();
         q.context
             .markers
             .iter()
             .map(|m| {
-                let frontier_share =
-                    m.members.iter().filter(|&&i| i < nf).count() as f64 / m.members.len().max(1) as f64;
+                let frontier_share = m.members.iter().filter(|&&i| i < nf).map(|&i| self.openness(q, i)).sum::<f64>()
+                    / m.members.len().max(1) as f64;
                 let l = self.likelihood_near(q, m.centroid);
                 let mut alpha = l * (0.5 + 0.5 * frontier_share) + 0.2 * frontier_share;
                 if self.config.distance_scale > 0.0 {
@@ -211,8 +240,11 @@ impl Reasoner for PriorReasoner {
                     .members
                     .iter()
                     .filter(|&&i| i < nf)
-                    .map(|&i| q.context.frontiers[i].midpoint_world)
-                    .min_by(|a, b| a.distance(m.centroid).total_cmp(&b.distance(m.centroid)));
+                    .map(|&i| (self.openness(q, i), q.context.frontiers[i].midpoint_world))
+                    .min_by(|a, b| {
+                        b.0.total_cmp(&a.0).then(a.1.distance(m.centroid).total_cmp(&b.1.distance(m.centroid)))
+                    })
+                    .map(|(_, w)| w);
                 match f {
                     Some(f) => {
                         let d = f - explored_centre;

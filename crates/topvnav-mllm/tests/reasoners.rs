@@ -281,6 +281,27 @@ fn the_priors_scores_fall_off_with_distance_as_exp_of_minus_d_over_the_scale() {
     }
 }
 
+#[test]
+fn the_prior_discounts_frontiers_it_already_tried() {
+    let f = fixture();
+    let toilet =
+        |p: &mut PriorReasoner, history| p.score_markers(&query(&f, Category::Toilet, history)).unwrap().answer.scores;
+    // The path passed 0.33 m from marker 1's frontier (the sink's, east) and it is still a
+    // frontier: with tried_radius 1 m and weight 0.25 its share drops from 1/2 to 1/8, so
+    // α = l · (0.5 + 0.5 / 8) + 0.2 / 8 instead of l · 0.75 + 0.1.
+    let mut tried = PriorReasoner::default();
+    tried.config.tried_radius = 1.0;
+    tried.config.tried_weight = 0.25;
+    let walked = [WorldPoint::new(0.0, 0.0), WorldPoint::new(2.6, 1.5)];
+    let l = tried.likelihood_near(&query(&f, Category::Toilet, &walked), f.markers[0].centroid);
+    assert!(l > 0.3, "the sink suggests a bathroom: {l}");
+    let (before, after) = (toilet(&mut tried, H)[0].1, toilet(&mut tried, &walked)[0].1);
+    assert!((before - (0.75 * l + 0.1)).abs() < 1e-9, "{before}");
+    assert!((after - (0.5625 * l + 0.025)).abs() < 1e-9, "{after}");
+    // Marker 2 (the sofa's, west) is untouched: no toilet evidence, 0.2 · 1/2.
+    assert!((toilet(&mut tried, &walked)[1].1 - 0.1).abs() < 1e-9);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 

@@ -101,6 +101,7 @@ fn topvnav_decision_prior(b: Bencher) {
         goal: env.episode().goal,
         planner: &planner,
         step: 150,
+        current: None,
     };
     b.bench_local(|| sel.select(black_box(&ctx)).map(|d| d.goal.x));
 }
