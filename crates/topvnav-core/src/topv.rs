@@ -239,26 +239,16 @@ impl GoalSelector for TopVNav {
             .into_iter()
             .filter(|(_, w)| ctx.history.iter().all(|h| h.distance(*w) > cfg.visited_radius))
             .collect();
-        let flat = cfg.explore_below > 0.0 && scored.iter().all(|(_, a)| *a < cfg.explore_below);
-        if flat && !ctx.frontiers.is_empty() {
-            if let Some(d) = NearestFrontier.select(ctx) {
-                self.unpromising += 1;
-                log.fallback = Some("no marker scored above explore_below: nearest frontier".into());
-                log.goal = Some(d.goal);
-                self.last = Some(log);
-                return Some(d);
-            }
+        if cfg.explore_below > 0.0 && scored.iter().all(|(_, a)| *a < cfg.explore_below) {
+            self.unpromising += 1;
+            return self.hand_to_nearest_frontier(ctx, log, "no marker scored above explore_below");
         }
         // Every reachable place already walked past (a false obstacle or a bumped door may
         // have closed the way on): the value map can only send the agent back and forth
         // between visited places, so the nearest frontier decides.
         if fresh.is_empty() && reachable > 0 {
             self.all_visited += 1;
-            log.fallback = Some("every reachable place was visited: nearest frontier".into());
-            let decision = NearestFrontier.select(ctx);
-            log.goal = decision.as_ref().map(|d| d.goal);
-            self.last = Some(log);
-            return decision;
+            return self.hand_to_nearest_frontier(ctx, log, "every reachable place was visited");
         }
         let candidates = fresh;
         let near_frontier: Vec<_> = if cfg.frontier_reach > 0.0 {
@@ -289,14 +279,21 @@ impl GoalSelector for TopVNav {
             ptd::best_marker(&scored)
                 .and_then(|m| candidates.iter().min_by(|a, b| a.1.distance(m).total_cmp(&b.1.distance(m))).map(|c| c.1))
         };
-        let decision = match goal {
-            Some(g) => Some(Decision { goal: g, tolerance: cfg.goal_tolerance }),
-            None => {
-                self.fallbacks += 1;
-                log.fallback = Some("no reachable moving location from the reasoner's answers".into());
-                NearestFrontier.select(ctx)
-            }
+        let Some(g) = goal else {
+            self.fallbacks += 1;
+            return self.hand_to_nearest_frontier(ctx, log, "no reachable moving location from the reasoner's answers");
         };
+        log.goal = Some(g);
+        self.last = Some(log);
+        Some(Decision { goal: g, tolerance: cfg.goal_tolerance })
+    }
+}
+
+impl TopVNav {
+    /// Hands the decision to the nearest frontier, logging `why`.
+    fn hand_to_nearest_frontier(&mut self, ctx: &DecisionContext, mut log: DecisionLog, why: &str) -> Option<Decision> {
+        let decision = NearestFrontier.select(ctx);
+        log.fallback = Some(format!("{why}: nearest frontier"));
         log.goal = decision.as_ref().map(|d| d.goal);
         self.last = Some(log);
         decision
