@@ -42,7 +42,8 @@ pub struct TopVNavConfig {
     /// Hysteresis of periodic re-decisions: the moving location still being followed is
     /// kept while its fused value is at least this share of the new argmax's (0: always
     /// take the new argmax). Not in the paper; it stops an agent whose markers score
-    /// alike from crossing the house back and forth at every decision interval.
+    /// alike from crossing the house back and forth at every decision interval. On `val`
+    /// (with the other rules): 0.8 gave SR 86.6% / SPL 0.477, 0.6 gave 87.4% / 0.478.
     pub commitment: f64,
     /// When no marker scores above this, no area looks more promising than another and the
     /// fused map's argmax is arbitrary: the decision goes to the nearest frontier instead
@@ -64,7 +65,7 @@ impl Default for TopVNavConfig {
             goal_tolerance: 0.3,
             visited_radius: 0.75,
             frontier_reach: 0.0,
-            commitment: 0.8,
+            commitment: 0.6,
             explore_below: 0.0,
         }
     }

@@ -327,7 +327,7 @@ mod tests {
     #[test]
     fn the_paper_decision_preset_switches_off_every_addition_and_nothing_else() {
         let full = EvalConfig::default();
-        assert_eq!((full.topvnav.commitment, full.topvnav.explore_below), (0.8, 0.0));
+        assert_eq!((full.topvnav.commitment, full.topvnav.explore_below), (0.6, 0.0));
         assert_eq!((full.reasoner.prior_tried_radius, full.reasoner.prior_tried_weight), (1.0, 0.25));
         let mut paper = EvalConfig::default();
         paper.apply_preset("paper-decision").unwrap();
