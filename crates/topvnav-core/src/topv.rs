@@ -227,6 +227,11 @@ impl GoalSelector for TopVNav {
                 .unwrap_or(0.0)
         };
         let scored: Vec<(WorldPoint, f64)> = markers.areas.iter().map(|m| (m.centroid, alpha(m.id))).collect();
+        // Decided before the reachable cells are flooded: it needs only the scores.
+        if cfg.explore_below > 0.0 && scored.iter().all(|(_, a)| *a < cfg.explore_below) {
+            self.unpromising += 1;
+            return self.hand_to_nearest_frontier(ctx, log, "no marker scored above explore_below");
+        }
         let p = ctx.pose.position;
         let candidates: Vec<_> = ctx
             .planner
@@ -240,10 +245,6 @@ impl GoalSelector for TopVNav {
             .into_iter()
             .filter(|(_, w)| ctx.history.iter().all(|h| h.distance(*w) > cfg.visited_radius))
             .collect();
-        if cfg.explore_below > 0.0 && scored.iter().all(|(_, a)| *a < cfg.explore_below) {
-            self.unpromising += 1;
-            return self.hand_to_nearest_frontier(ctx, log, "no marker scored above explore_below");
-        }
         // Every reachable place already walked past (a false obstacle or a bumped door may
         // have closed the way on): the value map can only send the agent back and forth
         // between visited places, so the nearest frontier decides.
@@ -267,7 +268,8 @@ impl GoalSelector for TopVNav {
             let vm = ptd::ValueMap::new(ptd::bumps(&scored, target, &cfg.fusion), candidates);
             let mut g = vm.argmax();
             if let (Some(cur), Some(best)) = (ctx.current.filter(|_| cfg.commitment > 0.0), vm.best) {
-                let still = vm.values.iter().find(|v| v.1.distance(cur) <= 0.5 / ctx.map.geometry.cells_per_meter);
+                let cell = ctx.map.geometry.cell_of(cur);
+                let still = vm.values.iter().find(|v| Some(v.0) == cell);
                 if let Some(&(_, w, _)) = still.filter(|v| v.2 >= cfg.commitment * vm.values[best].2) {
                     g = Some(w);
                     log.kept = true;
