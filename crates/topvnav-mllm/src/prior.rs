@@ -225,12 +225,10 @@ impl Reasoner for PriorReasoner {
         let nf = q.context.frontiers.len();
         // The most promising area that still has a frontier; else the most promising one.
         let with_frontier = |id: u32| q.context.markers.iter().any(|m| m.id == id && m.members.iter().any(|&i| i < nf));
-        let pick = scores
-            .iter()
-            .filter(|(id, _)| with_frontier(*id))
-            .chain(scores.iter())
-            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-            .map(|(id, _)| *id);
+        let best = |it: &mut dyn Iterator<Item = &(u32, f64)>| {
+            it.max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0))).map(|(id, _)| *id)
+        };
+        let pick = best(&mut scores.iter().filter(|(id, _)| with_frontier(*id))).or_else(|| best(&mut scores.iter()));
         let explored_centre = q.context.history.iter().fold(WorldPoint::default(), |s, p| s + *p)
             * (1.0 / q.context.history.len().max(1) as f64);
         let target = match pick.and_then(|id| q.context.markers.iter().find(|m| m.id == id)) {

@@ -302,6 +302,33 @@ fn the_prior_discounts_frontiers_it_already_tried() {
     assert!((toilet(&mut tried, &walked)[1].1 - 0.1).abs() < 1e-9);
 }
 
+#[test]
+fn the_priors_target_lies_beyond_a_frontier_even_when_an_explored_area_scores_higher() {
+    let f = fixture();
+    // A third area: a shower, 3.7 m from the sink's marker, with no frontier. For a toilet
+    // it scores 0.5 · l (fully explored), more than the sink's area once its only frontier
+    // is tried (0.5625 · l + 0.025, see above).
+    let mut objects = f.objects.clone();
+    objects.push(object(3, Category::Shower, 0.0, -1.5));
+    let mut markers = f.markers.clone();
+    markers.push(KeyArea { id: 3, centroid: WorldPoint::new(0.0, -1.5), members: vec![4] });
+    let walked = [WorldPoint::new(0.0, 0.0), WorldPoint::new(2.6, 1.5)];
+    let mut q = query(&f, Category::Toilet, &walked);
+    q.context.objects = &objects;
+    q.context.markers = &markers;
+    let mut prior = PriorReasoner::default();
+    let s = prior.score_markers(&q).unwrap().answer.scores;
+    assert!(s[2].1 > s[0].1 && s[0].1 > s[1].1, "shower > sink > sofa: {s:?}");
+    // The target is predicted beyond the best area that can still be explored: 1 m past
+    // the sink's frontier (2.9, 1.5) away from the walked centre (1.3, 0.75), not at the
+    // shower, where the camera has already seen everything.
+    let t = prior.predict_target(&q).unwrap().answer.target;
+    let fm = f.frontiers[0].midpoint_world;
+    let away = (fm - WorldPoint::new(1.3, 0.75)) * (1.0 / (fm - WorldPoint::new(1.3, 0.75)).norm());
+    let want = fm + away;
+    assert!(t.distance(want) < 1e-9, "{t:?} vs {want:?}");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
