@@ -150,6 +150,17 @@ impl OrientedRect {
         self.center + self.axis * u + self.axis.perp() * v
     }
 
+    /// Points along the outline, at most `spacing` metres apart, corners included.
+    pub fn outline(&self, spacing: f64) -> impl Iterator<Item = WorldPoint> {
+        let c = self.corners();
+        let spacing = spacing.max(1e-3);
+        (0..4).flat_map(move |k| {
+            let (a, b) = (c[k], c[(k + 1) % 4]);
+            let n = (a.distance(b) / spacing).ceil().max(1.0) as usize;
+            (0..n).map(move |i| a + (b - a) * (i as f64 / n as f64))
+        })
+    }
+
     /// Whether two rectangles overlap (separating-axis test; touching counts as apart).
     pub fn overlaps(&self, o: &OrientedRect) -> bool {
         let axes = [self.axis, self.axis.perp(), o.axis, o.axis.perp()];

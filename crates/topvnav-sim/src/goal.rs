@@ -107,12 +107,9 @@ impl GoalRegion {
                         continue;
                     }
                     let p = grid.center(c);
-                    if world.object_distance(oi, p) <= reach {
-                        let q = world.object_nearest_point(oi, p);
-                        if !world.wall_between(p, q, camera_height.min(world.scene.wall_height)) {
-                            mask[i] = true;
-                            cells.push(c);
-                        }
+                    if world.object_in_view(oi, p, reach, camera_height.min(world.scene.wall_height)) {
+                        mask[i] = true;
+                        cells.push(c);
                     }
                 }
             }
@@ -179,14 +176,11 @@ impl GoalRegion {
         semantic.ids.iter().filter(|id| self.instance_ids.contains(id)).count()
     }
 
-    /// Whether `p` is within `view_distance` (straight line) of some goal instance's
-    /// surface with no wall in between: the paper's "within 1 m of the goal", measured
-    /// where the agent really stands rather than on the grid.
+    /// Whether some point of a goal instance's footprint within `view_distance` (straight
+    /// line) of `p` has no wall in between ([`World::object_in_view`]): the paper's "within
+    /// 1 m of the goal", measured where the agent really stands rather than on the grid.
     pub fn within_view(&self, world: &World, rule: &SuccessRule, p: WorldPoint) -> bool {
-        self.objects.iter().any(|&oi| {
-            world.object_distance(oi, p) <= rule.view_distance
-                && !world.wall_between(p, world.object_nearest_point(oi, p), self.sight_height)
-        })
+        self.objects.iter().any(|&oi| world.object_in_view(oi, p, rule.view_distance, self.sight_height))
     }
 
     /// The distance half of the success rule: with no tolerance (the paper's rule) within

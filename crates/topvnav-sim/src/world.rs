@@ -189,6 +189,20 @@ impl World {
         self.scene.objects[oi].boxes.iter().map(|b| b.footprint().distance(p)).fold(f64::INFINITY, f64::min)
     }
 
+    /// Whether some point of object `oi`'s footprint within `reach` of `p` is in plain
+    /// sight from `p` (no wall reaching `height` in between): the nearest point, or else a
+    /// point of the outline (every 5 cm). The nearest point of a bed may hide behind a
+    /// door frame while the rest of it lies in view half a metre away; a clear line to any
+    /// inner point would cross the outline, closer, so the outline suffices.
+    pub fn object_in_view(&self, oi: usize, p: WorldPoint, reach: f64, height: f64) -> bool {
+        let boxes = &self.scene.objects[oi].boxes;
+        let near = |q: WorldPoint| q.distance(p) <= reach && !self.wall_between(p, q, height);
+        boxes.iter().any(|b| {
+            let f = b.footprint();
+            f.distance(p) <= reach && (near(f.nearest_point(p)) || f.outline(0.05).any(near))
+        })
+    }
+
     /// The point of object `oi`'s footprint nearest to `p`.
     pub fn object_nearest_point(&self, oi: usize, p: WorldPoint) -> WorldPoint {
         self.scene.objects[oi]

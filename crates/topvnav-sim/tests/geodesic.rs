@@ -83,3 +83,28 @@ fn a_wall_with_a_door_is_passed_through_the_door() {
     let floor = 2.0 * 2.0f64.hypot(3.025 - 1.0 - 0.45 + 0.185);
     assert!(got > floor - 0.1 && got < floor * 1.03, "{got} vs ≈{floor}");
 }
+
+#[test]
+fn a_bed_whose_nearest_corner_hides_behind_a_wall_end_is_still_in_view() {
+    // A 6 m × 4 m room with a wall piece along x = 3 from y = 0 to 2.3 (material
+    // x ∈ [2.95, 3.05]); a bed west of it, x ∈ [1.0, 2.9], y ∈ [0.8, 2.2].
+    let mut scene = closed_room(&[(0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0)], vec![]);
+    scene.walls.push(topvnav_sim::scene::Wall { from: p(3.0, 0.0), to: p(3.0, 2.3), thickness: None });
+    scene.objects.push(block(1, topvnav_core::Category::Bed, (1.95, 1.5), [1.9, 1.4, 0.5]));
+    let world = World::new(scene);
+    let (reach, eye) = (1.0, 0.88);
+    // Standing just past the wall's end at (3.1, 2.5): the bed's nearest corner (2.9, 2.2),
+    // 0.36 m away, is behind the wall's end (the line crosses x = 3 at y = 2.23 < 2.3)...
+    let at = p(3.1, 2.5);
+    assert!((world.object_distance(0, at) - 0.13f64.sqrt()).abs() < 1e-9);
+    assert!(world.wall_between(at, world.object_nearest_point(0, at), eye));
+    // ...but its edge at (2.5, 2.2), 0.67 m away, is in plain view (the line crosses
+    // x = 3 at y = 2.45, past the wall's end): the bed is within 1 m and in view.
+    assert!(!world.wall_between(at, p(2.5, 2.2), eye));
+    assert!(world.object_in_view(0, at, reach, eye));
+    // Within 0.37 m lies only the corner's hidden end of the edge, x ≥ 2.883 (its lines
+    // cross y = 2.3 at x ≥ 2.955, inside the wall's end).
+    assert!(!world.object_in_view(0, at, 0.37, eye));
+    // On the far side of the wall, 0.6 m from the bed, every line to it crosses the wall.
+    assert!(!world.object_in_view(0, p(3.5, 1.0), reach, eye));
+}
