@@ -119,12 +119,17 @@ pub struct EvalArgs {
     pub print_config: bool,
 }
 
-/// The configuration of a run: defaults, then the file, the preset, the flags.
-pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
-    let mut cfg = match &a.config {
+/// The configuration in `path`, or the defaults when there is none.
+fn config_file(path: Option<&Path>) -> Result<EvalConfig> {
+    Ok(match path {
         Some(p) => EvalConfig::load(p)?,
         None => EvalConfig::default(),
-    };
+    })
+}
+
+/// The configuration of a run: defaults, then the file, the preset, the flags.
+pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
+    let mut cfg = config_file(a.config.as_deref())?;
     if let Some(p) = &a.preset {
         cfg.apply_preset(p)?;
     }
@@ -517,9 +522,13 @@ pub struct DemoArgs {
     /// The episode: its index in the split, or its id.
     #[arg(long, default_value = "0")]
     pub episode: String,
-    /// Who decides.
-    #[arg(long, value_enum, default_value_t = ReasonerKind::Prior)]
-    pub reasoner: ReasonerKind,
+    /// Who decides (overrides the configuration's `[reasoner] kind`).
+    #[arg(long, value_enum)]
+    pub reasoner: Option<ReasonerKind>,
+    /// A TOML configuration file, as for `eval` (see docs/config.md): to look at one
+    /// episode of a run with the same settings, pass the run's `OUT/config.toml`.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Output folder.
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
@@ -528,8 +537,10 @@ pub struct DemoArgs {
 pub fn demo(a: DemoArgs) -> Result<()> {
     let split = Split::named_or_file(&a.split)?;
     let ep = split.episode(&a.episode).map_err(anyhow::Error::msg)?.clone();
-    let mut cfg = EvalConfig::default();
-    cfg.reasoner.kind = a.reasoner;
+    let mut cfg = config_file(a.config.as_deref())?;
+    if let Some(k) = a.reasoner {
+        cfg.reasoner.kind = k;
+    }
     let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
     let opts = RunOptions { jobs: Some(1), quiet: true, fresh: true, save_maps: true, gif: true };
     let summary =

@@ -125,3 +125,33 @@ fn oracle_walk_round_trips_through_render() {
     assert!(dir.join(format!("{:03}.rgb.png", walk.len() - 1)).exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn demo_takes_a_configuration_file() {
+    let dir = tmp("demo");
+    let cfg = dir.join("short.toml");
+    // The agent stops itself after 5 actions (the initial look-around alone takes 12).
+    std::fs::write(&cfg, "[agent]\nmax_steps = 5\n").unwrap();
+    let out = dir.join("out");
+    let (ok, text) = topvnav(&[
+        "demo",
+        "--split",
+        "val-mini",
+        "--episode",
+        "0",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    let recs = lines(&out.join("episodes.jsonl"));
+    assert_eq!(recs.len(), 1);
+    assert_eq!(recs[0]["steps"], 5, "{}", recs[0]);
+    // A misspelt key is named with its file.
+    std::fs::write(&cfg, "[agent]\nmax_stepz = 5\n").unwrap();
+    let (ok, text) = topvnav(&["demo", "--config", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(text.contains("short.toml") && text.contains("max_stepz"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
