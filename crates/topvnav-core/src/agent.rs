@@ -35,6 +35,10 @@ pub struct AgentConfig {
     /// The agent stops when this close to the goal object's observed extent, metres
     /// (inside the success distance of 1 m, with room for the map's error).
     pub stop_distance: f64,
+    /// The agent stops only when the frame shows the goal this close, metres (its near
+    /// side, [`ObjectInstance::last_range`]; inside the success distance of 1 m): when the
+    /// map says "close" but the frame says "farther", it steps forward first.
+    pub stop_reach: f64,
     /// Frames a goal instance must be seen in before the agent believes it.
     pub confirm_observations: u32,
     /// Forward steps that move less than this count as collisions, metres.
@@ -73,6 +77,7 @@ impl Default for AgentConfig {
             decision_interval: 40,
             min_frontier_cells: 6,
             stop_distance: 0.6,
+            stop_reach: 0.95,
             confirm_observations: 2,
             collision_move: 0.05,
             stuck_steps: 25,
@@ -481,9 +486,15 @@ impl Agent {
                 if err < -half {
                     return Action::TurnRight;
                 }
-                // Facing it: stop once this frame shows it; else tilt to find it.
+                // Facing it: stop once this frame shows it within reach (or a step towards
+                // it was blocked); else tilt to find it.
                 if self.seen_now.contains(&o.id) {
-                    return Action::Stop;
+                    let blocked = self.blocked_in_a_row > 0 && self.last_action == Some(Action::MoveForward);
+                    return if o.last_range <= self.config.stop_reach || blocked {
+                        Action::Stop
+                    } else {
+                        Action::MoveForward
+                    };
                 }
                 // Level: look up first (pictures, wall tvs); then down past level to −30°.
                 return if self.pitch.abs() < 1e-6 {
@@ -641,6 +652,53 @@ mod tests {
             camera: CameraPose { pose: Pose::new(p, 0.0), height: 0.88, pitch: 0.0 },
             intrinsics: k,
         }
+    }
+
+    /// `blank` with a 20 × 20-pixel toilet (instance 7) in the middle of the frame at `depth`.
+    fn toilet_ahead(p: WorldPoint, depth: f32) -> Observation {
+        let mut obs = blank(p);
+        let (w, h) = (obs.depth.width, obs.depth.height);
+        let mut ids = vec![0; (w * h) as usize];
+        for v in 14..34 {
+            for u in 22..42 {
+                let i = (v * w + u) as usize;
+                ids[i] = 7;
+                obs.depth.data[i] = depth;
+            }
+        }
+        obs.semantic = Some(crate::observation::SemanticImage {
+            width: w,
+            height: h,
+            ids,
+            categories: vec![(7, Category::Toilet)],
+        });
+        obs
+    }
+
+    #[test]
+    fn the_agent_stops_only_when_the_frame_shows_the_goal_within_reach() {
+        let cfg = AgentConfig { initial_turns: 0, manhattan_alignment: false, ..AgentConfig::default() };
+        // The map believes the toilet reaches from x = 1.3 to 2.6 (points seen through a
+        // doorway stretched it): 0.3 m from the agent at (1, 1), facing east.
+        let agent_with_toilet = || {
+            let mut a =
+                Agent::new(cfg, Category::Toilet, Box::new(Unreachable), Box::new(GroundTruthDetector::default()));
+            a.map = Some(walled_area(|_| false));
+            let mut o = ObjectInstance::at_point(1, Category::Toilet, WorldPoint::new(1.95, 1.0));
+            (o.min, o.max) = (WorldPoint::new(1.3, 0.9), WorldPoint::new(2.6, 1.1));
+            a.objects.instances.push(o);
+            a
+        };
+        let at = WorldPoint::new(1.0, 1.0);
+        // The frame shows it 1.5 m away: not within reach (0.95 m), one step closer first.
+        let mut far = agent_with_toilet();
+        assert_eq!(far.act(&toilet_ahead(at, 1.5)), Action::MoveForward);
+        let r = far.objects()[0].last_range;
+        assert!((1.5..1.52).contains(&r), "range {r}");
+        // 0.8 m away: stop.
+        let mut near = agent_with_toilet();
+        assert_eq!(near.act(&toilet_ahead(at, 0.8)), Action::Stop);
+        assert!((0.8..0.82).contains(&near.objects()[0].last_range));
     }
 
     #[test]

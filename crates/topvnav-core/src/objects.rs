@@ -50,13 +50,29 @@ pub struct ObjectInstance {
     pub points: u64,
     /// Step of the last detection.
     pub last_seen: u32,
+    /// How far the last detection was from the camera, metres: the horizontal distance to
+    /// its near side (the 5th percentile of its points). The map's extent can be wrong
+    /// (points seen through a doorway, a wall not yet mapped); the frame's depth is not.
+    #[serde(default)]
+    pub last_range: f64,
 }
 
 impl ObjectInstance {
     /// An instance seen as a single point `c` (twice, ten points): for hand-made maps in
     /// tests and tools.
     pub fn at_point(id: u32, category: Category, c: WorldPoint) -> Self {
-        Self { id, category, centroid: c, min: c, max: c, observations: 2, best_score: 1.0, points: 10, last_seen: 0 }
+        Self {
+            id,
+            category,
+            centroid: c,
+            min: c,
+            max: c,
+            observations: 2,
+            best_score: 1.0,
+            points: 10,
+            last_seen: 0,
+            last_range: 0.0,
+        }
     }
 
     /// Distance from `p` to the instance's bounding box (0 inside).
@@ -114,6 +130,9 @@ impl ObjectMap {
             if pts.len() < cfg.min_points {
                 continue;
             }
+            let mut ranges: Vec<f64> = pts.iter().map(|p| p.distance(camera.pose.position)).collect();
+            let k = ranges.len() / 20;
+            let range = *ranges.select_nth_unstable_by(k, f64::total_cmp).1;
             let n = pts.len() as f64;
             let c = pts.iter().fold(WorldPoint::default(), |s, p| s + *p) * (1.0 / n);
             let lo = pts.iter().fold(WorldPoint::new(f64::INFINITY, f64::INFINITY), |a, p| {
@@ -139,6 +158,7 @@ impl ObjectMap {
                         o.observations += 1;
                     }
                     o.last_seen = step;
+                    o.last_range = range;
                     touched.push(o.id);
                 }
                 None => {
@@ -153,6 +173,7 @@ impl ObjectMap {
                         best_score: det.score,
                         points: pts.len() as u64,
                         last_seen: step,
+                        last_range: range,
                     });
                     touched.push(id);
                 }
