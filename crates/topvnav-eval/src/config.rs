@@ -74,6 +74,9 @@ pub struct ReasonerConfig {
     pub prior_tried_radius: f64,
     /// What such a tried frontier still counts towards its area's score, in [0, 1].
     pub prior_tried_weight: f64,
+    /// The built-in reasoner counts a frontier this long fully, metres, and a shorter one
+    /// in proportion (0: every frontier counts fully).
+    pub prior_full_frontier: f64,
 }
 
 impl Default for ReasonerConfig {
@@ -95,6 +98,7 @@ impl Default for ReasonerConfig {
             prior_distance_scale: topvnav_mllm::prior::DEFAULT_DISTANCE_SCALE,
             prior_tried_radius: topvnav_mllm::prior::DEFAULT_TRIED_RADIUS,
             prior_tried_weight: topvnav_mllm::prior::DEFAULT_TRIED_WEIGHT,
+            prior_full_frontier: topvnav_mllm::prior::DEFAULT_FULL_FRONTIER,
         }
     }
 }

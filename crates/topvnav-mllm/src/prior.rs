@@ -6,9 +6,11 @@
 //! bathrooms and that sinks suggest bathrooms or kitchens, infers which rooms the objects
 //! near each marker suggest, scores markers by how likely the goal is there (more when the
 //! area still has frontiers to explore, less for a frontier the drawn path already passed
-//! close to without clearing it), predicts the target just beyond the frontier of the most
-//! promising area, and picks the DMS region where text boxes crowd most. Scores can
-//! be made to fall off with the marker's distance from the agent (`distance_scale`, off).
+//! close to without clearing it, and optionally less for a short one, `full_frontier`),
+//! predicts the target just beyond the frontier of the most promising area (at its centre
+//! when the camera has seen all of it), and picks the DMS region where text boxes crowd
+//! most. Scores can be made to fall off with the marker's distance from the agent
+//! (`distance_scale`, off).
 //! Deterministic: the same query always gets the same answer.
 
 use topvnav_core::avpg::iou;
@@ -83,6 +85,9 @@ pub const DEFAULT_TRIED_RADIUS: f64 = 1.0;
 /// What a tried frontier still counts by default.
 pub const DEFAULT_TRIED_WEIGHT: f64 = 0.25;
 
+/// The default length from which a frontier counts fully: none (every frontier does).
+pub const DEFAULT_FULL_FRONTIER: f64 = 0.0;
+
 /// Settings of the prior reasoner.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PriorConfig {
@@ -104,6 +109,9 @@ pub struct PriorConfig {
     pub tried_radius: f64,
     /// What such a tried frontier still counts, in [0, 1].
     pub tried_weight: f64,
+    /// A frontier this long counts fully, metres; a shorter one (a gap beside furniture
+    /// rather than a doorway) counts in proportion (0: every frontier counts fully).
+    pub full_frontier: f64,
 }
 
 impl Default for PriorConfig {
@@ -117,6 +125,7 @@ impl Default for PriorConfig {
             distance_scale: DEFAULT_DISTANCE_SCALE,
             tried_radius: DEFAULT_TRIED_RADIUS,
             tried_weight: DEFAULT_TRIED_WEIGHT,
+            full_frontier: DEFAULT_FULL_FRONTIER,
         }
     }
 }
@@ -155,11 +164,11 @@ impl PriorReasoner {
         let f = &q.context.frontiers[i];
         let r = self.config.tried_radius;
         let tried = r > 0.0 && q.context.history.iter().any(|h| h.distance(f.midpoint_world) <= r);
-        if tried {
-            self.config.tried_weight
-        } else {
-            1.0
-        }
+        let size = match self.config.full_frontier {
+            full if full > 0.0 => (f.cells.len() as f64 * q.layout.map.cell_size() / full).min(1.0),
+            _ => 1.0,
+        };
+        size * if tried { self.config.tried_weight } else { 1.0 }
     }
 
     /// α for every marker: likelihood of the goal's rooms around it, raised when the area
@@ -223,12 +232,10 @@ impl Reasoner for PriorReasoner {
     fn predict_target(&mut self, q: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
         let scores = self.scores(q);
         let nf = q.context.frontiers.len();
-        // The most promising area that still has a frontier; else the most promising one.
-        let with_frontier = |id: u32| q.context.markers.iter().any(|m| m.id == id && m.members.iter().any(|&i| i < nf));
-        let best = |it: &mut dyn Iterator<Item = &(u32, f64)>| {
-            it.max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0))).map(|(id, _)| *id)
-        };
-        let pick = best(&mut scores.iter().filter(|(id, _)| with_frontier(*id))).or_else(|| best(&mut scores.iter()));
+        // The most promising area, with or without a frontier: one the camera has seen all
+        // of may still hide the goal from the detector (behind a shower, under a table), and
+        // its centre is a closer second look.
+        let pick = scores.iter().max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0))).map(|(id, _)| *id);
         let explored_centre = q.context.history.iter().fold(WorldPoint::default(), |s, p| s + *p)
             * (1.0 / q.context.history.len().max(1) as f64);
         let target = match pick.and_then(|id| q.context.markers.iter().find(|m| m.id == id)) {

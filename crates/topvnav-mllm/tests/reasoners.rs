@@ -303,7 +303,7 @@ fn the_prior_discounts_frontiers_it_already_tried() {
 }
 
 #[test]
-fn the_priors_target_lies_beyond_a_frontier_even_when_an_explored_area_scores_higher() {
+fn the_priors_target_is_the_best_area_even_when_the_camera_has_seen_all_of_it() {
     let f = fixture();
     // A third area: a shower, 3.7 m from the sink's marker, with no frontier. For a toilet
     // it scores 0.5 · l (fully explored), more than the sink's area once its only frontier
@@ -319,14 +319,34 @@ fn the_priors_target_lies_beyond_a_frontier_even_when_an_explored_area_scores_hi
     let mut prior = PriorReasoner::default();
     let s = prior.score_markers(&q).unwrap().answer.scores;
     assert!(s[2].1 > s[0].1 && s[0].1 > s[1].1, "shower > sink > sofa: {s:?}");
-    // The target is predicted beyond the best area that can still be explored: 1 m past
-    // the sink's frontier (2.9, 1.5) away from the walked centre (1.3, 0.75), not at the
-    // shower, where the camera has already seen everything.
+    // The target is the shower area's centre: the detector may have missed a toilet behind
+    // the shower, and its centre is a closer second look (on val: SR 88.2% against 87.4%
+    // when the target went beyond the best area that still had a frontier).
     let t = prior.predict_target(&q).unwrap().answer.target;
+    assert_eq!(t, WorldPoint::new(0.0, -1.5));
+    // Without the shower, the sink's area is the best, and the target lies 1 m past its
+    // frontier (2.9, 1.5), away from the walked centre (1.3, 0.75).
+    let t = prior.predict_target(&query(&f, Category::Toilet, &walked)).unwrap().answer.target;
     let fm = f.frontiers[0].midpoint_world;
-    let away = (fm - WorldPoint::new(1.3, 0.75)) * (1.0 / (fm - WorldPoint::new(1.3, 0.75)).norm());
-    let want = fm + away;
-    assert!(t.distance(want) < 1e-9, "{t:?} vs {want:?}");
+    let away = fm - WorldPoint::new(1.3, 0.75);
+    assert!(t.distance(fm + away * (1.0 / away.norm())) < 1e-9, "{t:?}");
+}
+
+#[test]
+fn the_prior_counts_a_short_frontier_in_proportion_to_its_length() {
+    let f = fixture();
+    // The fixture's frontiers are one cell (5 cm) long: with full_frontier = 1 m each
+    // counts 0.05, so marker 1's frontier share is 0.05 / 2 and
+    // α = l · (0.5 + 0.5 · 0.025) + 0.2 · 0.025 instead of l · 0.75 + 0.1.
+    let mut short = PriorReasoner::default();
+    short.config.full_frontier = 1.0;
+    let q = query(&f, Category::Toilet, H);
+    assert!((short.openness(&q, 0) - 0.05).abs() < 1e-12);
+    let l = short.likelihood_near(&q, f.markers[0].centroid);
+    let s = short.score_markers(&q).unwrap().answer.scores;
+    assert!((s[0].1 - (0.5125 * l + 0.005)).abs() < 1e-9, "{s:?}");
+    // Off (the default), it counts fully.
+    assert_eq!(PriorReasoner::default().openness(&q, 0), 1.0);
 }
 
 proptest! {
