@@ -82,6 +82,78 @@ pub fn frontiers(map: &TopViewMap, min_cells: usize) -> Vec<Frontier> {
     out
 }
 
+/// The distance from every cell of the explored area to the nearest frontier cell: which
+/// places are close enough to a frontier that going there shows something new.
+///
+/// An 8-neighbour chamfer transform (steps of 1 and √2 cells) over the explored bounds:
+/// exact along the grid's axes and diagonals, at most 8% long in between.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontierDistance {
+    r0: i32,
+    c0: i32,
+    rows: i32,
+    cols: i32,
+    cell_size: f64,
+    cells: Vec<f32>,
+}
+
+impl FrontierDistance {
+    /// The transform of `frontiers` on `map`.
+    pub fn new(map: &TopViewMap, frontiers: &[Frontier]) -> Self {
+        let cell_size = map.geometry.cell_size();
+        let Some((r0, c0, r1, c1)) = map.explored_cell_bounds() else {
+            return Self { r0: 0, c0: 0, rows: 0, cols: 0, cell_size, cells: Vec::new() };
+        };
+        let (rows, cols) = (r1 - r0 + 1, c1 - c0 + 1);
+        let mut d = vec![f32::INFINITY; (rows * cols) as usize];
+        let at = |row: i32, col: i32| (row * cols + col) as usize;
+        for c in frontiers.iter().flat_map(|f| &f.cells) {
+            let (row, col) = (c.row - r0, c.col - c0);
+            if (0..rows).contains(&row) && (0..cols).contains(&col) {
+                d[at(row, col)] = 0.0;
+            }
+        }
+        let diag = std::f32::consts::SQRT_2;
+        // Forward pass: the neighbours above and to the left; backward: below and right.
+        for row in 0..rows {
+            for col in 0..cols {
+                let mut v = d[at(row, col)];
+                for (dr, dc, w) in [(-1, -1, diag), (-1, 0, 1.0), (-1, 1, diag), (0, -1, 1.0)] {
+                    let (r, c) = (row + dr, col + dc);
+                    if r >= 0 && c >= 0 && c < cols {
+                        v = v.min(d[at(r, c)] + w);
+                    }
+                }
+                d[at(row, col)] = v;
+            }
+        }
+        for row in (0..rows).rev() {
+            for col in (0..cols).rev() {
+                let mut v = d[at(row, col)];
+                for (dr, dc, w) in [(1, 1, diag), (1, 0, 1.0), (1, -1, diag), (0, 1, 1.0)] {
+                    let (r, c) = (row + dr, col + dc);
+                    if r < rows && c >= 0 && c < cols {
+                        v = v.min(d[at(r, c)] + w);
+                    }
+                }
+                d[at(row, col)] = v;
+            }
+        }
+        Self { r0, c0, rows, cols, cell_size, cells: d }
+    }
+
+    /// Metres from `c` to the nearest frontier cell (infinite outside the explored bounds
+    /// or when there is no frontier).
+    pub fn at(&self, c: Cell) -> f64 {
+        let (row, col) = (c.row - self.r0, c.col - self.c0);
+        if (0..self.rows).contains(&row) && (0..self.cols).contains(&col) {
+            f64::from(self.cells[(row * self.cols + col) as usize]) * self.cell_size
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -121,5 +193,26 @@ mod tests {
         assert!(frontiers(&room_with_door(0), 1).is_empty());
         // Tiny frontiers are dropped.
         assert!(frontiers(&room_with_door(2), 3).is_empty());
+    }
+
+    #[test]
+    fn the_frontier_distance_of_a_cell_two_metres_inside_the_door_is_two_metres() {
+        let map = room_with_door(18);
+        let f = frontiers(&map, 3);
+        let d = FrontierDistance::new(&map, &f);
+        // The door is column 140, rows 110..128; 20 cells are 1 m.
+        assert_eq!(d.at(Cell::new(115, 140)), 0.0);
+        assert!((d.at(Cell::new(115, 100)) - 2.0).abs() < 1e-6, "{}", d.at(Cell::new(115, 100)));
+        // Diagonally off the door's end (row 127): 10 cells down, 10 across, 10·√2 cells.
+        let diag = d.at(Cell::new(137, 130));
+        assert!((diag - 0.5 * std::f64::consts::SQRT_2).abs() < 1e-5, "{diag}");
+        // Between axis and diagonal the chamfer is long by at most 8%: 3 down, 4 across
+        // from the door's end is 5 cells (0.25 m).
+        let knight = d.at(Cell::new(130, 136));
+        assert!((0.25 - 1e-9..=0.25 * 1.08).contains(&knight), "{knight}");
+        // Outside the explored bounds, and with no frontier at all: infinitely far.
+        assert!(d.at(Cell::new(10, 10)).is_infinite());
+        let closed = room_with_door(0);
+        assert!(FrontierDistance::new(&closed, &[]).at(Cell::new(115, 100)).is_infinite());
     }
 }

@@ -5,6 +5,7 @@
 use crate::agent::{Decision, DecisionContext, GoalSelector, NearestFrontier};
 use crate::avpg::{self, AvpgOptions, Layout};
 use crate::dms::{self, Zoom};
+use crate::frontier::FrontierDistance;
 use crate::geometry::WorldPoint;
 use crate::key_area::{markers_of, KeyAreaConfig, KeyAreas};
 use crate::observation::RgbImage;
@@ -34,10 +35,9 @@ pub struct TopVNavConfig {
     pub goal_tolerance: f64,
     /// Candidates this close to a visited position are avoided while others exist, metres.
     pub visited_radius: f64,
-    /// Only cells within this distance of a frontier midpoint are candidate moving
-    /// locations (while any exist), metres. The default 0 lets every reachable explored cell
-    /// compete, as the paper describes; 1.5 was tried (val first 100: SR 83% vs 85%,
-    /// val-mini 93% vs 90%: inconclusive) and is left as an option.
+    /// Only cells within this distance of a frontier cell are candidate moving locations
+    /// (while any exist), metres: a place far from every frontier shows nothing new. The
+    /// default 0 lets every reachable explored cell compete, as the paper describes.
     pub frontier_reach: f64,
     /// Hysteresis of periodic re-decisions: the moving location still being followed is
     /// kept while its fused value is at least this share of the new argmax's (0: always
@@ -254,11 +254,8 @@ impl GoalSelector for TopVNav {
         }
         let candidates = fresh;
         let near_frontier: Vec<_> = if cfg.frontier_reach > 0.0 {
-            candidates
-                .iter()
-                .copied()
-                .filter(|(_, w)| ctx.frontiers.iter().any(|f| f.midpoint_world.distance(*w) <= cfg.frontier_reach))
-                .collect()
+            let reach = FrontierDistance::new(ctx.map, ctx.frontiers);
+            candidates.iter().copied().filter(|(c, _)| reach.at(*c) <= cfg.frontier_reach).collect()
         } else {
             Vec::new()
         };
