@@ -23,6 +23,22 @@ pub enum Fusion {
     Max,
 }
 
+/// Which other point each bump's σ is measured to. The paper: "σ_i and σ_target are
+/// dynamically calculated to ensure that the probability map can gradually decrease to 0.1
+/// at its farthest marker".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Spread {
+    /// The farthest other point, the paper's words: in a house with markers 10 m apart
+    /// every bump is 4–6 m wide, and the sum of many such bumps peaks near the markers'
+    /// centre of mass rather than at any of them.
+    #[default]
+    Farthest,
+    /// The nearest other point: each bump covers its own key area, and the argmax stays at
+    /// the best of them (the target's bump, at β = 0.5, unless a marker scores higher).
+    Nearest,
+}
+
 /// PTD's settings, with the paper's β.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -33,11 +49,13 @@ pub struct PtdConfig {
     pub fusion: Fusion,
     /// Width used when there is no other point to measure the spread by, metres.
     pub default_sigma: f64,
+    /// Which other point each σ is measured to.
+    pub spread: Spread,
 }
 
 impl Default for PtdConfig {
     fn default() -> Self {
-        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5 }
+        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest }
     }
 }
 
@@ -61,14 +79,17 @@ impl Bump {
     }
 }
 
-/// σ so that a bump centred on `c` falls to 0.1 of its peak at the farthest of `others`:
-/// exp(−D² / 2σ²) = 0.1 ⇔ σ = D / √(2 ln 10).
-pub fn sigma_for(c: WorldPoint, others: &[WorldPoint], default: f64) -> f64 {
-    let d = others.iter().map(|o| o.distance(c)).fold(0.0, f64::max);
-    if d < 1e-6 {
-        default
-    } else {
-        d / (2.0 * std::f64::consts::LN_10).sqrt()
+/// σ so that a bump centred on `c` falls to 0.1 of its peak at the farthest (or nearest,
+/// per `spread`) of `others` other than `c` itself: exp(−D² / 2σ²) = 0.1 ⇔ σ = D / √(2 ln 10).
+pub fn sigma_for(c: WorldPoint, others: &[WorldPoint], default: f64, spread: Spread) -> f64 {
+    let distances = others.iter().map(|o| o.distance(c)).filter(|d| *d >= 1e-6);
+    let d = match spread {
+        Spread::Farthest => distances.fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d)))),
+        Spread::Nearest => distances.fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d)))),
+    };
+    match d {
+        Some(d) => d / (2.0 * std::f64::consts::LN_10).sqrt(),
+        None => default,
     }
 }
 
@@ -78,10 +99,10 @@ pub fn bumps(markers: &[(WorldPoint, f64)], target: Option<WorldPoint>, cfg: &Pt
     points.extend(target);
     let mut out: Vec<Bump> = markers
         .iter()
-        .map(|&(c, a)| Bump { center: c, peak: a, sigma: sigma_for(c, &points, cfg.default_sigma) })
+        .map(|&(c, a)| Bump { center: c, peak: a, sigma: sigma_for(c, &points, cfg.default_sigma, cfg.spread) })
         .collect();
     if let Some(t) = target {
-        out.push(Bump { center: t, peak: cfg.beta, sigma: sigma_for(t, &points, cfg.default_sigma) });
+        out.push(Bump { center: t, peak: cfg.beta, sigma: sigma_for(t, &points, cfg.default_sigma, cfg.spread) });
     }
     out
 }
@@ -163,6 +184,36 @@ mod tests {
         let b = &vm.bumps[1];
         assert!((b.at(WorldPoint::new(4.0, 2.0) + WorldPoint::new(5.0, 0.0)) / b.peak - 0.1).abs() < 1e-9);
         assert_eq!(best_marker(&markers), Some(WorldPoint::new(4.0, 2.0)));
+    }
+
+    #[test]
+    fn with_the_nearest_spread_a_cluster_of_weaker_markers_no_longer_outweighs_the_target() {
+        // The target (β = 0.5) at the origin; four markers scoring 0.25 in a 1 m cluster 3 m east.
+        let t = WorldPoint::new(0.0, 0.0);
+        let markers = [
+            (WorldPoint::new(3.0, 0.0), 0.25),
+            (WorldPoint::new(3.0, 1.0), 0.25),
+            (WorldPoint::new(3.0, -1.0), 0.25),
+            (WorldPoint::new(4.0, 0.0), 0.25),
+        ];
+        let cells = grid(-1.0, 5.0, 0.05);
+        let k = (2.0 * std::f64::consts::LN_10).sqrt();
+        // Farthest (the paper's words): the bumps are 3–4 m wide and the cluster's sum
+        // (≈ 0.97 at (3, 0)) beats the target's own peak.
+        let far = ValueMap::new(bumps(&markers, Some(t), &PtdConfig::default()), cells.clone());
+        assert!((far.bumps[0].sigma - 3.0 / k).abs() < 1e-12, "(3, 0)'s farthest point is the target");
+        assert!((far.bumps[4].sigma - 4.0 / k).abs() < 1e-12);
+        let g = far.argmax().unwrap();
+        assert!(g.x > 2.5 && g.y.abs() < 0.3, "{g:?}");
+        // Nearest: each bump falls to 0.1 at its nearest neighbour (1 m in the cluster, 3 m
+        // for the target), and the argmax is the target.
+        let cfg = PtdConfig { spread: Spread::Nearest, ..PtdConfig::default() };
+        let near = ValueMap::new(bumps(&markers, Some(t), &cfg), cells);
+        assert!((near.bumps[0].sigma - 1.0 / k).abs() < 1e-12);
+        assert!((near.bumps[4].sigma - 3.0 / k).abs() < 1e-12);
+        assert!(near.argmax().unwrap().distance(t) < 0.08, "{:?}", near.argmax());
+        // A lone bump has no neighbour: the default width.
+        assert_eq!(sigma_for(t, &[t], 1.5, Spread::Nearest), 1.5);
     }
 
     #[test]
