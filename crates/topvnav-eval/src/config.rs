@@ -304,6 +304,16 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_documented_default_configuration_is_the_default() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/config.md");
+        let doc = std::fs::read_to_string(path).unwrap();
+        let start = doc.find("```toml\n").expect("docs/config.md has a toml block") + "```toml\n".len();
+        let block = &doc[start..start + doc[start..].find("```").unwrap()];
+        // Regenerate with `topvnav eval --print-config` when a setting changes.
+        assert_eq!(block, toml::to_string(&EvalConfig::default()).unwrap(), "docs/config.md is stale");
+    }
+
+    #[test]
     fn defaults_are_the_papers_and_bad_keys_are_named() {
         let c = EvalConfig::default();
         assert_eq!(c.agent.map.size, 1000);
