@@ -51,11 +51,15 @@ pub struct PtdConfig {
     pub default_sigma: f64,
     /// Which other point each σ is measured to.
     pub spread: Spread,
+    /// The widest a bump may be, metres (0: no bound, the paper). With markers spread
+    /// over a large house the paper's rule makes every bump house-wide; a bound keeps each
+    /// one local there and changes nothing in a small house.
+    pub max_sigma: f64,
 }
 
 impl Default for PtdConfig {
     fn default() -> Self {
-        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest }
+        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest, max_sigma: 0.0 }
     }
 }
 
@@ -97,12 +101,17 @@ pub fn sigma_for(c: WorldPoint, others: &[WorldPoint], default: f64, spread: Spr
 pub fn bumps(markers: &[(WorldPoint, f64)], target: Option<WorldPoint>, cfg: &PtdConfig) -> Vec<Bump> {
     let mut points: Vec<WorldPoint> = markers.iter().map(|m| m.0).collect();
     points.extend(target);
-    let mut out: Vec<Bump> = markers
-        .iter()
-        .map(|&(c, a)| Bump { center: c, peak: a, sigma: sigma_for(c, &points, cfg.default_sigma, cfg.spread) })
-        .collect();
+    let sigma = |c: WorldPoint| {
+        let s = sigma_for(c, &points, cfg.default_sigma, cfg.spread);
+        if cfg.max_sigma > 0.0 {
+            s.min(cfg.max_sigma)
+        } else {
+            s
+        }
+    };
+    let mut out: Vec<Bump> = markers.iter().map(|&(c, a)| Bump { center: c, peak: a, sigma: sigma(c) }).collect();
     if let Some(t) = target {
-        out.push(Bump { center: t, peak: cfg.beta, sigma: sigma_for(t, &points, cfg.default_sigma, cfg.spread) });
+        out.push(Bump { center: t, peak: cfg.beta, sigma: sigma(t) });
     }
     out
 }
@@ -214,6 +223,14 @@ mod tests {
         assert!(near.argmax().unwrap().distance(t) < 0.08, "{:?}", near.argmax());
         // A lone bump has no neighbour: the default width.
         assert_eq!(sigma_for(t, &[t], 1.5, Spread::Nearest), 1.5);
+        // Bounded at 0.6 m, every bump is cut to 0.6 m: the cluster sums to at most
+        // 0.25 + 0.75 · exp(−1 / 0.72) ≈ 0.44 < β, and the target wins again.
+        let cfg = PtdConfig { max_sigma: 0.6, ..PtdConfig::default() };
+        let capped = ValueMap::new(bumps(&markers, Some(t), &cfg), grid(-1.0, 5.0, 0.05));
+        assert!(capped.bumps.iter().all(|b| b.sigma == 0.6));
+        assert!(capped.argmax().unwrap().distance(t) < 0.08, "{:?}", capped.argmax());
+        let loose = PtdConfig { max_sigma: 10.0, ..PtdConfig::default() };
+        assert_eq!(bumps(&markers, Some(t), &loose), far.bumps, "a bound above every σ changes nothing");
     }
 
     #[test]
