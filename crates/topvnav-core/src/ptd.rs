@@ -51,15 +51,17 @@ pub struct PtdConfig {
     pub default_sigma: f64,
     /// Which other point each σ is measured to.
     pub spread: Spread,
-    /// The widest a bump may be, metres (0: no bound, the paper). With markers spread
-    /// over a large house the paper's rule makes every bump house-wide; a bound keeps each
-    /// one local there and changes nothing in a small house.
+    /// The widest a bump may be, metres (0: no bound, as in the paper). With markers
+    /// spread over a large house the paper's rule makes every bump house-wide and the sum
+    /// peaks at the markers' centre of mass; a bound keeps each one local there and changes
+    /// nothing in a small house. Not in the paper; 1.5 m measured SR 88.2% → 88.2% on
+    /// `val` (SPL 0.477 → 0.481) and 87.0% → 89.2% on `val-mp3d` (SPL 0.491 both).
     pub max_sigma: f64,
 }
 
 impl Default for PtdConfig {
     fn default() -> Self {
-        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest, max_sigma: 0.0 }
+        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest, max_sigma: 1.5 }
     }
 }
 
@@ -180,7 +182,7 @@ mod tests {
 
     #[test]
     fn with_beta_zero_the_map_peaks_at_the_marker_scored_one() {
-        let cfg = PtdConfig { beta: 0.0, ..PtdConfig::default() };
+        let cfg = PtdConfig { beta: 0.0, max_sigma: 0.0, ..PtdConfig::default() };
         // The other markers score 0: with broad bumps, non-zero neighbours would pull the
         // sum's peak off the marker (that is the point of fusing).
         let markers =
@@ -209,14 +211,15 @@ mod tests {
         let k = (2.0 * std::f64::consts::LN_10).sqrt();
         // Farthest (the paper's words): the bumps are 3–4 m wide and the cluster's sum
         // (≈ 0.97 at (3, 0)) beats the target's own peak.
-        let far = ValueMap::new(bumps(&markers, Some(t), &PtdConfig::default()), cells.clone());
+        let paper = PtdConfig { max_sigma: 0.0, ..PtdConfig::default() };
+        let far = ValueMap::new(bumps(&markers, Some(t), &paper), cells.clone());
         assert!((far.bumps[0].sigma - 3.0 / k).abs() < 1e-12, "(3, 0)'s farthest point is the target");
         assert!((far.bumps[4].sigma - 4.0 / k).abs() < 1e-12);
         let g = far.argmax().unwrap();
         assert!(g.x > 2.5 && g.y.abs() < 0.3, "{g:?}");
         // Nearest: each bump falls to 0.1 at its nearest neighbour (1 m in the cluster, 3 m
         // for the target), and the argmax is the target.
-        let cfg = PtdConfig { spread: Spread::Nearest, ..PtdConfig::default() };
+        let cfg = PtdConfig { spread: Spread::Nearest, ..paper };
         let near = ValueMap::new(bumps(&markers, Some(t), &cfg), cells);
         assert!((near.bumps[0].sigma - 1.0 / k).abs() < 1e-12);
         assert!((near.bumps[4].sigma - 3.0 / k).abs() < 1e-12);
@@ -225,11 +228,11 @@ mod tests {
         assert_eq!(sigma_for(t, &[t], 1.5, Spread::Nearest), 1.5);
         // Bounded at 0.6 m, every bump is cut to 0.6 m: the cluster sums to at most
         // 0.25 + 0.75 · exp(−1 / 0.72) ≈ 0.44 < β, and the target wins again.
-        let cfg = PtdConfig { max_sigma: 0.6, ..PtdConfig::default() };
+        let cfg = PtdConfig { max_sigma: 0.6, ..paper };
         let capped = ValueMap::new(bumps(&markers, Some(t), &cfg), grid(-1.0, 5.0, 0.05));
         assert!(capped.bumps.iter().all(|b| b.sigma == 0.6));
         assert!(capped.argmax().unwrap().distance(t) < 0.08, "{:?}", capped.argmax());
-        let loose = PtdConfig { max_sigma: 10.0, ..PtdConfig::default() };
+        let loose = PtdConfig { max_sigma: 10.0, ..paper };
         assert_eq!(bumps(&markers, Some(t), &loose), far.bumps, "a bound above every σ changes nothing");
     }
 

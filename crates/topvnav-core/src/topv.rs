@@ -331,7 +331,8 @@ mod tests {
 
     /// The paper's decision (none of this implementation's additions), DMS off.
     fn paper() -> TopVNavConfig {
-        TopVNavConfig { dms: false, commitment: 0.0, explore_below: 0.0, ..TopVNavConfig::default() }
+        let fusion = PtdConfig { max_sigma: 0.0, ..PtdConfig::default() };
+        TopVNavConfig { dms: false, commitment: 0.0, explore_below: 0.0, fusion, ..TopVNavConfig::default() }
     }
 
     /// A one-cell frontier at the centre of the cell holding `p`.

@@ -209,7 +209,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("beta-0.6", "full with β = 0.6"),
     (
         "paper-decision",
-        "full, deciding exactly as the paper describes: no commitment to the location being followed, no nearest frontier when no marker looks promising, tried frontiers count fully",
+        "full, deciding exactly as the paper describes: no commitment to the location being followed, no nearest frontier when no marker looks promising, tried frontiers count fully, no bound on σ",
     ),
 ];
 
@@ -288,6 +288,7 @@ impl EvalConfig {
             "paper-decision" => {
                 t.commitment = 0.0;
                 t.explore_below = 0.0;
+                t.fusion.max_sigma = 0.0;
                 self.reasoner.prior_tried_radius = 0.0;
             }
             other => {
@@ -346,11 +347,17 @@ mod tests {
         let mut paper = EvalConfig::default();
         paper.apply_preset("paper-decision").unwrap();
         assert_eq!(
-            (paper.topvnav.commitment, paper.topvnav.explore_below, paper.reasoner.prior_tried_radius),
-            (0.0, 0.0, 0.0)
+            (
+                paper.topvnav.commitment,
+                paper.topvnav.explore_below,
+                paper.topvnav.fusion.max_sigma,
+                paper.reasoner.prior_tried_radius
+            ),
+            (0.0, 0.0, 0.0, 0.0)
         );
         // Everything else as the full method.
         paper.topvnav.commitment = full.topvnav.commitment;
+        paper.topvnav.fusion.max_sigma = full.topvnav.fusion.max_sigma;
         paper.reasoner.prior_tried_radius = full.reasoner.prior_tried_radius;
         assert_eq!(paper, full);
     }
