@@ -114,29 +114,26 @@ impl FrontierDistance {
             }
         }
         let diag = std::f32::consts::SQRT_2;
-        // Forward pass: the neighbours above and to the left; backward: below and right.
+        // Each cell takes the best of its already-visited neighbours: above and to the left
+        // on the forward pass, below and to the right on the backward one.
+        let mut relax = |row: i32, col: i32, neighbours: [(i32, i32, f32); 4]| {
+            let mut v = d[at(row, col)];
+            for (dr, dc, w) in neighbours {
+                let (r, c) = (row + dr, col + dc);
+                if (0..rows).contains(&r) && (0..cols).contains(&c) {
+                    v = v.min(d[at(r, c)] + w);
+                }
+            }
+            d[at(row, col)] = v;
+        };
         for row in 0..rows {
             for col in 0..cols {
-                let mut v = d[at(row, col)];
-                for (dr, dc, w) in [(-1, -1, diag), (-1, 0, 1.0), (-1, 1, diag), (0, -1, 1.0)] {
-                    let (r, c) = (row + dr, col + dc);
-                    if r >= 0 && c >= 0 && c < cols {
-                        v = v.min(d[at(r, c)] + w);
-                    }
-                }
-                d[at(row, col)] = v;
+                relax(row, col, [(-1, -1, diag), (-1, 0, 1.0), (-1, 1, diag), (0, -1, 1.0)]);
             }
         }
         for row in (0..rows).rev() {
             for col in (0..cols).rev() {
-                let mut v = d[at(row, col)];
-                for (dr, dc, w) in [(1, 1, diag), (1, 0, 1.0), (1, -1, diag), (0, 1, 1.0)] {
-                    let (r, c) = (row + dr, col + dc);
-                    if r < rows && c >= 0 && c < cols {
-                        v = v.min(d[at(r, c)] + w);
-                    }
-                }
-                d[at(row, col)] = v;
+                relax(row, col, [(1, 1, diag), (1, 0, 1.0), (1, -1, diag), (0, 1, 1.0)]);
             }
         }
         Self { r0, c0, rows, cols, cell_size, cells: d }

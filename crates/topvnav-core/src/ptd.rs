@@ -90,8 +90,8 @@ impl Bump {
 pub fn sigma_for(c: WorldPoint, others: &[WorldPoint], default: f64, spread: Spread) -> f64 {
     let distances = others.iter().map(|o| o.distance(c)).filter(|d| *d >= 1e-6);
     let d = match spread {
-        Spread::Farthest => distances.fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d)))),
-        Spread::Nearest => distances.fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d)))),
+        Spread::Farthest => distances.reduce(f64::max),
+        Spread::Nearest => distances.reduce(f64::min),
     };
     match d {
         Some(d) => d / (2.0 * std::f64::consts::LN_10).sqrt(),
