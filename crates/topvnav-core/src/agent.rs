@@ -18,6 +18,13 @@ use crate::observation::{CameraPose, Observation};
 use crate::policy::{Planner, PlannerConfig};
 use serde::{Deserialize, Serialize};
 
+/// How long a goal instance the agent cannot stand in view of (or, there, cannot see) is
+/// left out of the approach while the agent explores, steps.
+const SET_ASIDE_STEPS: u32 = 40;
+
+/// How close to a frontier's midpoint counts as having reached it, metres.
+const FRONTIER_TOLERANCE: f64 = 0.3;
+
 /// Settings of the agent.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -150,15 +157,16 @@ pub struct NearestFrontier;
 impl GoalSelector for NearestFrontier {
     fn select(&mut self, ctx: &DecisionContext) -> Option<Decision> {
         let p = ctx.pose.position;
-        let mut by_distance: Vec<&Frontier> = ctx.frontiers.iter().collect();
-        by_distance.sort_by(|a, b| a.midpoint_world.distance(p).total_cmp(&b.midpoint_world.distance(p)));
-        by_distance
-            .into_iter()
+        // One search from the agent weighs every frontier: the nearest few by straight
+        // line are often pockets behind furniture that no path reaches.
+        let field = ctx.planner.costs_from(ctx.map, p)?;
+        ctx.frontiers
+            .iter()
             .filter(|f| f.midpoint_world.distance(p) > 0.5)
-            .take(6)
-            .filter_map(|f| ctx.planner.plan(ctx.map, p, f.midpoint_world, 0.3).map(|plan| (plan.cost, f)))
+            .map(|f| (field.within(f.midpoint_world, FRONTIER_TOLERANCE), f))
+            .filter(|(cost, _)| cost.is_finite())
             .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(_, f)| Decision { goal: f.midpoint_world, tolerance: 0.3 })
+            .map(|(_, f)| Decision { goal: f.midpoint_world, tolerance: FRONTIER_TOLERANCE })
     }
 
     fn name(&self) -> &'static str {
@@ -187,8 +195,6 @@ pub struct Agent {
     planner: Planner,
     /// The planner with the squeeze radius.
     squeeze: Planner,
-    /// Plans use the squeeze radius before this step.
-    squeezing_until: u32,
     map: Option<TopViewMap>,
     objects: ObjectMap,
     history: Vec<WorldPoint>,
@@ -209,7 +215,8 @@ pub struct Agent {
     /// such a frame has no detections.
     pub detector_failures: std::collections::BTreeMap<String, u32>,
     last_frontiers: Vec<Frontier>,
-    searching: u32,
+    /// Where the agent is on the ladder it climbs when nothing is reachable.
+    escape: Escape,
     /// Instances of the goal detected in the latest frame.
     seen_now: Vec<u32>,
     /// Forward steps blocked in a row.
@@ -219,6 +226,8 @@ pub struct Agent {
     /// Goal instances set aside until a step (no way found to stand in view of them).
     set_aside: Vec<(u32, u32)>,
     pitch: f64,
+    /// Whether the tilt search for a goal instance in reach has looked up yet.
+    looked_up: bool,
     /// The map frame's turn against the frame of the poses given, radians (once known).
     alignment: Option<f64>,
     /// Frames waiting for the alignment, with their step numbers.
@@ -238,7 +247,6 @@ impl Agent {
         Self {
             planner: Planner::new(config.planner),
             squeeze: Planner::new(PlannerConfig { agent_radius: config.planner.squeeze_radius, ..config.planner }),
-            squeezing_until: 0,
             squeezes: 0,
             config,
             goal,
@@ -257,12 +265,13 @@ impl Agent {
             stuck: 0,
             detector_failures: Default::default(),
             last_frontiers: Vec::new(),
-            searching: 0,
+            escape: Escape::default(),
             seen_now: Vec::new(),
             blocked_in_a_row: 0,
             pending: Vec::new(),
             set_aside: Vec::new(),
             pitch: 0.0,
+            looked_up: false,
             alignment: None,
             unaligned: Vec::new(),
             pose: None,
@@ -385,14 +394,15 @@ impl Agent {
         }
         self.perceive(obs, camera, self.step);
         self.step += 1;
-        let squeezes = self.squeezes;
+        let squeeze_began = self.escape.squeezing_until;
         let action = match self.pending.pop() {
             Some(a) if self.step < self.config.max_steps => a,
             _ => self.choose(pose),
         };
         // A squeeze began: nothing was reachable, and collision marks (a bump in a door)
         // may be what closed the way, so they are forgotten; bumps from now on mark anew.
-        if self.squeezes > squeezes {
+        if self.escape.squeezing_until != squeeze_began {
+            self.squeezes += 1;
             if let Some(m) = self.map.as_mut() {
                 m.forget(cell_flags::BLOCKED);
             }
@@ -474,49 +484,55 @@ impl Agent {
             .cloned();
         if let Some(o) = target {
             self.mode = Mode::ApproachGoal;
-            let near = WorldPoint::new(p.x.clamp(o.min.x, o.max.x), p.y.clamp(o.min.y, o.max.y));
-            let in_sight = line_of_sight(map, p, near, 0.25);
-            if o.distance(p) <= self.config.stop_distance && in_sight {
-                let d = o.centroid - p;
-                let err = wrap_angle(d.y.atan2(d.x) - pose.heading);
-                let half = self.config.planner.turn_deg.to_radians() / 2.0;
-                if err > half {
-                    return Action::TurnLeft;
+            'approach: {
+                let near = WorldPoint::new(p.x.clamp(o.min.x, o.max.x), p.y.clamp(o.min.y, o.max.y));
+                let in_sight = line_of_sight(map, p, near, 0.25);
+                if o.distance(p) <= self.config.stop_distance && in_sight {
+                    let d = o.centroid - p;
+                    let err = wrap_angle(d.y.atan2(d.x) - pose.heading);
+                    if err.abs() > self.config.planner.turn_deg.to_radians() / 2.0 {
+                        self.looked_up = false;
+                        return if err > 0.0 { Action::TurnLeft } else { Action::TurnRight };
+                    }
+                    // Facing it: stop once this frame shows it within reach (or a step
+                    // towards it was blocked); else tilt to find it.
+                    if self.seen_now.contains(&o.id) {
+                        let blocked = self.blocked_in_a_row > 0 && self.last_action == Some(Action::MoveForward);
+                        return if o.last_range <= self.config.stop_reach || blocked {
+                            Action::Stop
+                        } else {
+                            Action::MoveForward
+                        };
+                    }
+                    // Up first (pictures, wall tvs), back to level, then down to −60°. Level
+                    // after looking up reads like level before it, hence the flag.
+                    if self.pitch.abs() < 1e-6 && !self.looked_up {
+                        self.looked_up = true;
+                        return Action::LookUp;
+                    }
+                    if self.pitch > -0.6 {
+                        return Action::LookDown;
+                    }
+                    // In view at no tilt: it is not where the map has it (or was seen
+                    // through a gap the map lacks). Look elsewhere for a while.
+                    self.looked_up = false;
+                    break 'approach;
                 }
-                if err < -half {
-                    return Action::TurnRight;
+                self.looked_up = false;
+                if self.pitch.abs() > 1e-6 {
+                    return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
                 }
-                // Facing it: stop once this frame shows it within reach (or a step towards
-                // it was blocked); else tilt to find it.
-                if self.seen_now.contains(&o.id) {
-                    let blocked = self.blocked_in_a_row > 0 && self.last_action == Some(Action::MoveForward);
-                    return if o.last_range <= self.config.stop_reach || blocked {
-                        Action::Stop
-                    } else {
-                        Action::MoveForward
-                    };
+                let tolerance = if in_sight { self.config.stop_distance * 0.8 } else { 0.3 };
+                let planner = if self.step < self.escape.squeezing_until { &self.squeeze } else { &self.planner };
+                if let Some(plan) = planner.plan(map, p, near, tolerance) {
+                    if let Some(a) = planner.action(pose, &plan) {
+                        return a;
+                    }
                 }
-                // Level: look up first (pictures, wall tvs); then down past level to −30°.
-                return if self.pitch.abs() < 1e-6 {
-                    Action::LookUp
-                } else if self.pitch > -0.6 {
-                    Action::LookDown
-                } else {
-                    Action::Stop
-                };
+                // No way to stand in view of it as the map is now: explore for a while.
             }
-            if self.pitch.abs() > 1e-6 {
-                return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
-            }
-            let tolerance = if in_sight { self.config.stop_distance * 0.8 } else { 0.3 };
-            let planner = if self.step < self.squeezing_until { &self.squeeze } else { &self.planner };
-            if let Some(plan) = planner.plan(map, p, near, tolerance) {
-                if let Some(a) = planner.action(pose, &plan) {
-                    return a;
-                }
-            }
-            // No way to stand in view of it as the map is now: explore for a while.
-            self.set_aside.push((o.id, step + 40));
+            self.set_aside.push((o.id, step + SET_ASIDE_STEPS));
+            self.mode = Mode::Explore;
         } else {
             self.mode = Mode::Explore;
             if self.step <= self.config.initial_turns {
@@ -538,7 +554,7 @@ impl Agent {
         // 2. Explore: decide when needed, then follow the plan.
         self.last_frontiers = frontiers(map, self.config.min_frontier_cells);
         for attempt in 0..3 {
-            let planner = if self.step < self.squeezing_until { &self.squeeze } else { &self.planner };
+            let planner = if self.step < self.escape.squeezing_until { &self.squeeze } else { &self.planner };
             let arrived = self.current.as_ref().is_some_and(|d| d.goal.distance(p) <= d.tolerance + 0.1);
             if self.current.is_none() || arrived || self.since_decision >= self.config.decision_interval || attempt >= 1
             {
@@ -558,20 +574,14 @@ impl Agent {
                 self.since_decision = 0;
             }
             let Some(goal) = self.current.clone() else {
-                match nothing_reachable(
-                    &self.config,
-                    self.step,
-                    &mut self.squeezing_until,
-                    &mut self.squeezes,
-                    &mut self.searching,
-                ) {
+                match self.escape.next(&self.config, self.step) {
                     Some(a) => return a,
                     None => continue,
                 }
             };
             if let Some(plan) = planner.plan(map, p, goal.goal, goal.tolerance) {
                 if let Some(a) = planner.action(pose, &plan) {
-                    self.searching = 0;
+                    self.escape.reached();
                     self.since_decision += 1;
                     return a;
                 }
@@ -579,30 +589,41 @@ impl Agent {
             self.current = None;
         }
         // Every decision named a place no path leads to: the same as none at all.
-        nothing_reachable(&self.config, self.step, &mut self.squeezing_until, &mut self.squeezes, &mut self.searching)
-            .unwrap_or(Action::TurnLeft)
+        self.escape.next(&self.config, self.step).unwrap_or(Action::TurnLeft)
     }
 }
 
-/// What the agent does when no moving location can be reached: first plan with the narrower
-/// squeeze body for `squeeze_steps` (the map may draw a door or a gap between furniture a
-/// little narrower than it is; `None`: decide again now), then look around for
-/// `search_turns`, then give up with a stop.
-fn nothing_reachable(
-    cfg: &AgentConfig,
-    step: u32,
-    squeezing_until: &mut u32,
-    squeezes: &mut u32,
-    searching: &mut u32,
-) -> Option<Action> {
-    let squeeze = cfg.planner.squeeze_radius;
-    if step >= *squeezing_until && cfg.squeeze_steps > 0 && squeeze > 0.0 && squeeze < cfg.planner.agent_radius {
-        *squeezing_until = step + cfg.squeeze_steps;
-        *squeezes += 1;
-        return None;
+/// The ladder the agent climbs while no moving location can be reached: squeeze, search,
+/// stop. Climbing begins anew once something is reachable again.
+#[derive(Debug, Clone, Copy, Default)]
+struct Escape {
+    /// Plans use the squeeze radius before this step.
+    squeezing_until: u32,
+    /// Search turns so far.
+    searching: u32,
+}
+
+impl Escape {
+    /// Something was reachable: the next time nothing is, the climb starts again (the
+    /// squeeze excepted, which runs its course).
+    fn reached(&mut self) {
+        self.searching = 0;
     }
-    *searching += 1;
-    Some(if *searching <= cfg.search_turns { Action::TurnLeft } else { Action::Stop })
+
+    /// What the agent does when no moving location can be reached: first plan with the
+    /// narrower squeeze body for `squeeze_steps` (the map may draw a door or a gap between
+    /// furniture a little narrower than it is; `None`: decide again now), then look around
+    /// for `search_turns`, then give up with a stop.
+    fn next(&mut self, cfg: &AgentConfig, step: u32) -> Option<Action> {
+        let squeeze = cfg.planner.squeeze_radius;
+        if step >= self.squeezing_until && cfg.squeeze_steps > 0 && squeeze > 0.0 && squeeze < cfg.planner.agent_radius
+        {
+            self.squeezing_until = step + cfg.squeeze_steps;
+            return None;
+        }
+        self.searching += 1;
+        Some(if self.searching <= cfg.search_turns { Action::TurnLeft } else { Action::Stop })
+    }
 }
 
 /// `p` turned counter-clockwise by `angle` about the origin.
@@ -699,6 +720,83 @@ mod tests {
         let mut near = agent_with_toilet();
         assert_eq!(near.act(&toilet_ahead(at, 0.8)), Action::Stop);
         assert!((0.8..0.82).contains(&near.objects()[0].last_range));
+    }
+
+    #[test]
+    fn a_goal_in_reach_but_out_of_view_gets_one_tilt_search_then_is_set_aside() {
+        let cfg = AgentConfig { initial_turns: 0, manhattan_alignment: false, ..AgentConfig::default() };
+        let mut agent =
+            Agent::new(cfg, Category::Toilet, Box::new(Unreachable), Box::new(GroundTruthDetector::default()));
+        agent.map = Some(walled_area(|_| false));
+        let mut o = ObjectInstance::at_point(1, Category::Toilet, WorldPoint::new(1.4, 1.0));
+        o.observations = cfg.confirm_observations;
+        agent.objects.instances.push(o);
+        // The agent at (1, 1) faces the toilet 0.4 m east, but no frame shows it. Each frame
+        // carries the tilt the previous actions left (30° a step, as in habitat).
+        let mut pitch = 0.0;
+        let mut actions = Vec::new();
+        for _ in 0..9 {
+            let mut obs = blank(WorldPoint::new(1.0, 1.0));
+            obs.camera.pitch = pitch;
+            let a = agent.act(&obs);
+            pitch = crate::habitat::tilt_after(pitch, a, 30.0, 60.0);
+            actions.push(a);
+        }
+        use Action::{LookDown as D, LookUp as U};
+        // Up, level, down, down: one search, no see-saw between up and level (the bug
+        // this guards against looked up again every time it came back to level)...
+        assert_eq!(actions[..4], [U, D, D, D], "{actions:?}");
+        // ...then back to level, without stopping, and the instance is set aside.
+        assert_eq!(actions[4..6], [U, U], "{actions:?}");
+        assert!(!actions.contains(&Action::Stop), "{actions:?}");
+        assert_eq!(agent.set_aside, vec![(1, 5 + SET_ASIDE_STEPS)], "set aside at the fifth step");
+        assert_eq!(agent.mode, Mode::Explore);
+        assert!(actions[6..].iter().all(|a| !matches!(a, U | D)), "{actions:?}");
+    }
+
+    #[test]
+    fn the_nearest_frontier_is_nearest_by_path_among_all_of_them() {
+        // A solid block x ∈ [1.8, 4.2], y < 2.2, with seven frontier midpoints inside it
+        // (pockets no path reaches, 1.9–3 m from the agent at (1, 3)), and one open frontier
+        // at (5.5, 3.5), 4.5 m away: the nearest six by straight line are all pockets.
+        let map = walled_area(|p| (1.8..4.2).contains(&p.x) && p.y < 2.2);
+        let frontier = |x: f64, y: f64| {
+            let c = map.geometry.cell_of(WorldPoint::new(x, y)).unwrap();
+            Frontier { cells: vec![c], midpoint: c, midpoint_world: map.geometry.center(c) }
+        };
+        let mut fs: Vec<Frontier> =
+            [(2.4, 1.6), (2.8, 1.6), (3.2, 1.6), (2.4, 1.0), (2.8, 1.0), (3.2, 1.0), (3.6, 0.6)]
+                .iter()
+                .map(|&(x, y)| frontier(x, y))
+                .collect();
+        fs.push(frontier(5.5, 3.5));
+        let planner = Planner::default();
+        let pose = Pose::new(WorldPoint::new(1.0, 3.0), 0.0);
+        let ctx = DecisionContext {
+            map: &map,
+            objects: &[],
+            frontiers: &fs,
+            pose,
+            history: &[],
+            goal: Category::Toilet,
+            planner: &planner,
+            step: 0,
+            current: None,
+        };
+        let d = NearestFrontier.select(&ctx).expect("the open frontier is reachable");
+        assert!(d.goal.distance(WorldPoint::new(5.5, 3.5)) < 0.05, "{:?}", d.goal);
+        // Of two open frontiers, the shorter path wins, not the shorter straight line. A wall
+        // at x ∈ [1.8, 2.0] above y = 2.4: (2.6, 3.0) is 1.6 m away in a straight line, but
+        // the path dips below the wall's end, ≥ hypot(0.9, 0.78) + hypot(0.7, 0.78) − 0.3 ≈
+        // 1.94 m; (1.0, 1.0) is 2.0 m away, 1.7 m with the 0.3 m tolerance, straight down.
+        let walled = walled_area(|p| (1.8..2.0).contains(&p.x) && p.y > 2.4);
+        let fs = vec![frontier(2.6, 3.0), frontier(1.0, 1.0)];
+        let ctx = DecisionContext { map: &walled, frontiers: &fs, ..ctx };
+        let d = NearestFrontier.select(&ctx).unwrap();
+        let by_path = |q: WorldPoint| planner.plan(&walled, pose.position, q, 0.3).unwrap().cost;
+        let (a, b) = (by_path(fs[0].midpoint_world), by_path(fs[1].midpoint_world));
+        assert!(b < a, "down {b} vs behind the wall {a}");
+        assert!(d.goal.distance(fs[1].midpoint_world) < 1e-9, "{:?}", d.goal);
     }
 
     #[test]

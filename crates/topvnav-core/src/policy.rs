@@ -8,7 +8,7 @@
 
 use crate::action::Action;
 use crate::geometry::{wrap_angle, Pose, WorldPoint};
-use crate::map::{Cell, TopViewMap};
+use crate::map::{Cell, MapGeometry, TopViewMap};
 use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -214,54 +214,10 @@ impl Planner {
     pub fn plan(&self, map: &TopViewMap, from: WorldPoint, goal: WorldPoint, tolerance: f64) -> Option<Plan> {
         let g = map.geometry;
         let (w, cost, si) = self.prepared(map, from, &[from, goal])?;
-        let start = w.cell(si);
+        let disc = GoalDisc::new(g, goal, tolerance);
         let cell_m = g.cell_size() as f32;
-        let tol2 = (tolerance * g.cells_per_meter).powi(2);
-        let goal_c = ((goal.y - g.origin.y) * g.cells_per_meter - 0.5, (goal.x - g.origin.x) * g.cells_per_meter - 0.5);
-        let is_goal = |c: Cell| (f64::from(c.row) - goal_c.0).powi(2) + (f64::from(c.col) - goal_c.1).powi(2) <= tol2;
-        let h = |c: Cell| {
-            let d = ((f64::from(c.row) - goal_c.0).powi(2) + (f64::from(c.col) - goal_c.1).powi(2)).sqrt();
-            ((d - tolerance * g.cells_per_meter).max(0.0) as f32) * cell_m
-        };
-        let n = cost.len();
-        let mut dist = vec![f32::INFINITY; n];
-        let mut parent = vec![u32::MAX; n];
-        let mut heap = BinaryHeap::new();
-        dist[si] = 0.0;
-        heap.push(Reverse((h(start).to_bits(), si as u32)));
-        let mut found = None;
-        while let Some(Reverse((f_bits, i))) = heap.pop() {
-            let i = i as usize;
-            let c = w.cell(i);
-            if f32::from_bits(f_bits) > dist[i] + h(c) + 1e-4 {
-                continue;
-            }
-            if is_goal(c) && cost[i].is_finite() {
-                found = Some(i);
-                break;
-            }
-            for (dr, dc, len) in NEIGHBOURS {
-                let nc = Cell::new(c.row + dr, c.col + dc);
-                let Some(ni) = w.idx(nc) else { continue };
-                if cost[ni].is_infinite() {
-                    continue;
-                }
-                // Diagonals may not squeeze between two impassable cells.
-                if dr != 0 && dc != 0 {
-                    let a = w.idx(Cell::new(c.row + dr, c.col));
-                    let b = w.idx(Cell::new(c.row, c.col + dc));
-                    if a.is_none_or(|a| cost[a].is_infinite()) && b.is_none_or(|b| cost[b].is_infinite()) {
-                        continue;
-                    }
-                }
-                let nd = dist[i] + len * cell_m * 0.5 * (cost[i] + cost[ni]);
-                if nd < dist[ni] {
-                    dist[ni] = nd;
-                    parent[ni] = i as u32;
-                    heap.push(Reverse(((nd + h(nc)).to_bits(), ni as u32)));
-                }
-            }
-        }
+        let h = |c: Cell| ((disc.distance(c) - disc.radius).max(0.0) as f32) * cell_m;
+        let (dist, parent, found) = search(&w, &cost, si, cell_m, h, |c| disc.contains(c));
         let end = found?;
         let mut path = vec![g.center(w.cell(end))];
         let mut k = end;
@@ -272,6 +228,15 @@ impl Planner {
         path.reverse();
         let length = path.windows(2).map(|s| s[0].distance(s[1])).sum();
         Some(Plan { path, cost: f64::from(dist[end]), length })
+    }
+
+    /// The cost of the cheapest path from `from` to every cell of the planning window (one
+    /// Dijkstra search), so that many goals can be weighed by path cost at the price of one
+    /// search; `None` when `from` is off the map.
+    pub fn costs_from(&self, map: &TopViewMap, from: WorldPoint) -> Option<CostField> {
+        let (w, cost, si) = self.prepared(map, from, &[from])?;
+        let (dist, _, _) = search(&w, &cost, si, map.geometry.cell_size() as f32, |_| 0.0, |_| false);
+        Some(CostField { geometry: map.geometry, r0: w.r0, c0: w.c0, rows: w.rows, cols: w.cols, dist })
     }
 
     /// The action that follows `plan` from `pose`: turn while the heading error to the
@@ -297,6 +262,120 @@ impl Planner {
         } else {
             Action::MoveForward
         })
+    }
+}
+
+/// The cells within `radius` cells of a goal given in world metres, in cell units (the
+/// goal test and the heuristic of [`Planner::plan`], and [`CostField::within`]).
+struct GoalDisc {
+    row: f64,
+    col: f64,
+    radius: f64,
+}
+
+impl GoalDisc {
+    fn new(g: MapGeometry, goal: WorldPoint, tolerance: f64) -> Self {
+        Self {
+            row: (goal.y - g.origin.y) * g.cells_per_meter - 0.5,
+            col: (goal.x - g.origin.x) * g.cells_per_meter - 0.5,
+            radius: tolerance * g.cells_per_meter,
+        }
+    }
+
+    fn distance(&self, c: Cell) -> f64 {
+        ((f64::from(c.row) - self.row).powi(2) + (f64::from(c.col) - self.col).powi(2)).sqrt()
+    }
+
+    fn contains(&self, c: Cell) -> bool {
+        (f64::from(c.row) - self.row).powi(2) + (f64::from(c.col) - self.col).powi(2) <= self.radius * self.radius
+    }
+}
+
+/// A* from window index `si` over the cell costs `cost` (Dijkstra when `h` is 0), until a
+/// passable cell with `is_goal` is settled (never, when it is always false: every reachable
+/// cell gets its cost). Returns the path costs in metres times cell costs, the parents, and
+/// the goal cell reached.
+fn search(
+    w: &CostWindow,
+    cost: &[f32],
+    si: usize,
+    cell_m: f32,
+    h: impl Fn(Cell) -> f32,
+    is_goal: impl Fn(Cell) -> bool,
+) -> (Vec<f32>, Vec<u32>, Option<usize>) {
+    let n = cost.len();
+    let mut dist = vec![f32::INFINITY; n];
+    let mut parent = vec![u32::MAX; n];
+    let mut heap = BinaryHeap::new();
+    dist[si] = 0.0;
+    heap.push(Reverse((h(w.cell(si)).to_bits(), si as u32)));
+    while let Some(Reverse((f_bits, i))) = heap.pop() {
+        let i = i as usize;
+        let c = w.cell(i);
+        if f32::from_bits(f_bits) > dist[i] + h(c) + 1e-4 {
+            continue;
+        }
+        if is_goal(c) && cost[i].is_finite() {
+            return (dist, parent, Some(i));
+        }
+        for (dr, dc, len) in NEIGHBOURS {
+            let nc = Cell::new(c.row + dr, c.col + dc);
+            let Some(ni) = w.idx(nc) else { continue };
+            if cost[ni].is_infinite() {
+                continue;
+            }
+            // Diagonals may not squeeze between two impassable cells.
+            if dr != 0 && dc != 0 {
+                let a = w.idx(Cell::new(c.row + dr, c.col));
+                let b = w.idx(Cell::new(c.row, c.col + dc));
+                if a.is_none_or(|a| cost[a].is_infinite()) && b.is_none_or(|b| cost[b].is_infinite()) {
+                    continue;
+                }
+            }
+            let nd = dist[i] + len * cell_m * 0.5 * (cost[i] + cost[ni]);
+            if nd < dist[ni] {
+                dist[ni] = nd;
+                parent[ni] = i as u32;
+                heap.push(Reverse(((nd + h(nc)).to_bits(), ni as u32)));
+            }
+        }
+    }
+    (dist, parent, None)
+}
+
+/// The cheapest path cost from one place to every cell of a planning window
+/// ([`Planner::costs_from`]), metres times cell costs; infinite where no path leads.
+#[derive(Debug, Clone)]
+pub struct CostField {
+    geometry: MapGeometry,
+    r0: i32,
+    c0: i32,
+    rows: i32,
+    cols: i32,
+    dist: Vec<f32>,
+}
+
+impl CostField {
+    /// The path cost to cell `c` (infinite outside the window or out of reach).
+    pub fn at(&self, c: Cell) -> f64 {
+        let (r, k) = (c.row - self.r0, c.col - self.c0);
+        if r < 0 || k < 0 || r >= self.rows || k >= self.cols {
+            return f64::INFINITY;
+        }
+        f64::from(self.dist[(r * self.cols + k) as usize])
+    }
+
+    /// The cost of the cheapest path to any cell within `tolerance` metres of `goal`: what
+    /// [`Planner::plan`] would find, as [`Plan::cost`].
+    pub fn within(&self, goal: WorldPoint, tolerance: f64) -> f64 {
+        let disc = GoalDisc::new(self.geometry, goal, tolerance);
+        let r = disc.radius.ceil() as i32 + 1;
+        let Some(centre) = self.geometry.cell_of(goal) else { return f64::INFINITY };
+        (-r..=r)
+            .flat_map(|dr| (-r..=r).map(move |dc| Cell::new(centre.row + dr, centre.col + dc)))
+            .filter(|c| disc.contains(*c))
+            .map(|c| self.at(c))
+            .fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -351,6 +430,28 @@ mod tests {
             }
         }
         assert!(planner.plan(&map, from, goal, 0.1).is_none());
+    }
+
+    #[test]
+    fn the_cost_field_gives_every_goal_the_cost_its_plan_has() {
+        // The wall of the first test: the way from (1, 1) to (5, 1) goes over its end.
+        let map = walled_area(|p| (2.9..3.1).contains(&p.x) && p.y < 3.0);
+        let planner = Planner::default();
+        let from = WorldPoint::new(1.0, 1.0);
+        let field = planner.costs_from(&map, from).unwrap();
+        for (goal, tol) in [((5.0, 1.0), 0.1), ((2.0, 3.5), 0.3), ((4.4, 0.6), 0.3), ((1.0, 1.0), 0.1)] {
+            let goal = WorldPoint::new(goal.0, goal.1);
+            let plan = planner.plan(&map, from, goal, tol).unwrap();
+            let c = field.within(goal, tol);
+            assert!((c - plan.cost).abs() < 1e-3, "{goal:?}: field {c}, plan {}", plan.cost);
+        }
+        // Straight east along the row, 1.5 m through plain floor costs 1.5 (no clearance
+        // band there: the nearest obstacle is 0.9 m away, beyond 0.18 + 0.15 m).
+        let east = field.at(map.geometry.cell_of(WorldPoint::new(2.5, 1.0)).unwrap());
+        assert!((east - 1.5).abs() < 1e-3, "{east}");
+        // Inside the wall and off the window: no path.
+        assert!(field.at(map.geometry.cell_of(WorldPoint::new(3.0, 1.0)).unwrap()).is_infinite());
+        assert!(field.within(WorldPoint::new(-40.0, 1.0), 0.3).is_infinite());
     }
 
     #[test]
