@@ -2,7 +2,7 @@
 //! exploration can continue (paper, "Key Area Markers Generation").
 
 use crate::geometry::WorldPoint;
-use crate::map::{Cell, TopViewMap};
+use crate::map::{cell_flags, Cell, TopViewMap};
 use serde::{Deserialize, Serialize};
 
 /// One frontier: an 8-connected group of frontier cells.
@@ -17,11 +17,19 @@ pub struct Frontier {
     pub midpoint_world: WorldPoint,
 }
 
-/// Whether `c` is a frontier cell: explored free floor with an unknown 4-neighbour.
+/// Whether `c` is a frontier cell: explored free floor with an unknown 4-neighbour (with
+/// [`crate::map::MapConfig::unseen_floor_is_frontier`], one whose floor is unknown).
 #[inline]
 pub fn is_frontier_cell(map: &TopViewMap, c: Cell) -> bool {
+    let known = if map.config.unseen_floor_is_frontier {
+        cell_flags::FREE | cell_flags::OBSTACLE | cell_flags::BLOCKED
+    } else {
+        u8::MAX
+    };
     map.is_free(c)
-        && [(0, 1), (1, 0), (0, -1), (-1, 0)].iter().any(|(dr, dc)| map.flags(Cell::new(c.row + dr, c.col + dc)) == 0)
+        && [(0, 1), (1, 0), (0, -1), (-1, 0)]
+            .iter()
+            .any(|(dr, dc)| map.flags(Cell::new(c.row + dr, c.col + dc)) & known == 0)
 }
 
 /// All frontiers with at least `min_cells` cells, largest first (ties by midpoint).
@@ -159,6 +167,11 @@ mod tests {
     /// A 3 m × 3 m room of free cells walled by obstacles, with a gap of `door` cells in
     /// its east wall; everything outside is unknown.
     fn room_with_door(door: i32) -> TopViewMap {
+        room_with(door, cell_flags::EXPLORED | cell_flags::FREE)
+    }
+
+    /// [`room_with_door`] with the door's cells flagged `door_flags`.
+    fn room_with(door: i32, door_flags: u8) -> TopViewMap {
         let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(0.0, 0.0));
         let (lo, hi) = (80, 140);
         for row in lo..=hi {
@@ -166,7 +179,9 @@ mod tests {
                 let c = Cell::new(row, col);
                 let wall = row == lo || row == hi || col == lo || col == hi;
                 let gap = col == hi && (110..110 + door).contains(&row);
-                if wall && !gap {
+                if gap {
+                    map.mark(c, door_flags);
+                } else if wall {
                     map.mark(c, cell_flags::EXPLORED | cell_flags::OBSTACLE);
                 } else {
                     map.mark(c, cell_flags::EXPLORED | cell_flags::FREE);
@@ -190,6 +205,28 @@ mod tests {
         assert!(frontiers(&room_with_door(0), 1).is_empty());
         // Tiny frontiers are dropped.
         assert!(frontiers(&room_with_door(2), 3).is_empty());
+    }
+
+    #[test]
+    fn a_door_seen_only_at_its_lintel_is_a_frontier_when_unseen_floor_counts_as_unknown() {
+        // The door's 18 cells were seen only above the body (explored, neither floor nor
+        // obstacle), and the unknown lies beyond them.
+        let mut map = room_with(18, cell_flags::EXPLORED);
+        // The paper's rule: explored is known, so the room is closed.
+        assert!(frontiers(&map, 3).is_empty());
+        // Unseen floor counts as unknown: the free cells inside the door are the frontier.
+        map.config.unseen_floor_is_frontier = true;
+        let f = frontiers(&map, 3);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert_eq!(f[0].cells.len(), 18);
+        assert!(f[0].cells.iter().all(|c| c.col == 139 && (110..128).contains(&c.row)));
+        // Walls and floor stay known: a closed room is closed, an open door unchanged.
+        let mut closed = room_with_door(0);
+        closed.config.unseen_floor_is_frontier = true;
+        assert!(frontiers(&closed, 1).is_empty());
+        let mut open = room_with_door(18);
+        open.config.unseen_floor_is_frontier = true;
+        assert_eq!(frontiers(&open, 3), frontiers(&room_with_door(18), 3));
     }
 
     #[test]

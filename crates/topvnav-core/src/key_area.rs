@@ -15,11 +15,16 @@ pub struct KeyAreaConfig {
     pub eps: f64,
     /// Minimum neighbourhood size of a core point, the point itself included (paper: 2).
     pub min_pts: usize,
+    /// A frontier whose midpoint DBSCAN drops as an outlier keeps a marker of its own. Not
+    /// in the paper, which removes outliers: but a lone frontier is often the one way into
+    /// the unexplored half of a large house (a hallway's far end), and without a marker no
+    /// score can send the agent there. Off by default (the paper's clustering).
+    pub lone_frontiers: bool,
 }
 
 impl Default for KeyAreaConfig {
     fn default() -> Self {
-        Self { eps: 1.3, min_pts: 2 }
+        Self { eps: 1.3, min_pts: 2, lone_frontiers: false }
     }
 }
 
@@ -131,21 +136,26 @@ fn merge(points: &[WorldPoint], mut areas: Vec<Vec<usize>>, eps: f64) -> Vec<Vec
 pub fn key_areas(points: &[WorldPoint], n_frontiers: usize, cfg: &KeyAreaConfig) -> KeyAreas {
     let neigh = neighbourhoods(points, cfg.eps);
     let areas = merge(points, dbscan(&neigh, cfg.min_pts), cfg.eps);
-    finish(points, areas, n_frontiers)
+    finish(points, areas, n_frontiers, cfg)
 }
 
-fn finish(points: &[WorldPoint], areas: Vec<Vec<usize>>, n_frontiers: usize) -> KeyAreas {
-    if areas.is_empty() && n_frontiers > 0 {
-        let areas =
-            (0..n_frontiers).map(|i| KeyArea { id: i as u32 + 1, centroid: points[i], members: vec![i] }).collect();
-        return KeyAreas { areas, fallback: true };
+/// Numbers the areas; frontier midpoints left out of every area become areas of their own
+/// when nothing else is left ([`KeyAreas::fallback`]) or when `cfg.lone_frontiers` asks.
+fn finish(points: &[WorldPoint], mut areas: Vec<Vec<usize>>, n_frontiers: usize, cfg: &KeyAreaConfig) -> KeyAreas {
+    let fallback = areas.is_empty() && n_frontiers > 0;
+    if fallback || cfg.lone_frontiers {
+        let mut clustered = vec![false; n_frontiers];
+        for &i in areas.iter().flatten().filter(|&&i| i < n_frontiers) {
+            clustered[i] = true;
+        }
+        areas.extend((0..n_frontiers).filter(|&i| !clustered[i]).map(|i| vec![i]));
     }
     let areas = areas
         .into_iter()
         .enumerate()
         .map(|(k, members)| KeyArea { id: k as u32 + 1, centroid: centroid(points, &members), members })
         .collect();
-    KeyAreas { areas, fallback: false }
+    KeyAreas { areas, fallback }
 }
 
 /// The markers of a decision: key areas over the frontier midpoints followed by the object
@@ -166,7 +176,7 @@ pub fn key_areas_brute_force(points: &[WorldPoint], n_frontiers: usize, cfg: &Ke
     let neigh: Vec<Vec<usize>> =
         points.iter().map(|p| (0..points.len()).filter(|&j| points[j].distance(*p) <= cfg.eps).collect()).collect();
     let areas = merge(points, dbscan(&neigh, cfg.min_pts), cfg.eps);
-    finish(points, areas, n_frontiers)
+    finish(points, areas, n_frontiers, cfg)
 }
 
 #[cfg(test)]
@@ -229,5 +239,26 @@ mod tests {
         assert!(f.fallback);
         assert_eq!(f.areas.len(), 2);
         assert_eq!(f.areas[1].centroid, p(5.0, 0.0));
+    }
+
+    #[test]
+    fn lone_frontiers_keep_a_marker_of_their_own_when_asked() {
+        let p = WorldPoint::new;
+        // Frontier midpoints first: one beside a chair pair, one alone at a hallway's end
+        // 8 m away; then the two chairs and a lone lamp.
+        let points = vec![p(0.0, 0.0), p(8.0, 0.0), p(0.5, 0.0), p(1.0, 0.0), p(4.0, 4.0)];
+        let paper = key_areas(&points, 2, &KeyAreaConfig::default());
+        assert_eq!(paper.areas.len(), 1);
+        assert_eq!(paper.areas[0].members, vec![0, 2, 3]);
+        let cfg = KeyAreaConfig { lone_frontiers: true, ..KeyAreaConfig::default() };
+        let kept = key_areas(&points, 2, &cfg);
+        assert!(!kept.fallback);
+        assert_eq!(kept.areas.len(), 2, "{kept:?}");
+        assert_eq!(kept.areas[0], paper.areas[0]);
+        assert_eq!((kept.areas[1].id, kept.areas[1].members.clone()), (2, vec![1]));
+        assert_eq!(kept.areas[1].centroid, p(8.0, 0.0));
+        // The lone lamp is not a frontier: it stays an outlier either way.
+        assert!(kept.areas.iter().all(|a| !a.members.contains(&4)));
+        assert_eq!(key_areas_brute_force(&points, 2, &cfg), kept);
     }
 }

@@ -45,6 +45,11 @@ pub struct MapConfig {
     pub max_depth: f64,
     /// Cells within this radius of the agent are known free (it stands there), metres.
     pub footprint_radius: f64,
+    /// Whether a cell seen only above the agent's body (a door's lintel, a wall's top
+    /// behind furniture: explored, but neither floor nor obstacle) counts as unknown for
+    /// frontiers. Off, a doorway seen from afar, its floor out of view, closes the room:
+    /// no frontier is left at it, and an agent exploring by frontiers gives up early.
+    pub unseen_floor_is_frontier: bool,
 }
 
 impl Default for MapConfig {
@@ -57,6 +62,7 @@ impl Default for MapConfig {
             stride: 4,
             max_depth: 4.99,
             footprint_radius: 0.2,
+            unseen_floor_is_frontier: false,
         }
     }
 }

@@ -139,13 +139,28 @@ impl ValueMap {
     pub fn new(bumps: Vec<Bump>, candidates: impl IntoIterator<Item = (Cell, WorldPoint)>) -> Self {
         let values: Vec<(Cell, WorldPoint, f64)> =
             candidates.into_iter().map(|(c, p)| (c, p, value(&bumps, p))).collect();
+        Self { best: Self::best_of(&values), bumps, values }
+    }
+
+    /// Every value times `factor(cell)`, and the argmax again: P weighed by something
+    /// outside Eq. 8, such as the path to the cell.
+    pub fn weighed(mut self, factor: impl Fn(Cell) -> f64) -> Self {
+        for v in &mut self.values {
+            v.2 *= factor(v.0);
+        }
+        self.best = Self::best_of(&self.values);
+        self
+    }
+
+    /// The first of the highest values.
+    fn best_of(values: &[(Cell, WorldPoint, f64)]) -> Option<usize> {
         let mut best: Option<usize> = None;
         for (i, v) in values.iter().enumerate() {
             if best.is_none_or(|b| v.2 > values[b].2) {
                 best = Some(i);
             }
         }
-        Self { bumps, values, best }
+        best
     }
 
     /// The moving location: the best candidate's world position.

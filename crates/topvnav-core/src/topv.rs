@@ -50,6 +50,10 @@ pub struct TopVNavConfig {
     /// (0, the default: always fuse). Not in the paper; 0.25 was measured on the first 229
     /// `val` episodes and lost SR (84.7% → 84.3%) and SPL (0.457 → 0.435), so it is off.
     pub explore_below: f64,
+    /// The fused value of each candidate is weighed by exp(−c / path_scale), c its path
+    /// cost from the agent, metres (0, the default: not weighed, the paper's argmax). Not in
+    /// the paper: of two places the map values alike, the nearer is the better next step.
+    pub path_scale: f64,
 }
 
 impl Default for TopVNavConfig {
@@ -67,6 +71,7 @@ impl Default for TopVNavConfig {
             frontier_reach: 0.0,
             commitment: 0.6,
             explore_below: 0.0,
+            path_scale: 0.0,
         }
     }
 }
@@ -262,7 +267,12 @@ impl GoalSelector for TopVNav {
         let candidates = if near_frontier.is_empty() { candidates } else { near_frontier };
         let target = log.target.as_ref().map(|t| t.answer.target);
         let goal = if cfg.ptd && cfg.fusion.fusion == Fusion::Gaussian && (target.is_some() || !scored.is_empty()) {
-            let vm = ptd::ValueMap::new(ptd::bumps(&scored, target, &cfg.fusion), candidates);
+            let mut vm = ptd::ValueMap::new(ptd::bumps(&scored, target, &cfg.fusion), candidates);
+            if cfg.path_scale > 0.0 {
+                if let Some(field) = ctx.planner.costs_from(ctx.map, p) {
+                    vm = vm.weighed(|c| (-field.at(c) / cfg.path_scale).exp());
+                }
+            }
             let mut g = vm.argmax();
             if let (Some(cur), Some(best)) = (ctx.current.filter(|_| cfg.commitment > 0.0), vm.best) {
                 let cell = ctx.map.geometry.cell_of(cur);
@@ -411,6 +421,63 @@ mod tests {
             assert_eq!(goal, Some(argmax), "commitment {c}, current {cur:?}");
             assert!(!log.kept);
         }
+    }
+
+    /// Scores the marker nearest `far` 1.0 and every other 0.8; no target bump (β = 0).
+    struct FarBest(WorldPoint);
+
+    impl Reasoner for FarBest {
+        fn name(&self) -> String {
+            "far-best".into()
+        }
+        fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
+            Ok(Reply::plain(RegionAnswer { center: q.context.agent.position }))
+        }
+        fn predict_target(&mut self, _: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
+            Ok(Reply::plain(TargetAnswer { target: self.0 }))
+        }
+        fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
+            let scores =
+                q.context.markers.iter().map(|m| (m.id, if m.centroid.distance(self.0) < 0.1 { 1.0 } else { 0.8 }));
+            Ok(Reply::plain(MarkerScores { scores: scores.collect() }))
+        }
+    }
+
+    #[test]
+    fn with_a_path_scale_the_nearer_of_two_good_places_wins() {
+        // The agent at (5, 1); markers (lone frontiers) at (1, 3.5), scored 1.0, 4.7 m away,
+        // and at (5.5, 3.5), scored 0.8, 2.55 m away; bumps bounded to σ = 1 m, so neither
+        // reaches the other.
+        let map = walled_area(|_| false);
+        let (far, near) = (WorldPoint::new(1.0, 3.5), WorldPoint::new(5.5, 3.5));
+        let frontiers = [frontier_at(&map, far), frontier_at(&map, near)];
+        let (far, near) = (frontiers[0].midpoint_world, frontiers[1].midpoint_world);
+        let planner = Planner::default();
+        let at = WorldPoint::new(5.0, 1.0);
+        let ctx = DecisionContext {
+            map: &map,
+            objects: &[],
+            frontiers: &frontiers,
+            pose: Pose::new(at, 0.0),
+            history: &[at],
+            goal: Category::Toilet,
+            planner: &planner,
+            step: 50,
+            current: None,
+        };
+        let fusion = PtdConfig { beta: 0.0, max_sigma: 1.0, ..PtdConfig::default() };
+        let decide = |path_scale| {
+            let mut t = TopVNav::new(TopVNavConfig { path_scale, fusion, ..paper() }, Box::new(FarBest(far)));
+            t.select(&ctx).expect("a decision").goal
+        };
+        // The paper's argmax: the better score, however far.
+        assert!(decide(0.0).distance(far) < 0.05, "{:?}", decide(0.0));
+        // Weighed by exp(−c / 5): 0.8 · e^(−2.55/5) ≈ 0.48 beats 1.0 · e^(−4.7/5) ≈ 0.39.
+        // The weighed bump peaks where its fall, r²/2, matches the gain, r/5: 0.2 m from the
+        // marker towards the agent.
+        let g = decide(5.0);
+        assert!((g.distance(near) - 0.2).abs() < 0.1, "{g:?}");
+        assert!(g.distance(at) < near.distance(at), "{g:?}");
     }
 
     #[test]
