@@ -18,13 +18,14 @@ pub struct KeyAreaConfig {
     /// A frontier whose midpoint DBSCAN drops as an outlier keeps a marker of its own. Not
     /// in the paper, which removes outliers: but a lone frontier is often the one way into
     /// the unexplored half of a large house (a hallway's far end), and without a marker no
-    /// score can send the agent there. Off by default (the paper's clustering).
+    /// score can send the agent there. On by default (`val`: SR 88.2% → 88.8%, SPL 0.481
+    /// → 0.492); off is the paper's clustering.
     pub lone_frontiers: bool,
 }
 
 impl Default for KeyAreaConfig {
     fn default() -> Self {
-        Self { eps: 1.3, min_pts: 2, lone_frontiers: false }
+        Self { eps: 1.3, min_pts: 2, lone_frontiers: true }
     }
 }
 
@@ -247,10 +248,11 @@ mod tests {
         // Frontier midpoints first: one beside a chair pair, one alone at a hallway's end
         // 8 m away; then the two chairs and a lone lamp.
         let points = vec![p(0.0, 0.0), p(8.0, 0.0), p(0.5, 0.0), p(1.0, 0.0), p(4.0, 4.0)];
-        let paper = key_areas(&points, 2, &KeyAreaConfig::default());
+        let paper = key_areas(&points, 2, &KeyAreaConfig { lone_frontiers: false, ..KeyAreaConfig::default() });
         assert_eq!(paper.areas.len(), 1);
         assert_eq!(paper.areas[0].members, vec![0, 2, 3]);
-        let cfg = KeyAreaConfig { lone_frontiers: true, ..KeyAreaConfig::default() };
+        let cfg = KeyAreaConfig::default();
+        assert!(cfg.lone_frontiers, "on by default");
         let kept = key_areas(&points, 2, &cfg);
         assert!(!kept.fallback);
         assert_eq!(kept.areas.len(), 2, "{kept:?}");

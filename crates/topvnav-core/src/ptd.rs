@@ -55,13 +55,14 @@ pub struct PtdConfig {
     /// spread over a large house the paper's rule makes every bump house-wide and the sum
     /// peaks at the markers' centre of mass; a bound keeps each one local there and changes
     /// nothing in a small house. Not in the paper; 1.5 m measured SR 88.2% → 88.2% on
-    /// `val` (SPL 0.477 → 0.481) and 87.0% → 89.2% on `val-mp3d` (SPL 0.491 both).
+    /// `val` (SPL 0.477 → 0.481) and 87.0% → 89.2% on `val-mp3d` (SPL 0.491 both); with
+    /// lone-frontier markers, 1.0 m measured 88.8% → 90.4% on `val` (SPL 0.492 → 0.500).
     pub max_sigma: f64,
 }
 
 impl Default for PtdConfig {
     fn default() -> Self {
-        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest, max_sigma: 1.5 }
+        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest, max_sigma: 1.0 }
     }
 }
 

@@ -342,7 +342,8 @@ mod tests {
     /// The paper's decision (none of this implementation's additions), DMS off.
     fn paper() -> TopVNavConfig {
         let fusion = PtdConfig { max_sigma: 0.0, ..PtdConfig::default() };
-        TopVNavConfig { dms: false, commitment: 0.0, explore_below: 0.0, fusion, ..TopVNavConfig::default() }
+        let key_areas = KeyAreaConfig { lone_frontiers: false, ..KeyAreaConfig::default() };
+        TopVNavConfig { dms: false, commitment: 0.0, explore_below: 0.0, fusion, key_areas, ..TopVNavConfig::default() }
     }
 
     /// A one-cell frontier at the centre of the cell holding `p`.

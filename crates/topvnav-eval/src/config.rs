@@ -209,7 +209,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("beta-0.6", "full with β = 0.6"),
     (
         "paper-decision",
-        "full, deciding exactly as the paper describes: no commitment to the location being followed, no nearest frontier when no marker looks promising, tried frontiers count fully, no bound on σ",
+        "full, deciding exactly as the paper describes: no commitment to the location being followed, no nearest frontier when no marker looks promising, tried frontiers count fully, no bound on σ, outlier frontiers dropped from the markers",
     ),
 ];
 
@@ -289,6 +289,7 @@ impl EvalConfig {
                 t.commitment = 0.0;
                 t.explore_below = 0.0;
                 t.fusion.max_sigma = 0.0;
+                t.key_areas.lone_frontiers = false;
                 self.reasoner.prior_tried_radius = 0.0;
             }
             other => {
@@ -351,13 +352,16 @@ mod tests {
                 paper.topvnav.commitment,
                 paper.topvnav.explore_below,
                 paper.topvnav.fusion.max_sigma,
+                paper.topvnav.key_areas.lone_frontiers,
                 paper.reasoner.prior_tried_radius
             ),
-            (0.0, 0.0, 0.0, 0.0)
+            (0.0, 0.0, 0.0, false, 0.0)
         );
+        assert!(full.topvnav.key_areas.lone_frontiers);
         // Everything else as the full method.
         paper.topvnav.commitment = full.topvnav.commitment;
         paper.topvnav.fusion.max_sigma = full.topvnav.fusion.max_sigma;
+        paper.topvnav.key_areas.lone_frontiers = full.topvnav.key_areas.lone_frontiers;
         paper.reasoner.prior_tried_radius = full.reasoner.prior_tried_radius;
         assert_eq!(paper, full);
     }
