@@ -321,8 +321,20 @@ mod tests {
     use crate::policy::Planner;
     use crate::reasoner::{ReasonerError, Reply};
 
-    /// Answers every question the same way: this target, this α for every marker.
-    struct Scripted(WorldPoint, f64);
+    /// Answers every question the same way: this target, α for every marker but the one
+    /// at `best`'s place (within 0.1 m), which gets `best`'s score.
+    struct Scripted {
+        target: WorldPoint,
+        alpha: f64,
+        best: Option<(WorldPoint, f64)>,
+    }
+
+    impl Scripted {
+        /// This target, this α for every marker.
+        fn uniform(target: WorldPoint, alpha: f64) -> Self {
+            Self { target, alpha, best: None }
+        }
+    }
 
     impl Reasoner for Scripted {
         fn name(&self) -> String {
@@ -332,10 +344,14 @@ mod tests {
             Ok(Reply::plain(RegionAnswer { center: q.context.agent.position }))
         }
         fn predict_target(&mut self, _: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
-            Ok(Reply::plain(TargetAnswer { target: self.0 }))
+            Ok(Reply::plain(TargetAnswer { target: self.target }))
         }
         fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
-            Ok(Reply::plain(MarkerScores { scores: q.context.markers.iter().map(|m| (m.id, self.1)).collect() }))
+            let score = |m: &crate::key_area::KeyArea| match self.best {
+                Some((at, a)) if m.centroid.distance(at) < 0.1 => a,
+                _ => self.alpha,
+            };
+            Ok(Reply::plain(MarkerScores { scores: q.context.markers.iter().map(|m| (m.id, score(m))).collect() }))
         }
     }
 
@@ -388,7 +404,7 @@ mod tests {
             step: 50,
             current,
         };
-        let mut t = TopVNav::new(config, Box::new(Scripted(target, alpha)));
+        let mut t = TopVNav::new(config, Box::new(Scripted::uniform(target, alpha)));
         let goal = t.select(&ctx).map(|d| d.goal);
         (goal, t.last_decision().cloned().expect("a decision log"))
     }
@@ -424,26 +440,6 @@ mod tests {
         }
     }
 
-    /// Scores the marker nearest `far` 1.0 and every other 0.8; no target bump (β = 0).
-    struct FarBest(WorldPoint);
-
-    impl Reasoner for FarBest {
-        fn name(&self) -> String {
-            "far-best".into()
-        }
-        fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
-            Ok(Reply::plain(RegionAnswer { center: q.context.agent.position }))
-        }
-        fn predict_target(&mut self, _: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
-            Ok(Reply::plain(TargetAnswer { target: self.0 }))
-        }
-        fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
-            let scores =
-                q.context.markers.iter().map(|m| (m.id, if m.centroid.distance(self.0) < 0.1 { 1.0 } else { 0.8 }));
-            Ok(Reply::plain(MarkerScores { scores: scores.collect() }))
-        }
-    }
-
     #[test]
     fn with_a_path_scale_the_nearer_of_two_good_places_wins() {
         // The agent at (5, 1); markers (lone frontiers) at (1, 3.5), scored 1.0, 4.7 m away,
@@ -468,7 +464,10 @@ mod tests {
         };
         let fusion = PtdConfig { beta: 0.0, max_sigma: 1.0, ..PtdConfig::default() };
         let decide = |path_scale| {
-            let mut t = TopVNav::new(TopVNavConfig { path_scale, fusion, ..paper() }, Box::new(FarBest(far)));
+            let mut t = TopVNav::new(
+                TopVNavConfig { path_scale, fusion, ..paper() },
+                Box::new(Scripted { target: far, alpha: 0.8, best: Some((far, 1.0)) }),
+            );
             t.select(&ctx).expect("a decision").goal
         };
         // The paper's argmax: the better score, however far.
