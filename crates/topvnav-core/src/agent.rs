@@ -523,7 +523,7 @@ impl Agent {
                     return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
                 }
                 let tolerance = if in_sight { self.config.stop_distance * 0.8 } else { 0.3 };
-                let planner = if self.step < self.escape.squeezing_until { &self.squeeze } else { &self.planner };
+                let planner = self.escape.planner(self.step, &self.planner, &self.squeeze);
                 if let Some(plan) = planner.plan(map, p, near, tolerance) {
                     if let Some(a) = planner.action(pose, &plan) {
                         return a;
@@ -554,7 +554,7 @@ impl Agent {
         // 2. Explore: decide when needed, then follow the plan.
         self.last_frontiers = frontiers(map, self.config.min_frontier_cells);
         for attempt in 0..3 {
-            let planner = if self.step < self.escape.squeezing_until { &self.squeeze } else { &self.planner };
+            let planner = self.escape.planner(self.step, &self.planner, &self.squeeze);
             let arrived = self.current.as_ref().is_some_and(|d| d.goal.distance(p) <= d.tolerance + 0.1);
             if self.current.is_none() || arrived || self.since_decision >= self.config.decision_interval || attempt >= 1
             {
@@ -608,6 +608,15 @@ impl Escape {
     /// squeeze excepted, which runs its course).
     fn reached(&mut self) {
         self.searching = 0;
+    }
+
+    /// The planner to use at `step`: the squeeze body's while the squeeze lasts.
+    fn planner<'a>(&self, step: u32, normal: &'a Planner, squeeze: &'a Planner) -> &'a Planner {
+        if step < self.squeezing_until {
+            squeeze
+        } else {
+            normal
+        }
     }
 
     /// What the agent does when no moving location can be reached: first plan with the

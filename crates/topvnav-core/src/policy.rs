@@ -282,12 +282,17 @@ impl GoalDisc {
         }
     }
 
+    /// The squared distance of `c` from the goal, cells².
+    fn distance2(&self, c: Cell) -> f64 {
+        (f64::from(c.row) - self.row).powi(2) + (f64::from(c.col) - self.col).powi(2)
+    }
+
     fn distance(&self, c: Cell) -> f64 {
-        ((f64::from(c.row) - self.row).powi(2) + (f64::from(c.col) - self.col).powi(2)).sqrt()
+        self.distance2(c).sqrt()
     }
 
     fn contains(&self, c: Cell) -> bool {
-        (f64::from(c.row) - self.row).powi(2) + (f64::from(c.col) - self.col).powi(2) <= self.radius * self.radius
+        self.distance2(c) <= self.radius * self.radius
     }
 }
 
