@@ -35,7 +35,8 @@ use topvnav_sim::{Env, Episode, HouseCache, Split};
 pub enum FusionArg {
     /// Gaussian probability fusion.
     Gaussian,
-    /// The best-scored marker.
+    /// No fusion: the pointwise maximum of the weighted bumps (the best marker, or the
+    /// target when β beats every score).
     Max,
 }
 
@@ -389,7 +390,10 @@ fn run_episode(
     gif: Option<&Path>,
 ) -> Result<EpisodeRecord> {
     let t0 = Instant::now();
-    let mut env = Env::new(house, cfg.sim, ep.clone())?;
+    // Colour is drawn only for those who read it: a detection server and the animation.
+    let mut sim = cfg.sim;
+    sim.sensors.colour = cfg.detector.kind == DetectorKind::Http || gif.is_some();
+    let mut env = Env::new(house, sim, ep.clone())?;
     let oracle = cfg.reasoner.kind == ReasonerKind::Oracle;
     let mut agent = assemble::agent(cfg, ep.goal, &ep.id, out, cfg.sim.agent.max_steps as u32)?;
     let (mut t_sim, mut t_agent) = (Duration::ZERO, Duration::ZERO);

@@ -125,9 +125,46 @@ pub fn wrap_angle(angle: f64) -> f64 {
     }
 }
 
+/// ⌊x⌋, bit for bit what `f64::floor` gives (but for the sign of a zero), without the libm
+/// call that `floor` becomes on a baseline x86-64 target (no SSE4.1 rounding instruction):
+/// the per-pixel and per-point paths (map cells, the room raster, floor tiles) call it
+/// hundreds of thousands of times a frame.
+#[inline]
+pub fn floor(x: f64) -> f64 {
+    // Below 2⁵² every magnitude fits an i64; at and above it every f64 is an integer, and
+    // NaN and the infinities keep `f64::floor`'s answer.
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = (x as i64) as f64;
+        if t > x {
+            t - 1.0
+        } else {
+            t
+        }
+    } else {
+        x.floor()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floor_is_f64_floor() {
+        let xs =
+            [0.0, 0.5, 1.0, 1.5, -0.5, -1.0, -1.5, -2.000_000_1, 2.999_999_9, 1e15 + 0.5, -1e15 - 0.5, 4.6e15, -9e18];
+        for x in xs {
+            assert_eq!(floor(x), x.floor(), "{x}");
+        }
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "{x}");
+        }
+        let mut rng = crate::Rng::new(7);
+        for _ in 0..100_000 {
+            let x = (rng.next_f64() - 0.5) * 2000.0;
+            assert_eq!(floor(x), x.floor(), "{x}");
+        }
+    }
     use std::f64::consts::PI;
 
     #[test]

@@ -82,8 +82,8 @@ impl MapGeometry {
     /// The cell containing `p`, if it is on the map.
     #[inline]
     pub fn cell_of(&self, p: WorldPoint) -> Option<Cell> {
-        let col = ((p.x - self.origin.x) * self.cells_per_meter).floor();
-        let row = ((p.y - self.origin.y) * self.cells_per_meter).floor();
+        let col = crate::geometry::floor((p.x - self.origin.x) * self.cells_per_meter);
+        let row = crate::geometry::floor((p.y - self.origin.y) * self.cells_per_meter);
         let n = f64::from(self.size);
         (col >= 0.0 && row >= 0.0 && col < n && row < n).then_some(Cell::new(row as i32, col as i32))
     }

@@ -6,7 +6,13 @@
 //!
 //! with α_i and β as the peak values of the bumps and each σ chosen so that its bump falls
 //! to 0.1 (of its peak) at the farthest marker. The moving location is the argmax of P over
-//! cells the agent can reach. The "Max" variant goes to the best-scored marker instead.
+//! cells the agent can reach. The "Max" variant ("w/o Fusion" in the paper's Tab. 5) takes
+//! the pointwise maximum of the same weighted bumps instead of their sum,
+//!
+//! P_max(x) = max( max_i α_i · N(x | m_i, σ_i²), β · N(x | p_target, σ_t²) ),
+//!
+//! so the moving location is the best single candidate, and β still decides whether the
+//! target or the best marker wins.
 
 use crate::geometry::WorldPoint;
 use crate::map::Cell;
@@ -19,7 +25,8 @@ pub enum Fusion {
     /// Gaussian probability fusion (Eq. 8).
     #[default]
     Gaussian,
-    /// The marker with the highest α, no fusion.
+    /// No fusion: the pointwise maximum of the weighted bumps, so the single best-scored
+    /// candidate (a marker at α_i or the target at β) wins.
     Max,
 }
 
@@ -119,9 +126,13 @@ pub fn bumps(markers: &[(WorldPoint, f64)], target: Option<WorldPoint>, cfg: &Pt
     out
 }
 
-/// P(x): the sum of the bumps at `x` (Eq. 8).
-pub fn value(bumps: &[Bump], x: WorldPoint) -> f64 {
-    bumps.iter().map(|b| b.at(x)).sum()
+/// P(x): the sum of the bumps at `x` (Eq. 8), or their maximum for [`Fusion::Max`].
+pub fn value(bumps: &[Bump], x: WorldPoint, fusion: Fusion) -> f64 {
+    let each = bumps.iter().map(|b| b.at(x));
+    match fusion {
+        Fusion::Gaussian => each.sum(),
+        Fusion::Max => each.fold(0.0, f64::max),
+    }
 }
 
 /// The fused value over candidate cells, and its argmax.
@@ -136,10 +147,10 @@ pub struct ValueMap {
 }
 
 impl ValueMap {
-    /// Evaluates P at every candidate; ties go to the earlier candidate.
-    pub fn new(bumps: Vec<Bump>, candidates: impl IntoIterator<Item = (Cell, WorldPoint)>) -> Self {
+    /// Evaluates P (fused by `fusion`) at every candidate; ties go to the earlier candidate.
+    pub fn new(bumps: Vec<Bump>, candidates: impl IntoIterator<Item = (Cell, WorldPoint)>, fusion: Fusion) -> Self {
         let values: Vec<(Cell, WorldPoint, f64)> =
-            candidates.into_iter().map(|(c, p)| (c, p, value(&bumps, p))).collect();
+            candidates.into_iter().map(|(c, p)| (c, p, value(&bumps, p, fusion))).collect();
         Self { best: Self::best_of(&values), bumps, values }
     }
 
@@ -170,7 +181,7 @@ impl ValueMap {
     }
 }
 
-/// The Max variant: the marker with the highest α (ties: the first).
+/// The marker with the highest α (ties: the first): where the agent goes with PTD off.
 pub fn best_marker(markers: &[(WorldPoint, f64)]) -> Option<WorldPoint> {
     markers
         .iter()
@@ -203,7 +214,11 @@ mod tests {
         // sum's peak off the marker (that is the point of fusing).
         let markers =
             [(WorldPoint::new(1.0, 1.0), 0.0), (WorldPoint::new(4.0, 2.0), 1.0), (WorldPoint::new(2.0, 5.0), 0.0)];
-        let vm = ValueMap::new(bumps(&markers, Some(WorldPoint::new(0.0, 5.0)), &cfg), grid(0.0, 6.0, 0.05));
+        let vm = ValueMap::new(
+            bumps(&markers, Some(WorldPoint::new(0.0, 5.0)), &cfg),
+            grid(0.0, 6.0, 0.05),
+            Fusion::Gaussian,
+        );
         let best = vm.argmax().unwrap();
         assert!(best.distance(WorldPoint::new(4.0, 2.0)) < 0.08, "{best:?}");
         // Each bump falls to 0.1 of its peak at its farthest point: marker 2's farthest is
@@ -228,7 +243,7 @@ mod tests {
         // Farthest (the paper's words): the bumps are 3–4 m wide and the cluster's sum
         // (≈ 0.97 at (3, 0)) beats the target's own peak.
         let paper = PtdConfig { max_sigma: 0.0, ..PtdConfig::default() };
-        let far = ValueMap::new(bumps(&markers, Some(t), &paper), cells.clone());
+        let far = ValueMap::new(bumps(&markers, Some(t), &paper), cells.clone(), Fusion::Gaussian);
         assert!((far.bumps[0].sigma - 3.0 / k).abs() < 1e-12, "(3, 0)'s farthest point is the target");
         assert!((far.bumps[4].sigma - 4.0 / k).abs() < 1e-12);
         let g = far.argmax().unwrap();
@@ -236,7 +251,7 @@ mod tests {
         // Nearest: each bump falls to 0.1 at its nearest neighbour (1 m in the cluster, 3 m
         // for the target), and the argmax is the target.
         let cfg = PtdConfig { spread: Spread::Nearest, ..paper };
-        let near = ValueMap::new(bumps(&markers, Some(t), &cfg), cells);
+        let near = ValueMap::new(bumps(&markers, Some(t), &cfg), cells, Fusion::Gaussian);
         assert!((near.bumps[0].sigma - 1.0 / k).abs() < 1e-12);
         assert!((near.bumps[4].sigma - 3.0 / k).abs() < 1e-12);
         assert!(near.argmax().unwrap().distance(t) < 0.08, "{:?}", near.argmax());
@@ -245,7 +260,7 @@ mod tests {
         // Bounded at 0.6 m, every bump is cut to 0.6 m: the cluster sums to at most
         // 0.25 + 0.75 · exp(−1 / 0.72) ≈ 0.44 < β, and the target wins again.
         let cfg = PtdConfig { max_sigma: 0.6, ..paper };
-        let capped = ValueMap::new(bumps(&markers, Some(t), &cfg), grid(-1.0, 5.0, 0.05));
+        let capped = ValueMap::new(bumps(&markers, Some(t), &cfg), grid(-1.0, 5.0, 0.05), Fusion::Gaussian);
         assert!(capped.bumps.iter().all(|b| b.sigma == 0.6));
         assert!(capped.argmax().unwrap().distance(t) < 0.08, "{:?}", capped.argmax());
         let loose = PtdConfig { max_sigma: 10.0, ..paper };
@@ -257,17 +272,52 @@ mod tests {
         let cfg = PtdConfig::default();
         // Only cells in x ∈ [0, 3] are reachable; the target lies at (6, 0), unexplored.
         let reachable: Vec<(Cell, WorldPoint)> = grid(0.0, 3.0, 0.05);
-        let vm = ValueMap::new(bumps(&[], Some(WorldPoint::new(6.0, 1.0)), &cfg), reachable);
+        let vm = ValueMap::new(bumps(&[], Some(WorldPoint::new(6.0, 1.0)), &cfg), reachable, Fusion::Gaussian);
         let best = vm.argmax().unwrap();
         // The reachable cell nearest the target: (3, 1).
         assert!(best.distance(WorldPoint::new(3.0, 1.0)) < 0.08, "{best:?}");
         assert_eq!(vm.bumps[0].peak, 0.5);
         // With markers too, the target still shifts the argmax its way.
         let markers = [(WorldPoint::new(1.0, 1.0), 0.5), (WorldPoint::new(2.5, 1.0), 0.5)];
-        let without = ValueMap::new(bumps(&markers, None, &cfg), grid(0.0, 3.0, 0.05)).argmax().unwrap();
-        let with = ValueMap::new(bumps(&markers, Some(WorldPoint::new(6.0, 1.0)), &cfg), grid(0.0, 3.0, 0.05))
-            .argmax()
-            .unwrap();
+        let without =
+            ValueMap::new(bumps(&markers, None, &cfg), grid(0.0, 3.0, 0.05), Fusion::Gaussian).argmax().unwrap();
+        let with = ValueMap::new(
+            bumps(&markers, Some(WorldPoint::new(6.0, 1.0)), &cfg),
+            grid(0.0, 3.0, 0.05),
+            Fusion::Gaussian,
+        )
+        .argmax()
+        .unwrap();
         assert!(with.x > without.x, "{with:?} vs {without:?}");
+    }
+
+    #[test]
+    fn max_fusion_lets_beta_decide_between_the_target_and_the_best_marker() {
+        // The target at the origin; markers at (3, 0) scoring 0.5 and (3, 1) scoring 0.45.
+        let t = WorldPoint::new(0.0, 0.0);
+        let markers = [(WorldPoint::new(3.0, 0.0), 0.5), (WorldPoint::new(3.0, 1.0), 0.45)];
+        let cells = grid(-1.0, 5.0, 0.05);
+        let run = |beta: f64, fusion: Fusion| {
+            let cfg = PtdConfig { beta, max_sigma: 0.0, ..PtdConfig::default() };
+            ValueMap::new(bumps(&markers, Some(t), &cfg), cells.clone(), fusion)
+        };
+        // Max, β 0.4: every bump peaks at its centre, so P_max ≤ 0.5 everywhere and equals
+        // 0.5 only at (3, 0) (there the (3, 1) bump reads 0.45 · e^(−1/2σ²) ≈ 0.357 with
+        // σ = √10 / √(2 ln 10) ≈ 1.474, the target's 0.4 · e^(−9/2σ²) ≈ 0.050).
+        let low = run(0.4, Fusion::Max);
+        let best = low.values[low.best.unwrap()];
+        assert!(best.1.distance(WorldPoint::new(3.0, 0.0)) < 1e-9, "{best:?}");
+        assert!((best.2 - 0.5).abs() < 1e-12, "{best:?}");
+        let s = 10f64.sqrt() / (2.0 * std::f64::consts::LN_10).sqrt();
+        let beside = value(&low.bumps, WorldPoint::new(3.0, 0.0), Fusion::Gaussian);
+        let by_hand = 0.5 + 0.45 * (-1.0 / (2.0 * s * s)).exp() + 0.4 * (-9.0 / (2.0 * s * s)).exp();
+        assert!((beside - by_hand).abs() < 1e-12, "{beside} vs {by_hand}");
+        // Max, β 0.6: the target outscores every marker and is the moving location.
+        let high = run(0.6, Fusion::Max);
+        assert!(high.argmax().unwrap().distance(t) < 1e-9, "{:?}", high.argmax());
+        // Gaussian, β 0.4: the two markers' bumps add up between them, and the sum's peak
+        // lies off both markers, which the pointwise maximum never does.
+        let fused = run(0.4, Fusion::Gaussian).argmax().unwrap();
+        assert!(fused.y > 0.05 && fused.y < 0.95, "{fused:?}");
     }
 }

@@ -8,7 +8,7 @@ use crate::dms;
 use crate::frontier::FrontierDistance;
 use crate::geometry::WorldPoint;
 use crate::key_area::{markers_of, KeyAreaConfig};
-use crate::ptd::{self, Fusion, PtdConfig};
+use crate::ptd::{self, PtdConfig};
 use crate::reasoner::{Query, Reasoner, ReasonerStats, StepContext};
 use serde::{Deserialize, Serialize};
 
@@ -238,8 +238,8 @@ impl GoalSelector for TopVNav {
         };
         let candidates = if near_frontier.is_empty() { candidates } else { near_frontier };
         let target = log.target.as_ref().map(|t| t.answer.target);
-        let goal = if cfg.ptd && cfg.fusion.fusion == Fusion::Gaussian && (target.is_some() || !scored.is_empty()) {
-            let mut vm = ptd::ValueMap::new(ptd::bumps(&scored, target, &cfg.fusion), candidates);
+        let goal = if cfg.ptd && (target.is_some() || !scored.is_empty()) {
+            let mut vm = ptd::ValueMap::new(ptd::bumps(&scored, target, &cfg.fusion), candidates, cfg.fusion.fusion);
             if cfg.path_scale > 0.0 {
                 if let Some(field) = ctx.planner.costs_from(ctx.map, p) {
                     vm = vm.weighed(|c| (-field.at(c) / cfg.path_scale).exp());
@@ -257,7 +257,7 @@ impl GoalSelector for TopVNav {
             log.value_map = Some(vm);
             g
         } else {
-            // Max (or PTD off): the best-scored marker, reached at its nearest reachable cell.
+            // PTD off: the best-scored marker, reached at its nearest reachable cell.
             ptd::best_marker(&scored)
                 .and_then(|m| candidates.iter().min_by(|a, b| a.1.distance(m).total_cmp(&b.1.distance(m))).map(|c| c.1))
         };

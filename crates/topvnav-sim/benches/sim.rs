@@ -29,6 +29,14 @@ fn render_level_640x480(b: Bencher) {
     b.bench(|| render(&house.world, black_box(&cam), &sensors));
 }
 
+/// Depth and semantics only, as an evaluation with a built-in detector renders them.
+#[divan::bench]
+fn render_level_640x480_no_colour(b: Bencher) {
+    let (house, cam, _) = fixture();
+    let sensors = SensorConfig { colour: false, ..SensorConfig::default() };
+    b.bench(|| render(&house.world, black_box(&cam), &sensors));
+}
+
 #[divan::bench]
 fn render_tilted_640x480(b: Bencher) {
     let (house, mut cam, _) = fixture();

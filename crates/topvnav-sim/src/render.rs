@@ -11,6 +11,7 @@
 use crate::scene::RoomType;
 use crate::world::{Surface, World};
 use serde::{Deserialize, Serialize};
+use topvnav_core::geometry::floor;
 use topvnav_core::{CameraPose, Category, DepthImage, Intrinsics, RgbImage, SemanticImage, WorldPoint};
 
 /// The sensor suite, with Habitat ObjectNav's values as defaults.
@@ -29,11 +30,25 @@ pub struct SensorConfig {
     pub min_depth: f32,
     /// Farthest depth reported; farther surfaces read this, metres.
     pub max_depth: f32,
+    /// Whether the colour image is drawn. Not a setting (never read from or written to a
+    /// configuration file): the evaluation switches it off when nothing reads colour (the
+    /// built-in detectors read depth and semantics only), which saves the shading, about
+    /// a third of a frame. Off, [`Frame::rgb`] is an empty 0 × 0 image.
+    #[serde(skip)]
+    pub colour: bool,
 }
 
 impl Default for SensorConfig {
     fn default() -> Self {
-        Self { width: 640, height: 480, hfov_deg: 79.0, camera_height: 0.88, min_depth: 0.5, max_depth: 5.0 }
+        Self {
+            width: 640,
+            height: 480,
+            hfov_deg: 79.0,
+            camera_height: 0.88,
+            min_depth: 0.5,
+            max_depth: 5.0,
+            colour: true,
+        }
     }
 }
 
@@ -47,7 +62,7 @@ impl SensorConfig {
 /// The three images of one camera frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
-    /// Colour.
+    /// Colour (0 × 0 when [`SensorConfig::colour`] is off).
     pub rgb: RgbImage,
     /// Planar depth in metres, clamped to the sensor's range; where nothing is in range
     /// (the outside of the house) it reads the sensor's maximum.
@@ -188,7 +203,8 @@ fn column_crossings(world: &World, o: WorldPoint, d: WorldPoint, ceiling: f64, o
 pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Frame {
     let k = sensors.intrinsics();
     let (w, hgt) = (k.width as usize, k.height as usize);
-    let mut rgb = vec![0u8; w * hgt * 3];
+    let colour = sensors.colour;
+    let mut rgb = vec![0u8; if colour { w * hgt * 3 } else { 0 }];
     let mut depth = vec![0f32; w * hgt];
     let mut ids = vec![0u32; w * hgt];
     let o = camera.pose.position;
@@ -208,16 +224,27 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
         let p = WorldPoint::new(o.x + hit.s * dir[0], o.y + hit.s * dir[1]);
         // Floor and ceiling exist only over the rooms: beyond the house (through a window
         // or an open outer doorway) there is nothing, and the depth sensor has no return.
-        if matches!(hit.what, Hit3::Floor | Hit3::Ceiling) && !world.is_indoors(p) {
-            depth[i] = sensors.max_depth;
-            rgb[i * 3..i * 3 + 3].copy_from_slice(&EXTERIOR);
-            ids[i] = 0;
-            return;
+        let mut room = None;
+        if matches!(hit.what, Hit3::Floor | Hit3::Ceiling) {
+            room = world.room_index_at(p);
+            if room.is_none() && !world.is_indoors(p) {
+                depth[i] = sensors.max_depth;
+                if colour {
+                    rgb[i * 3..i * 3 + 3].copy_from_slice(&EXTERIOR);
+                }
+                ids[i] = 0;
+                return;
+            }
         }
         depth[i] = (hit.s as f32).clamp(sensors.min_depth, sensors.max_depth);
-        let (c, id) = shade(world, &hit, p, h + hit.s * dir[2]);
-        rgb[i * 3..i * 3 + 3].copy_from_slice(&c);
-        ids[i] = id;
+        ids[i] = match hit.what {
+            Hit3::Object(oi) => world.scene.objects[oi].id,
+            _ => 0,
+        };
+        if colour {
+            let room_type = room.map(|r| world.scene.rooms[r].room_type);
+            rgb[i * 3..i * 3 + 3].copy_from_slice(&shade(world, &hit, p, h + hit.s * dir[2], room_type));
+        }
     };
     // Columns are processed in tiles, rows outer within a tile, so the three output images
     // are written a cache line at a time rather than one column (480 lines) at a time.
@@ -270,7 +297,7 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
         world.scene.objects.iter().zip(&seen).filter(|(_, s)| **s).map(|(o, _)| (o.id, o.category)).collect();
     categories.sort_unstable_by_key(|(id, _)| *id);
     Frame {
-        rgb: RgbImage { width: k.width, height: k.height, data: rgb },
+        rgb: if colour { RgbImage { width: k.width, height: k.height, data: rgb } } else { RgbImage::new(0, 0) },
         depth: DepthImage {
             width: k.width,
             height: k.height,
@@ -289,37 +316,38 @@ pub const EXTERIOR: [u8; 3] = [196, 218, 236];
 /// Light direction for the simple Lambert shading (from above, slightly north-east).
 const LIGHT: [f64; 3] = [0.32, 0.45, 0.83];
 
-/// The colour and instance id of a hit at floor-plane point `p`, height `z`.
+/// The colour of a hit at floor-plane point `p`, height `z`; `room` is the room type under
+/// a floor hit (its tint).
 #[inline]
-fn shade(world: &World, hit: &Hit, p: WorldPoint, z: f64) -> ([u8; 3], u32) {
-    let (base, id) = match hit.what {
+fn shade(world: &World, hit: &Hit, p: WorldPoint, z: f64, room: Option<RoomType>) -> [u8; 3] {
+    let base = match hit.what {
         Hit3::Floor => {
-            let tint = world.room_type_at(p).map(room_colour).unwrap_or([120.0, 120.0, 120.0]);
+            let tint = room.map(room_colour).unwrap_or([120.0, 120.0, 120.0]);
             // 0.5 m tiles make motion and distance readable.
-            let checker = ((p.x * 2.0).floor() as i64 + (p.y * 2.0).floor() as i64) & 1 == 0;
+            let checker = (floor(p.x * 2.0) as i64 + floor(p.y * 2.0) as i64) & 1 == 0;
             let k = if checker { 1.0 } else { 0.9 };
-            ([tint[0] * k, tint[1] * k, tint[2] * k], 0)
+            [tint[0] * k, tint[1] * k, tint[2] * k]
         }
-        Hit3::Ceiling => ([236.0, 236.0, 230.0], 0),
+        Hit3::Ceiling => [236.0, 236.0, 230.0],
         Hit3::Wall => {
             // A darker skirting band at the bottom of walls marks where wall meets floor.
             if z < 0.08 {
-                ([120.0, 105.0, 90.0], 0)
+                [120.0, 105.0, 90.0]
             } else {
-                ([205.0, 195.0, 178.0], 0)
+                [205.0, 195.0, 178.0]
             }
         }
         Hit3::Object(oi) => {
             let c = category_colour(world.category(oi));
-            ([f64::from(c[0]), f64::from(c[1]), f64::from(c[2])], world.scene.objects[oi].id)
+            [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])]
         }
     };
     let n = hit.normal;
-    let lambert = (n[0] * LIGHT[0] + n[1] * LIGHT[1] + n[2] * LIGHT[2]).abs();
-    let light = (0.55 + 0.45 * lambert) / (1.0 + 0.03 * hit.s);
-    let c =
-        [(base[0] * light).min(255.0) as u8, (base[1] * light).min(255.0) as u8, (base[2] * light).min(255.0) as u8];
-    (c, id)
+    let lambert = (n[0] * LIGHT[0] + n[1] * LIGHT[1] + n[2] * LIGHT[2]).abs() as f32;
+    // In f32: a colour channel needs 8 bits, and the single-precision divide is the
+    // cheaper one in this per-pixel path.
+    let light = (0.55 + 0.45 * lambert) / (1.0 + 0.03 * hit.s as f32);
+    [(base[0] as f32 * light) as u8, (base[1] as f32 * light) as u8, (base[2] as f32 * light) as u8]
 }
 
 /// Floor colour of a room type (light, so objects stand out).

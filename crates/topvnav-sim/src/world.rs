@@ -113,8 +113,8 @@ impl World {
     /// statistics; use [`Scene::room_at`] for the exact answer).
     #[inline]
     pub fn room_index_at(&self, p: WorldPoint) -> Option<usize> {
-        let i = ((p.x - self.bounds.min.x) / ROOM_RASTER).floor();
-        let j = ((p.y - self.bounds.min.y) / ROOM_RASTER).floor();
+        let i = topvnav_core::geometry::floor((p.x - self.bounds.min.x) / ROOM_RASTER);
+        let j = topvnav_core::geometry::floor((p.y - self.bounds.min.y) / ROOM_RASTER);
         if i < 0.0 || j < 0.0 {
             return None;
         }

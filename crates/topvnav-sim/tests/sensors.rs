@@ -115,3 +115,31 @@ fn tilted_camera_agrees_with_unprojection() {
     let differing = level.depth.data.iter().zip(&almost.depth.data).filter(|(a, b)| (*a - *b).abs() > 1e-3).count();
     assert!(differing < 10, "{differing} pixels differ");
 }
+
+#[test]
+fn without_colour_depth_and_semantics_are_the_same_bits_and_no_colour_is_drawn() {
+    // A val house, looking around from its first episode's start: walls, furniture, floor,
+    // windows and doorways all in view over eight headings, level and tilted.
+    let split = topvnav_sim::Split::generate(&topvnav_sim::episode::BUILTIN_SPLITS[0]);
+    let ep = &split.episodes[0];
+    let world = World::new(ep.scene.load(std::path::Path::new(".")).unwrap());
+    let with = SensorConfig::default();
+    let without = SensorConfig { colour: false, ..with };
+    for k in 0..8 {
+        for pitch in [0.0, -30.0] {
+            let mut cam = camera(ep.start.position.x, ep.start.position.y, 45.0 * f64::from(k), pitch);
+            cam.pose.heading += ep.start.heading;
+            let (a, b) = (render(&world, &cam, &with), render(&world, &cam, &without));
+            assert_eq!(a.depth, b.depth, "heading {k}, pitch {pitch}");
+            assert_eq!(a.semantic, b.semantic, "heading {k}, pitch {pitch}");
+            assert_eq!((a.rgb.width, a.rgb.height, a.rgb.data.len()), (640, 480, 640 * 480 * 3));
+            assert_eq!((b.rgb.width, b.rgb.height, b.rgb.data.len()), (0, 0, 0));
+        }
+    }
+    // It is not a setting: a configuration file neither shows nor takes it.
+    let text = serde_json::to_string(&without).unwrap();
+    assert!(!text.contains("colour"), "{text}");
+    let read: SensorConfig = serde_json::from_str(r#"{"width": 320}"#).unwrap();
+    assert!(read.colour, "read from a file, colour stays on");
+    assert!(serde_json::from_str::<SensorConfig>(r#"{"colour": false}"#).is_err(), "not a key a file may set");
+}
