@@ -114,7 +114,8 @@ impl Canvas {
             for x in xs.max(0)..=xe.min(i64::from(self.image.width) - 1) {
                 let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
                 let t = if len2 > 0.0 { (((px - x0) * dx + (py - y0) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
-                let d = (px - (x0 + t * dx)).hypot(py - (y0 + t * dy));
+                let (ex, ey) = (px - (x0 + t * dx), py - (y0 + t * dy));
+                let d = (ex * ex + ey * ey).sqrt();
                 let cover = (r + 0.5 - d).clamp(0.0, 1.0) as f32;
                 self.blend(x, y, colour, cover);
             }
@@ -134,7 +135,8 @@ impl Canvas {
         let ye = (cy + r + width).ceil() as i64;
         for y in ys..=ye {
             for x in xs..=xe {
-                let d = (x as f64 + 0.5 - cx).hypot(y as f64 + 0.5 - cy);
+                let (ex, ey) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
+                let d = (ex * ex + ey * ey).sqrt();
                 let cover = (width / 2.0 + 0.5 - (d - r).abs()).clamp(0.0, 1.0) as f32;
                 self.blend(x, y, colour, cover);
             }

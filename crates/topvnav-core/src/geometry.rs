@@ -29,12 +29,17 @@ impl WorldPoint {
         Self::new(heading.cos(), heading.sin())
     }
 
-    /// Euclidean length of this point seen as a vector from the origin.
+    /// Euclidean length of this point seen as a vector from the origin. A square root of
+    /// the sum of squares (one instruction) rather than `f64::hypot` (a libm call guarding
+    /// against overflow beyond 1e154 m, which no house reaches): distances are measured
+    /// millions of times a decision.
+    #[inline]
     pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
+        (self.x * self.x + self.y * self.y).sqrt()
     }
 
     /// Euclidean distance to `other`, metres.
+    #[inline]
     pub fn distance(self, other: Self) -> f64 {
         (self - other).norm()
     }
