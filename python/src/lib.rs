@@ -485,7 +485,7 @@ fn dataset_categories(name: &str) -> PyResult<Vec<&'static str>> {
 /// The ablation presets as (name, description).
 #[pyfunction]
 fn presets() -> Vec<(&'static str, &'static str)> {
-    topvnav_eval::PRESETS.to_vec()
+    topvnav_eval::PRESETS.iter().map(|p| (p.name, p.description)).collect()
 }
 
 #[pymodule]

@@ -59,7 +59,8 @@ pub struct EvalArgs {
     /// Who decides: prior (TopV-Nav with the built-in reasoner), frontier, openai, oracle.
     #[arg(long, value_enum)]
     pub reasoner: Option<ReasonerKind>,
-    /// An ablation preset (`--list-presets` lists them).
+    /// Presets, applied left to right: `paper` (the paper's setup), the ablation rows, or
+    /// several joined by commas (`paper,no-grid`); `--list-presets` lists them.
     #[arg(long)]
     pub preset: Option<String>,
     /// A TOML configuration file (see docs/config.md).
@@ -198,8 +199,8 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 
 pub fn run(a: EvalArgs) -> Result<()> {
     if a.list_presets {
-        for (name, what) in PRESETS {
-            println!("{name:<14} {what}");
+        for p in PRESETS {
+            println!("{:<14} {}", p.name, p.description);
         }
         return Ok(());
     }

@@ -28,7 +28,10 @@ pub struct AvpgOptions {
     pub width: u32,
     /// Image height, pixels.
     pub height: u32,
-    /// Margin around the explored area in the default view, metres.
+    /// Which part of the map the image shows before DMS zooms: the explored area (the
+    /// default) or the whole map (the paper).
+    pub view: ViewExtent,
+    /// Margin around the explored area in the `explored` view, metres.
     pub margin: f64,
     /// Draw the traversed path.
     pub history: bool,
@@ -53,6 +56,7 @@ impl Default for AvpgOptions {
         Self {
             width: 1000,
             height: 1000,
+            view: ViewExtent::Explored,
             margin: 1.5,
             history: true,
             obstacles: true,
@@ -64,6 +68,18 @@ impl Default for AvpgOptions {
             font_px: 14.0,
         }
     }
+}
+
+/// The world rectangle of the map image before any zoom.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ViewExtent {
+    /// The explored bounds and the agent, plus the margin: the image spends its pixels on
+    /// what is known (a small explored area is drawn at up to ~75 px/m). Not the paper's.
+    Explored,
+    /// The whole top-view map, origin to origin + size: with the default 1000-cell map at
+    /// 20 cells/m on a 1000 × 1000 image, 20 px/m, as the paper shows the model M_t.
+    Full,
 }
 
 /// The colours of the map image, as the prompts describe them.
@@ -159,10 +175,14 @@ impl TextBox {
 pub struct MarkerLayout {
     /// Its number.
     pub id: u32,
-    /// Centre in pixels.
+    /// Centre of the disc as drawn, pixels.
     pub pixel: (f64, f64),
-    /// Centre in world metres.
+    /// The key area's centre, world metres.
     pub world: WorldPoint,
+    /// The key area's centre, pixels: where the disc would be had it covered no label
+    /// (a leader line joins the two when they differ).
+    #[serde(default)]
+    pub anchor: (f64, f64),
 }
 
 /// Everything later stages need to interpret a map image: the pixel ↔ world transform,
@@ -187,9 +207,22 @@ pub struct Layout {
     pub markers: Vec<MarkerLayout>,
     /// The agent's pixel position.
     pub agent: (f64, f64),
+    /// The options it was drawn with: which elements the image shows.
+    #[serde(default)]
+    pub drawn: AvpgOptions,
 }
 
 impl Layout {
+    /// Whether a pixel position lies inside the image.
+    pub fn in_image(&self, (x, y): (f64, f64)) -> bool {
+        x >= 0.0 && y >= 0.0 && x < f64::from(self.width) && y < f64::from(self.height)
+    }
+
+    /// The markers whose centre the image shows (a zoomed view leaves some outside).
+    pub fn visible_markers(&self) -> impl Iterator<Item = &MarkerLayout> {
+        self.markers.iter().filter(|m| self.in_image(m.pixel))
+    }
+
     /// Pixel position of a world point.
     #[inline]
     pub fn world_to_pixel(&self, p: WorldPoint) -> (f64, f64) {
@@ -225,15 +258,64 @@ pub struct Scene<'a> {
     pub history: &'a [WorldPoint],
 }
 
-/// The default view: the explored bounds (and the agent) plus the margin, fitted to the
-/// image's aspect ratio.
+/// The view before any zoom, as `opts.view` asks: the explored bounds (and the agent)
+/// plus the margin, or the whole map; fitted to the image's aspect ratio.
 pub fn default_view(scene: &Scene, opts: &AvpgOptions) -> View {
+    if opts.view == ViewExtent::Full {
+        let g = scene.map.geometry;
+        let side = g.extent();
+        return View { min: g.origin, max: g.origin + WorldPoint::new(side, side) }.fit_aspect(opts.width, opts.height);
+    }
     let (lo, hi) = scene.map.explored_bounds().unwrap_or((scene.agent.position, scene.agent.position));
     let p = scene.agent.position;
     let m = opts.margin;
     let lo = WorldPoint::new(lo.x.min(p.x) - m, lo.y.min(p.y) - m);
     let hi = WorldPoint::new(hi.x.max(p.x) + m, hi.y.max(p.y) + m);
     View { min: lo, max: hi }.fit_aspect(opts.width, opts.height)
+}
+
+/// Radius of a key-area marker's disc, pixels (its white ring reaches 1 px further).
+pub const MARKER_RADIUS: f64 = 13.0;
+
+/// Space kept between a marker's disc and a text box or another disc, pixels.
+const MARKER_GAP: f64 = 2.0;
+
+/// Whether a marker disc centred at `p` covers the box `r` (`[x0, y0, x1, y1]`) or comes
+/// within [`MARKER_GAP`] of it.
+pub fn disc_covers(p: (f64, f64), r: &[f64; 4]) -> bool {
+    let dx = p.0 - p.0.clamp(r[0], r[2]);
+    let dy = p.1 - p.1.clamp(r[1], r[3]);
+    (dx * dx + dy * dy).sqrt() < MARKER_RADIUS + 1.0 + MARKER_GAP
+}
+
+/// Where a marker disc of a key area at pixel `anchor` is drawn: at `anchor` when it
+/// covers no text box of `boxes` and no disc of `discs` (centres), else at the nearest
+/// spot that does neither and lies inside the image, searched on rings 3 px apart (16
+/// directions each, up to 150 px out); at `anchor` when no such spot exists.
+pub fn place_disc(anchor: (f64, f64), boxes: &[[f64; 4]], discs: &[(f64, f64)], (w, h): (u32, u32)) -> (f64, f64) {
+    let reach = MARKER_RADIUS + 1.0;
+    let free = |p: (f64, f64)| {
+        !boxes.iter().any(|r| disc_covers(p, r))
+            && !discs.iter().any(|d| ((p.0 - d.0).powi(2) + (p.1 - d.1).powi(2)).sqrt() < 2.0 * reach + MARKER_GAP)
+    };
+    let inside =
+        |p: (f64, f64)| p.0 >= reach && p.1 >= reach && p.0 <= f64::from(w) - reach && p.1 <= f64::from(h) - reach;
+    // A key area outside the image (a zoomed view) keeps its place: moving its disc in would
+    // show a marker the view does not hold.
+    if free(anchor) || !inside(anchor) {
+        return anchor;
+    }
+    for ring in 1..=50 {
+        let d = 3.0 * f64::from(ring);
+        for k in 0..16 {
+            let a = f64::from(k) * std::f64::consts::PI / 8.0;
+            let p = (anchor.0 + d * a.cos(), anchor.1 + d * a.sin());
+            if inside(p) && free(p) {
+                return p;
+            }
+        }
+    }
+    anchor
 }
 
 /// Grid spacing in metres: the smallest of 0.5, 1, 2, 5, 10, 20 m that puts lines at
@@ -258,6 +340,7 @@ pub fn render(scene: &Scene, view: View, opts: &AvpgOptions) -> (RgbImage, Layou
         text_boxes: Vec::new(),
         markers: Vec::new(),
         agent: (0.0, 0.0),
+        drawn: *opts,
     };
     let mut c = Canvas::new(opts.width, opts.height, palette::UNKNOWN);
     draw_cells(&mut c, scene.map, &layout, opts);
@@ -281,18 +364,21 @@ pub fn render(scene: &Scene, view: View, opts: &AvpgOptions) -> (RgbImage, Layou
             c.line(a.0, a.1, b.0, b.1, 3.0, palette::HISTORY);
         }
     }
+    // Text boxes and marker discs are placed before either is drawn, so that no disc covers
+    // a label: a disc that would is moved to the nearest free spot, with a leader line back
+    // to its key area.
+    let style = LabelStyle {
+        px: opts.font_px,
+        text: [0, 0, 0],
+        background: palette::TEXT_BOX,
+        border: palette::TEXT_BOX_BORDER,
+        padding: 3.0,
+    };
     if opts.text_boxes {
-        let style = LabelStyle {
-            px: opts.font_px,
-            text: [0, 0, 0],
-            background: palette::TEXT_BOX,
-            border: palette::TEXT_BOX_BORDER,
-            padding: 3.0,
-        };
         for o in scene.objects {
             let (x, y) = layout.world_to_pixel(o.centroid);
             let (w, h) = style.size(o.category.name());
-            let r = c.label(x - w / 2.0, y - h / 2.0, o.category.name(), &style);
+            let r = style.rect(x - w / 2.0, y - h / 2.0, o.category.name());
             layout.text_boxes.push(TextBox {
                 object_id: o.id,
                 category: o.category,
@@ -302,15 +388,30 @@ pub fn render(scene: &Scene, view: View, opts: &AvpgOptions) -> (RgbImage, Layou
         }
     }
     if opts.markers {
+        let rects: Vec<[f64; 4]> = layout.text_boxes.iter().map(|b| b.rect).collect();
+        let mut discs = Vec::new();
         for m in scene.markers {
-            let (x, y) = layout.world_to_pixel(m.centroid);
-            c.disc(x, y, 13.0, palette::MARKER);
-            c.ring(x, y, 13.0, 2.0, [255, 255, 255]);
-            let label = m.id.to_string();
-            let (tw, th) = Canvas::text_size(&label, 15.0);
-            c.text(x - tw / 2.0, y - th / 2.0, &label, 15.0, [255, 255, 255]);
-            layout.markers.push(MarkerLayout { id: m.id, pixel: (x, y), world: m.centroid });
+            let anchor = layout.world_to_pixel(m.centroid);
+            let pixel = place_disc(anchor, &rects, &discs, (opts.width, opts.height));
+            discs.push(pixel);
+            layout.markers.push(MarkerLayout { id: m.id, pixel, world: m.centroid, anchor });
         }
+        for m in layout.markers.iter().filter(|m| m.pixel != m.anchor) {
+            let ((ax, ay), (px, py)) = (m.anchor, m.pixel);
+            c.line(ax, ay, px, py, 2.0, palette::MARKER);
+            c.disc(ax, ay, 3.5, palette::MARKER);
+        }
+    }
+    for b in &layout.text_boxes {
+        c.label(b.rect[0], b.rect[1], b.category.name(), &style);
+    }
+    for m in &layout.markers {
+        let (x, y) = m.pixel;
+        c.disc(x, y, MARKER_RADIUS, palette::MARKER);
+        c.ring(x, y, MARKER_RADIUS, 2.0, [255, 255, 255]);
+        let label = m.id.to_string();
+        let (tw, th) = Canvas::text_size(&label, 15.0);
+        c.text(x - tw / 2.0, y - th / 2.0, &label, 15.0, [255, 255, 255]);
     }
     let (ax, ay) = layout.world_to_pixel(scene.agent.position);
     let tip = layout.world_to_pixel(scene.agent.position + scene.agent.forward() * (22.0 / scale));

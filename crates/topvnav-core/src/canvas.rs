@@ -214,9 +214,8 @@ impl Canvas {
     /// A text label on a filled box with a one-pixel border, top-left at (x, y); returns the
     /// box as `(x0, y0, x1, y1)`.
     pub fn label(&mut self, x: f64, y: f64, text: &str, style: &LabelStyle) -> (f64, f64, f64, f64) {
-        let (w, h) = Self::text_size(text, style.px);
+        let rect = style.rect(x, y, text);
         let pad = style.padding;
-        let rect = (x.round(), y.round(), (x + w + 2.0 * pad).round(), (y + h + 2.0 * pad).round());
         self.fill_rect(rect.0, rect.1, rect.2, rect.3, style.background, 1.0);
         self.stroke_rect(rect.0, rect.1, rect.2, rect.3, 1.0, style.border);
         self.text(x + pad, y + pad, text, style.px, style.text);
@@ -244,6 +243,13 @@ impl LabelStyle {
     pub fn size(&self, text: &str) -> (f64, f64) {
         let (w, h) = Canvas::text_size(text, self.px);
         (w + 2.0 * self.padding, h + 2.0 * self.padding)
+    }
+
+    /// The box `(x0, y0, x1, y1)` that [`Canvas::label`] draws for `text` at `(x, y)`,
+    /// pixels: known before anything is drawn, so other elements can keep clear of it.
+    pub fn rect(&self, x: f64, y: f64, text: &str) -> (f64, f64, f64, f64) {
+        let (w, h) = self.size(text);
+        (x.round(), y.round(), (x + w).round(), (y + h).round())
     }
 }
 

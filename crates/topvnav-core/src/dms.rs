@@ -35,18 +35,28 @@ pub fn sub_region(full: &View, center: WorldPoint) -> View {
 
 /// f_scale (Eqs. 3–5): for every text box in `region`, its nearest neighbour by text-box
 /// centre (Eq. 3), f_i = 1 / (1 − IoU) (Eq. 4), and the maximum (Eq. 5), bounded to [1, 5].
+/// A key-area marker in the region counts too, as the square around its disc at its key
+/// area against the nearest text box: the AVPG moves a disc off a label it would cover, so a
+/// marker crowding labels is a reason to zoom as crowded labels are.
 pub fn scale_factor(layout: &Layout, region: &View) -> f64 {
-    let inside: Vec<_> = layout
-        .text_boxes
-        .iter()
-        .filter(|b| {
-            b.world.x >= region.min.x
-                && b.world.x <= region.max.x
-                && b.world.y >= region.min.y
-                && b.world.y <= region.max.y
-        })
-        .collect();
+    let within =
+        |p: WorldPoint| p.x >= region.min.x && p.x <= region.max.x && p.y >= region.min.y && p.y <= region.max.y;
+    let inside: Vec<_> = layout.text_boxes.iter().filter(|b| within(b.world)).collect();
+    let f_of = |o: f64| if o >= 1.0 - 1.0 / MAX_SCALE { MAX_SCALE } else { 1.0 / (1.0 - o) };
+    let r = crate::avpg::MARKER_RADIUS + 1.0;
     let mut f: f64 = 1.0;
+    for m in layout.markers.iter().filter(|m| within(m.world)) {
+        let (x, y) = m.anchor;
+        let disc = [x - r, y - r, x + r, y + r];
+        let nn = inside.iter().min_by(|p, q| {
+            let (px, py) = p.center();
+            let (qx, qy) = q.center();
+            (px - x).hypot(py - y).total_cmp(&(qx - x).hypot(qy - y))
+        });
+        if let Some(b) = nn {
+            f = f.max(f_of(iou(&disc, &b.rect)));
+        }
+    }
     for (i, a) in inside.iter().enumerate() {
         let (ax, ay) = a.center();
         let nn = inside
@@ -60,9 +70,7 @@ pub fn scale_factor(layout: &Layout, region: &View) -> f64 {
             })
             .map(|(_, b)| *b);
         if let Some(b) = nn {
-            let o = iou(&a.rect, &b.rect);
-            let fi = if o >= 1.0 - 1.0 / MAX_SCALE { MAX_SCALE } else { 1.0 / (1.0 - o) };
-            f = f.max(fi);
+            f = f.max(f_of(iou(&a.rect, &b.rect)));
         }
     }
     f.clamp(1.0, MAX_SCALE)
@@ -109,6 +117,7 @@ mod tests {
             text_boxes: vec![],
             markers: vec![],
             agent: (500.0, 500.0),
+            drawn: crate::avpg::AvpgOptions::default(),
         };
         for (i, r) in boxes.iter().enumerate() {
             let world = l.pixel_to_world(((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0));

@@ -32,7 +32,9 @@ pub struct TopVNavConfig {
     pub min_goal_distance: f64,
     /// How close counts as arrived, metres.
     pub goal_tolerance: f64,
-    /// Candidates this close to a visited position are avoided while others exist, metres.
+    /// Candidates this close to a visited position are avoided, metres; when every
+    /// reachable candidate is that close, the nearest frontier decides (0: no visited
+    /// filter and no such fallback, the paper's argmax).
     pub visited_radius: f64,
     /// Only cells within this distance of a frontier cell are candidate moving locations
     /// (while any exist), metres: a place far from every frontier shows nothing new. The
@@ -218,10 +220,14 @@ impl GoalSelector for TopVNav {
             .collect();
         // Only places not yet visited, so that decisions push exploration forward.
         let reachable = candidates.len();
-        let fresh: Vec<_> = candidates
-            .into_iter()
-            .filter(|(_, w)| ctx.history.iter().all(|h| h.distance(*w) > cfg.visited_radius))
-            .collect();
+        let fresh: Vec<_> = if cfg.visited_radius > 0.0 {
+            candidates
+                .into_iter()
+                .filter(|(_, w)| ctx.history.iter().all(|h| h.distance(*w) > cfg.visited_radius))
+                .collect()
+        } else {
+            candidates
+        };
         // Every reachable place already walked past (a false obstacle or a bumped door may
         // have closed the way on): the value map can only send the agent back and forth
         // between visited places, so the nearest frontier decides.
@@ -378,6 +384,93 @@ mod tests {
         let mut t = TopVNav::new(config, Box::new(Scripted::uniform(target, alpha)));
         let goal = t.select(&ctx).map(|d| d.goal);
         (goal, t.last_decision().cloned().expect("a decision log"))
+    }
+
+    /// What a reasoner was asked: the question, the image's size and its px/m.
+    type Asked = std::sync::Arc<std::sync::Mutex<Vec<(&'static str, u32, u32, f64)>>>;
+
+    /// Answers as [`Scripted`] and notes every question.
+    struct Recording(Scripted, Asked);
+
+    impl Recording {
+        fn note(&self, what: &'static str, q: &Query) {
+            self.1.lock().unwrap().push((what, q.image.width, q.image.height, q.layout.scale));
+        }
+    }
+
+    impl Reasoner for Recording {
+        fn name(&self) -> String {
+            "recording".into()
+        }
+        fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
+            self.note("region", q);
+            self.0.select_region(q)
+        }
+        fn predict_target(&mut self, q: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
+            self.note("target", q);
+            self.0.predict_target(q)
+        }
+        fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
+            self.note("scores", q);
+            self.0.score_markers(q)
+        }
+        fn target_and_scores(
+            &mut self,
+            q: &Query,
+        ) -> Result<(Reply<TargetAnswer>, Reply<MarkerScores>), ReasonerError> {
+            self.note("target_and_scores", q);
+            Ok((self.0.predict_target(q)?, self.0.score_markers(q)?))
+        }
+    }
+
+    #[test]
+    fn the_papers_setup_asks_three_questions_on_the_whole_map_at_20_px_per_metre() {
+        // The default 1000-cell map at 20 cells/m (50 m across), a free 6 m x 4 m room
+        // explored, two frontier cells 0.5 m apart (one key area).
+        let mut map = TopViewMap::new(crate::map::MapConfig::default(), WorldPoint::new(3.0, 2.0));
+        let g = map.geometry;
+        for y in 0..80 {
+            for x in 0..120 {
+                let c = g.cell_of(WorldPoint::new(x as f64 * 0.05 + 0.025, y as f64 * 0.05 + 0.025)).unwrap();
+                map.mark(c, crate::map::cell_flags::EXPLORED | crate::map::cell_flags::FREE);
+            }
+        }
+        let frontiers = [frontier_at(&map, WorldPoint::new(5.5, 3.5)), frontier_at(&map, WorldPoint::new(5.5, 3.0))];
+        let planner = Planner::default();
+        let at = WorldPoint::new(1.0, 1.0);
+        let ctx = DecisionContext {
+            map: &map,
+            objects: &[],
+            frontiers: &frontiers,
+            pose: Pose::new(at, 0.0),
+            history: &[at],
+            goal: Category::Toilet,
+            planner: &planner,
+            step: 50,
+            current: None,
+        };
+        let ask = |config: TopVNavConfig| {
+            let asked = Asked::default();
+            let r = Recording(Scripted::uniform(WorldPoint::new(5.0, 1.0), 0.5), asked.clone());
+            let mut t = TopVNav::new(config, Box::new(r));
+            assert!(t.select(&ctx).is_some());
+            let v = asked.lock().unwrap().clone();
+            (v, t.last_decision().unwrap().full.1.view)
+        };
+        let avpg = AvpgOptions { view: avpg::ViewExtent::Full, ..AvpgOptions::default() };
+        let (asked, view) = ask(TopVNavConfig { avpg, dms: true, fused_query: false, ..paper() });
+        let questions: Vec<_> = asked.iter().map(|a| a.0).collect();
+        assert_eq!(questions, ["region", "target", "scores"]);
+        for (what, w, h, scale) in asked {
+            assert_eq!((w, h), (1000, 1000), "{what}");
+            assert!((scale - 20.0).abs() < 1e-9, "{what}: {scale} px/m");
+        }
+        assert_eq!((view.min, view.max), (g.origin, g.origin + WorldPoint::new(50.0, 50.0)));
+        // The explored view spends the same pixels on the room and its margin: 9 m across
+        // (6 m + 2 x 1.5 m), 111 px/m; the fused question is one call.
+        let (asked, _) = ask(TopVNavConfig { dms: true, ..paper() });
+        assert_eq!(asked.iter().map(|a| a.0).collect::<Vec<_>>(), ["region", "target_and_scores"]);
+        assert!((asked[0].3 - 1000.0 / 9.0).abs() < 1e-3, "{}", asked[0].3);
     }
 
     #[test]

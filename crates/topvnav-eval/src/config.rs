@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use topvnav_core::agent::AgentConfig;
+use topvnav_core::avpg::ViewExtent;
 use topvnav_core::detection::GroundTruthDetector;
 use topvnav_core::ptd::Fusion;
 use topvnav_core::topv::TopVNavConfig;
@@ -251,30 +252,119 @@ pub struct EvalConfig {
     pub detector: DetectorConfig,
 }
 
-/// The presets, one per row of the paper's ablation tables.
-pub const PRESETS: &[(&str, &str)] = &[
-    ("full", "TopV-Nav: AVPG + DMS + PTD (Gaussian fusion, β = 0.5); the default"),
-    ("text-baseline", "the LLM-based baseline: the map as text, no DMS, no PTD (meant for --reasoner openai)"),
-    ("avpg", "+AVPG: the map image, markers scored, go to the best marker; no DMS, no PTD"),
-    ("avpg-dms", "+DMS: AVPG with Dynamic Map Scaling, no PTD"),
-    ("avpg-dms-ptd", "+PTD: the full method (same as full)"),
-    ("no-history", "full, AVPG without the traversed path"),
-    ("no-obstacles", "full, AVPG without obstacles"),
-    ("no-text-boxes", "full, AVPG without object text boxes"),
-    ("no-grid", "full, AVPG without the coordinate grid"),
-    ("max-fusion", "full, PTD's Max variant instead of Gaussian fusion"),
-    ("beta-0.4", "full with β = 0.4"),
-    ("beta-0.5", "full with β = 0.5"),
-    ("beta-0.6", "full with β = 0.6"),
-    (
-        "uniform-prior",
-        "full, the built-in reasoner without its object–room table (every place alike): what its commonsense is worth",
-    ),
-    (
-        "paper-decision",
-        "full, deciding exactly as the paper describes: no commitment to the location being followed, no nearest frontier when no marker looks promising, tried frontiers count fully, no bound on σ, outlier frontiers dropped from the markers",
-    ),
+/// A named change to the configuration: the paper's own setup, or one row of its ablation
+/// tables. Presets compose left to right (`--preset paper,no-grid`).
+#[derive(Debug, Clone, Copy)]
+pub struct Preset {
+    /// What `--preset` calls it.
+    pub name: &'static str,
+    /// What it changes, as `--list-presets` prints it.
+    pub description: &'static str,
+    /// The change.
+    pub apply: fn(&mut EvalConfig),
+}
+
+/// Every preset, in the order `--list-presets` shows them.
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "paper",
+        description: "TopV-Nav as the paper describes it and nothing else: the whole 1000 x 1000 map at 20 px/m, \
+                      DMS, three separate questions, Eq. 8 with no bound on sigma, the argmax over every reachable \
+                      cell (no minimum distance, no visited filter, no commitment), no lone-frontier markers; the \
+                      built-in reasoner's tried-frontier rule off (docs/deviations.md)",
+        apply: |c| {
+            let t = &mut c.topvnav;
+            t.avpg.view = ViewExtent::Full;
+            t.dms = true;
+            t.ptd = true;
+            t.fused_query = false;
+            t.fusion.fusion = Fusion::Gaussian;
+            t.fusion.max_sigma = 0.0;
+            t.min_goal_distance = 0.0;
+            t.visited_radius = 0.0;
+            t.frontier_reach = 0.0;
+            t.commitment = 0.0;
+            t.explore_below = 0.0;
+            t.path_scale = 0.0;
+            t.key_areas.lone_frontiers = false;
+            c.reasoner.prior_tried_radius = 0.0;
+            c.reasoner.prior_full_frontier = 0.0;
+        },
+    },
+    Preset {
+        name: "full",
+        description:
+            "TopV-Nav: AVPG + DMS + PTD (Gaussian fusion, beta = 0.5) with this project's decision rules; the default",
+        apply: |c| {
+            c.topvnav.dms = true;
+            c.topvnav.ptd = true;
+        },
+    },
+    Preset {
+        name: "text-baseline",
+        description: "the LLM-based baseline: the map as text, no DMS, no PTD (meant for --reasoner openai)",
+        apply: |c| {
+            c.reasoner.reasoning = ReasoningMode::Text;
+            c.topvnav.dms = false;
+            c.topvnav.ptd = false;
+        },
+    },
+    Preset {
+        name: "avpg",
+        description: "+AVPG: the map image, markers scored, go to the best marker; no DMS, no PTD",
+        apply: |c| {
+            c.topvnav.dms = false;
+            c.topvnav.ptd = false;
+        },
+    },
+    Preset {
+        name: "avpg-dms",
+        description: "+DMS: AVPG with Dynamic Map Scaling, no PTD",
+        apply: |c| {
+            c.topvnav.dms = true;
+            c.topvnav.ptd = false;
+        },
+    },
+    Preset {
+        name: "avpg-dms-ptd",
+        description: "+PTD: AVPG, DMS and PTD all on (as full)",
+        apply: |c| {
+            c.topvnav.dms = true;
+            c.topvnav.ptd = true;
+        },
+    },
+    Preset {
+        name: "no-history",
+        description: "AVPG without the traversed path",
+        apply: |c| c.topvnav.avpg.history = false,
+    },
+    Preset { name: "no-obstacles", description: "AVPG without obstacles", apply: |c| c.topvnav.avpg.obstacles = false },
+    Preset {
+        name: "no-text-boxes",
+        description: "AVPG without object text boxes",
+        apply: |c| c.topvnav.avpg.text_boxes = false,
+    },
+    Preset { name: "no-grid", description: "AVPG without the coordinate grid", apply: |c| c.topvnav.avpg.grid = false },
+    Preset {
+        name: "max-fusion",
+        description: "PTD's Max variant instead of Gaussian fusion",
+        apply: |c| c.topvnav.fusion.fusion = Fusion::Max,
+    },
+    Preset { name: "beta-0.4", description: "beta = 0.4", apply: |c| c.topvnav.fusion.beta = 0.4 },
+    Preset { name: "beta-0.5", description: "beta = 0.5", apply: |c| c.topvnav.fusion.beta = 0.5 },
+    Preset { name: "beta-0.6", description: "beta = 0.6", apply: |c| c.topvnav.fusion.beta = 0.6 },
+    Preset {
+        name: "uniform-prior",
+        description:
+            "the built-in reasoner without its object-room table (every place alike): what its commonsense is worth",
+        apply: |c| c.reasoner.prior_knowledge = PriorKnowledge::Uniform,
+    },
 ];
+
+/// The preset called `name`.
+pub fn preset(name: &str) -> Option<&'static Preset> {
+    PRESETS.iter().find(|p| p.name == name)
+}
 
 impl EvalConfig {
     /// Reads a TOML file; an unknown or malformed key is named with its path.
@@ -328,47 +418,15 @@ impl EvalConfig {
         Ok(())
     }
 
-    /// Applies a preset on top of this configuration.
-    pub fn apply_preset(&mut self, name: &str) -> Result<(), ConfigError> {
-        let t = &mut self.topvnav;
-        match name {
-            "full" | "avpg-dms-ptd" => {
-                t.dms = true;
-                t.ptd = true;
-            }
-            "text-baseline" => {
-                self.reasoner.reasoning = ReasoningMode::Text;
-                t.dms = false;
-                t.ptd = false;
-            }
-            "avpg" => {
-                t.dms = false;
-                t.ptd = false;
-            }
-            "avpg-dms" => {
-                t.dms = true;
-                t.ptd = false;
-            }
-            "no-history" => t.avpg.history = false,
-            "no-obstacles" => t.avpg.obstacles = false,
-            "no-text-boxes" => t.avpg.text_boxes = false,
-            "no-grid" => t.avpg.grid = false,
-            "max-fusion" => t.fusion.fusion = Fusion::Max,
-            "beta-0.4" => t.fusion.beta = 0.4,
-            "beta-0.5" => t.fusion.beta = 0.5,
-            "beta-0.6" => t.fusion.beta = 0.6,
-            "uniform-prior" => self.reasoner.prior_knowledge = PriorKnowledge::Uniform,
-            "paper-decision" => {
-                t.commitment = 0.0;
-                t.explore_below = 0.0;
-                t.fusion.max_sigma = 0.0;
-                t.key_areas.lone_frontiers = false;
-                self.reasoner.prior_tried_radius = 0.0;
-            }
-            other => {
-                let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
-                return Err(ConfigError::UnknownPreset { name: other.to_string(), known: names.join(", ") });
-            }
+    /// Applies presets on top of this configuration: one name, or several separated by
+    /// commas, applied left to right.
+    pub fn apply_preset(&mut self, names: &str) -> Result<(), ConfigError> {
+        for name in names.split(',').map(str::trim) {
+            let Some(p) = preset(name) else {
+                let known: Vec<&str> = PRESETS.iter().map(|p| p.name).collect();
+                return Err(ConfigError::UnknownPreset { name: name.to_string(), known: known.join(", ") });
+            };
+            (p.apply)(self);
         }
         Ok(())
     }
@@ -437,35 +495,51 @@ mod tests {
         assert!(!ok.topvnav.dms);
         assert_eq!(ok.topvnav.fusion.fusion, Fusion::Max);
         let mut p = EvalConfig::default();
-        for (name, _) in PRESETS {
-            p.apply_preset(name).unwrap();
+        for preset in PRESETS {
+            p.apply_preset(preset.name).unwrap();
         }
-        assert!(p.apply_preset("nope").is_err());
+        let e = p.apply_preset("paper,nope").unwrap_err().to_string();
+        assert!(e.contains("nope") && e.contains("no-grid"), "{e}");
     }
 
     #[test]
-    fn the_paper_decision_preset_switches_off_every_addition_and_nothing_else() {
+    fn the_paper_preset_sets_the_papers_setup_and_nothing_else() {
         let full = EvalConfig::default();
-        assert_eq!((full.topvnav.commitment, full.topvnav.explore_below), (0.6, 0.0));
-        assert_eq!((full.reasoner.prior_tried_radius, full.reasoner.prior_tried_weight), (1.0, 0.25));
         let mut paper = EvalConfig::default();
-        paper.apply_preset("paper-decision").unwrap();
+        paper.apply_preset("paper").unwrap();
+        let t = &paper.topvnav;
+        assert_eq!(t.avpg.view, ViewExtent::Full);
+        assert!(t.dms && t.ptd && !t.fused_query && !t.key_areas.lone_frontiers);
+        assert_eq!(t.fusion.fusion, Fusion::Gaussian);
         assert_eq!(
-            (
-                paper.topvnav.commitment,
-                paper.topvnav.explore_below,
-                paper.topvnav.fusion.max_sigma,
-                paper.topvnav.key_areas.lone_frontiers,
-                paper.reasoner.prior_tried_radius
-            ),
-            (0.0, 0.0, 0.0, false, 0.0)
+            (t.fusion.max_sigma, t.min_goal_distance, t.visited_radius, t.frontier_reach, t.commitment),
+            (0.0, 0.0, 0.0, 0.0, 0.0)
         );
-        assert!(full.topvnav.key_areas.lone_frontiers);
-        // Everything else as the full method.
-        paper.topvnav.commitment = full.topvnav.commitment;
-        paper.topvnav.fusion.max_sigma = full.topvnav.fusion.max_sigma;
-        paper.topvnav.key_areas.lone_frontiers = full.topvnav.key_areas.lone_frontiers;
-        paper.reasoner.prior_tried_radius = full.reasoner.prior_tried_radius;
-        assert_eq!(paper, full);
+        assert_eq!((t.explore_below, t.path_scale), (0.0, 0.0));
+        assert_eq!((paper.reasoner.prior_tried_radius, paper.reasoner.prior_full_frontier), (0.0, 0.0));
+        // Each of those differs from the default (else the preset would claim a change it
+        // does not make), and everything else is the default.
+        let d = &full.topvnav;
+        assert_eq!(d.avpg.view, ViewExtent::Explored);
+        assert!(d.fused_query && d.key_areas.lone_frontiers);
+        assert!(d.fusion.max_sigma > 0.0 && d.min_goal_distance > 0.0 && d.visited_radius > 0.0 && d.commitment > 0.0);
+        assert!(full.reasoner.prior_tried_radius > 0.0);
+        let mut back = paper.clone();
+        let (bt, r) = (&mut back.topvnav, &mut back.reasoner);
+        bt.avpg.view = d.avpg.view;
+        bt.fused_query = d.fused_query;
+        bt.fusion.max_sigma = d.fusion.max_sigma;
+        bt.min_goal_distance = d.min_goal_distance;
+        bt.visited_radius = d.visited_radius;
+        bt.commitment = d.commitment;
+        bt.key_areas.lone_frontiers = d.key_areas.lone_frontiers;
+        r.prior_tried_radius = full.reasoner.prior_tried_radius;
+        r.prior_full_frontier = full.reasoner.prior_full_frontier;
+        assert_eq!(back, full);
+        // Presets compose left to right.
+        let mut both = EvalConfig::default();
+        both.apply_preset("paper, no-grid,max-fusion").unwrap();
+        assert!(!both.topvnav.avpg.grid && both.topvnav.avpg.view == ViewExtent::Full);
+        assert_eq!(both.topvnav.fusion.fusion, Fusion::Max);
     }
 }

@@ -213,9 +213,36 @@ impl OpenAiReasoner {
         }
     }
 
-    fn bounds(q: &Query) -> Bounds {
-        let (min, max) = q.layout.map_range();
-        Bounds { min, max }
+    /// Whether places in this query's prompts and answers are map metres or image pixels
+    /// (the grid is off: see [`crate::prompts`]).
+    fn metres(&self, q: &Query) -> bool {
+        crate::prompts::in_metres(q, self.config.reasoning == Reasoning::Text)
+    }
+
+    /// The range a place in the answer must lie in: the view in map metres, or the image
+    /// in pixels.
+    fn bounds(&self, q: &Query) -> Bounds {
+        if self.metres(q) {
+            let (min, max) = q.layout.map_range();
+            Bounds { min, max }
+        } else {
+            let l = q.layout;
+            Bounds { min: WorldPoint::new(0.0, 0.0), max: WorldPoint::new(f64::from(l.width), f64::from(l.height)) }
+        }
+    }
+
+    /// A place of the answer (map metres or image pixels) as a world point.
+    fn to_world(&self, q: &Query, p: WorldPoint) -> WorldPoint {
+        if self.metres(q) {
+            q.layout.map.from_map_coords(p)
+        } else {
+            q.layout.pixel_to_world((p.x, p.y))
+        }
+    }
+
+    /// The ids of the markers the image shows: the ones asked about.
+    fn marker_ids(q: &Query) -> Vec<u32> {
+        q.layout.visible_markers().map(|m| m.id).collect()
     }
 
     fn point(
@@ -225,9 +252,9 @@ impl OpenAiReasoner {
         keys: &[&str],
     ) -> Result<(WorldPoint, Reply<()>), ReasonerError> {
         let asked = self.ask(question, q)?;
-        let (p, notes) = parse_point(&asked.content, keys, &Self::bounds(q)).map_err(ReasonerError::Unusable)?;
+        let (p, notes) = parse_point(&asked.content, keys, &self.bounds(q)).map_err(ReasonerError::Unusable)?;
         self.remember(&asked);
-        Ok((q.layout.map.from_map_coords(p), logged((), asked, notes)))
+        Ok((self.to_world(q, p), logged((), asked, notes)))
     }
 }
 
@@ -330,7 +357,7 @@ impl Reasoner for OpenAiReasoner {
     }
 
     fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
-        let ids: Vec<u32> = q.layout.markers.iter().map(|m| m.id).collect();
+        let ids = Self::marker_ids(q);
         if ids.is_empty() {
             return Err(ReasonerError::NothingToAsk("no markers"));
         }
@@ -341,11 +368,11 @@ impl Reasoner for OpenAiReasoner {
     }
 
     fn target_and_scores(&mut self, q: &Query) -> Result<(Reply<TargetAnswer>, Reply<MarkerScores>), ReasonerError> {
-        let ids: Vec<u32> = q.layout.markers.iter().map(|m| m.id).collect();
+        let ids = Self::marker_ids(q);
         let asked = self.ask(Question::TargetAndScores, q)?;
         let raw = asked.content.clone();
         let (p, mut notes) =
-            parse_point(&raw, &["target", "p_target"], &Self::bounds(q)).map_err(ReasonerError::Unusable)?;
+            parse_point(&raw, &["target", "p_target"], &self.bounds(q)).map_err(ReasonerError::Unusable)?;
         let scores = match parse_scores(&raw, &ids) {
             Ok((s, n)) => {
                 notes.extend(n);
@@ -359,7 +386,7 @@ impl Reasoner for OpenAiReasoner {
         };
         self.remember(&asked);
         let target = Reply {
-            answer: TargetAnswer { target: q.layout.map.from_map_coords(p) },
+            answer: TargetAnswer { target: self.to_world(q, p) },
             prompt: Some(asked.prompt.clone()),
             raw: Some(raw),
             rejected: notes.clone(),

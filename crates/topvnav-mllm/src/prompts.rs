@@ -1,9 +1,17 @@
 //! The prompt templates (files under `prompts/`, compiled in as defaults and overridable
 //! from a folder), and how a question's numbers are filled into them.
 //!
-//! Every prompt keeps the paper's chain: interpret the layout, reason about rooms, then
-//! answer with a small JSON object. Coordinates are map metres (from the map's lower-left
-//! corner), the numbers printed on the image's grid.
+//! The paper publishes no prompt text; these follow its description of each question
+//! (interpret the layout, reason about rooms, then answer) and end with a small JSON object
+//! whose example is valid JSON with the real marker ids.
+//!
+//! A prompt says only what its image shows. A template line that starts with a tag is kept
+//! only when the image shows that element: `[history]`, `[obstacles]`, `[text_boxes]`,
+//! `[markers]`, `[frontiers]`, `[grid]`, and `[no_grid]` (kept when the grid is off). With the
+//! grid on, places are map metres (from the map's lower-left corner), the numbers printed on
+//! the grid; with it off the text holds no map coordinate at all, and places are pixels of the
+//! image (x from its left edge, y from its top edge), which the reasoner turns back into
+//! metres with the layout record. Markers outside a zoomed view are not listed.
 
 use std::path::Path;
 use topvnav_core::reasoner::Query;
@@ -91,7 +99,7 @@ impl Prompts {
             Question::TargetAndScores => &self.target_and_scores,
         };
         let legend = if text_only { &self.text_map } else { &self.legend };
-        fill(&template.replace("{legend}", legend.trim_end()), q)
+        fill(&template.replace("{legend}", legend.trim_end()), q, in_metres(q, text_only))
     }
 }
 
@@ -99,18 +107,56 @@ fn fmt(v: f64) -> String {
     format!("{v:.1}")
 }
 
-/// Replaces the placeholders of a template with the query's numbers.
-pub fn fill(template: &str, q: &Query) -> String {
+/// Whether the places of `q`'s prompts and answers are map metres (the grid is drawn, or
+/// the map is described in words) rather than image pixels.
+pub fn in_metres(q: &Query, text_only: bool) -> bool {
+    text_only || q.layout.drawn.grid
+}
+
+/// Keeps the lines whose tag names an element that is shown (see the module doc), without
+/// their tag.
+fn keep_shown(template: &str, q: &Query, metres: bool) -> String {
+    let d = &q.layout.drawn;
+    let shown = |tag: &str| match tag {
+        "history" => Some(d.history),
+        "obstacles" => Some(d.obstacles),
+        "text_boxes" => Some(d.text_boxes),
+        "markers" => Some(d.markers),
+        "frontiers" => Some(d.frontiers),
+        "grid" => Some(metres),
+        "no_grid" => Some(!metres),
+        _ => None,
+    };
+    let mut out = String::with_capacity(template.len());
+    for line in template.split_inclusive('\n') {
+        let tagged = line.strip_prefix('[').and_then(|rest| rest.split_once("] "));
+        match tagged.and_then(|(tag, body)| shown(tag).map(|on| (on, body))) {
+            Some((true, body)) => out.push_str(body),
+            Some((false, _)) => {}
+            None => out.push_str(line),
+        }
+    }
+    out
+}
+
+/// Replaces the placeholders of a template with the query's numbers, keeping only the
+/// lines about what the image shows; `metres` (see [`in_metres`]) picks map metres or
+/// image pixels for places.
+pub fn fill(template: &str, q: &Query, metres: bool) -> String {
     let l = q.layout;
     let m = |p: topvnav_core::WorldPoint| l.map.to_map_coords(p);
     let (lo, hi) = l.map_range();
     let agent = m(q.context.agent.position);
-    let markers: Vec<String> = l
-        .markers
+    let visible: Vec<_> = l.visible_markers().collect();
+    let markers: Vec<String> = visible
         .iter()
         .map(|mk| {
-            let p = m(mk.world);
-            format!("{} at ({}, {})", mk.id, fmt(p.x), fmt(p.y))
+            if metres {
+                let p = m(mk.world);
+                format!("{} at ({}, {})", mk.id, fmt(p.x), fmt(p.y))
+            } else {
+                mk.id.to_string()
+            }
         })
         .collect();
     let objects: Vec<String> = q
@@ -132,16 +178,33 @@ pub fn fill(template: &str, q: &Query) -> String {
         })
         .collect();
     let list = |v: Vec<String>| if v.is_empty() { "none".to_string() } else { v.join(", ") };
-    template
+    // The example answers: the image's centre (in the units asked for) and every listed
+    // marker at 0.5, valid JSON for the model to fill in.
+    let point_example = if metres {
+        let c = m(l.view.center());
+        format!("[{}, {}]", fmt(c.x), fmt(c.y))
+    } else {
+        format!("[{}, {}]", l.width / 2, l.height / 2)
+    };
+    let scores_example =
+        format!("{{{}}}", visible.iter().map(|mk| format!("\"{}\": 0.5", mk.id)).collect::<Vec<_>>().join(", "));
+    let text = keep_shown(template, q, metres)
         .replace("{goal}", &q.goal.name().replace('_', " "))
-        .replace("{x_min}", &fmt(lo.x))
+        .replace("{width}", &l.width.to_string())
+        .replace("{height}", &l.height.to_string())
+        .replace("{point_example}", &point_example)
+        .replace("{scores_example}", &scores_example)
+        .replace("{markers}", &list(markers));
+    if !metres {
+        return text;
+    }
+    text.replace("{x_min}", &fmt(lo.x))
         .replace("{x_max}", &fmt(hi.x))
         .replace("{y_min}", &fmt(lo.y))
         .replace("{y_max}", &fmt(hi.y))
         .replace("{grid}", &fmt(l.grid_spacing))
         .replace("{agent_x}", &fmt(agent.x))
         .replace("{agent_y}", &fmt(agent.y))
-        .replace("{markers}", &list(markers))
         .replace("{objects}", &list(objects))
         .replace("{frontiers}", &list(frontiers))
 }

@@ -377,3 +377,113 @@ proptest! {
         }
     }
 }
+
+/// The fixture drawn with `opts` in `view` (the explored view when `None`).
+fn drawn(f: &Fixture, opts: AvpgOptions, view: Option<avpg::View>) -> (RgbImage, Layout) {
+    let scene = avpg::Scene {
+        map: &f.map,
+        objects: &f.objects,
+        frontiers: &f.frontiers,
+        markers: &f.markers,
+        agent: Pose::default(),
+        history: H,
+    };
+    avpg::render(&scene, view.unwrap_or_else(|| avpg::default_view(&scene, &opts)), &opts)
+}
+
+/// Every prompt about `layout`, question by question.
+fn prompts_of(f: &Fixture, image: &RgbImage, layout: &Layout) -> Vec<String> {
+    use topvnav_mllm::prompts::Question;
+    let mut q = query(f, Category::Toilet, H);
+    q.image = image;
+    q.layout = layout;
+    [Question::SelectRegion, Question::PredictTarget, Question::ScoreMarkers, Question::TargetAndScores]
+        .into_iter()
+        .map(|question| Prompts::default().render(question, &q, false))
+        .collect()
+}
+
+/// The JSON example a prompt ends with (after "(with your …): "), parsed.
+fn example(prompt: &str) -> serde_json::Value {
+    let last = prompt.trim_end().lines().last().unwrap();
+    let at = last.find("): ").unwrap_or_else(|| panic!("no example in {last:?}")) + 3;
+    serde_json::from_str(&last[at..]).unwrap_or_else(|e| panic!("{e}: {last:?}"))
+}
+
+/// Every number written in `text`.
+fn numbers(text: &str) -> Vec<f64> {
+    text.split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|t| t.trim_matches('.').parse::<f64>().ok())
+        .collect()
+}
+
+#[test]
+fn prompts_say_only_what_the_image_shows() {
+    let f = fixture();
+    let full = AvpgOptions::default();
+    // All on: the legend names every element, places are map metres (the map's origin is
+    // (−25, −25): marker 1 at world (2.45, 1.25) is (27.4, 26.2) — 27.45 printed to one
+    // decimal), and each example is valid JSON with the real ids.
+    let (img, l) = drawn(&f, full, None);
+    let ps = prompts_of(&f, &img, &l);
+    for p in &ps {
+        for element in ["dark grey", "green line", "yellow boxes", "orange numbered", "grid lines", "blue cells"] {
+            assert!(p.contains(element), "{element} missing from:\n{p}");
+        }
+        assert!(!p.contains("...") && !p.contains("[grid]") && !p.contains("[no_grid]"), "{p}");
+        let unfilled = p.match_indices('{').any(|(i, _)| p[i + 1..].starts_with(|c: char| c.is_ascii_lowercase()));
+        assert!(!unfilled, "a placeholder left in:\n{p}");
+    }
+    assert!(ps[2].contains("1 at (27.4, 26.2), 2 at (22.6, 26.2)"), "{}", ps[2]);
+    assert_eq!(example(&ps[2]), serde_json::json!({"scores": {"1": 0.5, "2": 0.5}}));
+    let tas = example(&ps[3]);
+    assert_eq!(tas["scores"], serde_json::json!({"1": 0.5, "2": 0.5}));
+    assert_eq!(tas["target"].as_array().map(Vec::len), Some(2));
+    // Each element off: its legend line goes.
+    for (opts, gone) in [
+        (AvpgOptions { history: false, ..full }, "green line"),
+        (AvpgOptions { obstacles: false, ..full }, "dark grey"),
+        (AvpgOptions { text_boxes: false, ..full }, "yellow boxes"),
+        (AvpgOptions { markers: false, ..full }, "orange numbered"),
+    ] {
+        let (img, l) = drawn(&f, opts, None);
+        for p in prompts_of(&f, &img, &l) {
+            assert!(!p.contains(gone), "{gone} still in:\n{p}");
+            assert!(p.contains("grid lines"), "{p}");
+        }
+    }
+    // The grid off: no coordinate range, no position, no number that is a map coordinate
+    // (they lie between 20 and 30 here); places are the image's pixels.
+    let (img, l) = drawn(&f, AvpgOptions { grid: false, ..full }, None);
+    for p in prompts_of(&f, &img, &l) {
+        assert!(!p.contains("grid lines") && !p.contains("metres") && !p.contains(" at ("), "{p}");
+        for n in numbers(&p) {
+            assert!([0.0, 0.5, 1.0, 2.0, 500.0, 1000.0].contains(&n), "{n} in:\n{p}");
+        }
+        assert!(p.contains("pixels"), "{p}");
+    }
+    assert!(prompts_of(&f, &img, &l)[2].contains("key areas in the image are: 1, 2."));
+    // A view that shows marker 1 and not marker 2 lists only marker 1.
+    let view = avpg::View { min: WorldPoint::new(1.0, 0.0), max: WorldPoint::new(3.5, 2.5) };
+    let (img, l) = drawn(&f, full, Some(view));
+    assert_eq!(l.markers.len(), 2, "the layout records every marker drawn");
+    let ps = prompts_of(&f, &img, &l);
+    assert!(ps[2].contains("are: 1 at (27.4, 26.2).") && !ps[2].contains("2 at"), "{}", ps[2]);
+    assert_eq!(example(&ps[2]), serde_json::json!({"scores": {"1": 0.5}}));
+}
+
+#[test]
+fn without_the_grid_places_in_answers_are_pixels_of_the_image() {
+    let f = fixture();
+    let (img, l) = drawn(&f, AvpgOptions { grid: false, ..AvpgOptions::default() }, None);
+    let s = serve(vec![(200, chat("The bathroom is to the right. {\"target\": [750, 250]}"), Duration::ZERO)]);
+    let mut r = client(&s.url);
+    let mut q = query(&f, Category::Toilet, H);
+    q.image = &img;
+    q.layout = &l;
+    let reply = r.predict_target(&q).unwrap();
+    let want = l.pixel_to_world((750.0, 250.0));
+    assert!(reply.answer.target.distance(want) < 1e-9, "{:?} vs {want:?}", reply.answer.target);
+    // The view is 9 m across on 1000 px: 250 px right of the centre is 2.25 m east.
+    assert!((want.x - (l.view.center().x + 2.25)).abs() < 1e-9, "{want:?}");
+}

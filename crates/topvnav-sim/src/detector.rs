@@ -301,6 +301,13 @@ impl SimulatedDetector {
 
     /// What `obs` shows of each instance.
     pub fn views(obs: &Observation) -> Result<Vec<InstanceView>, DetectorError> {
+        Self::views_where(obs, |_, _| true)
+    }
+
+    /// What `obs` shows of each instance that passes `keep(pixels, median depth)`; the
+    /// others are left out before their outline and facing angle are measured (a view the
+    /// detector cannot see at all need not be measured).
+    fn views_where(obs: &Observation, keep: impl Fn(usize, f64) -> bool) -> Result<Vec<InstanceView>, DetectorError> {
         let sem = obs.semantic.as_ref().ok_or(DetectorError::MissingInput("semantic image"))?;
         let (w, h) = (sem.width as usize, sem.height as usize);
         let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); sem.categories.len()];
@@ -331,6 +338,9 @@ impl SimulatedDetector {
             let mut ds: Vec<f32> = px.iter().map(|&i| depth[i as usize]).collect();
             let mid = ds.len() / 2;
             let median = f64::from(*ds.select_nth_unstable_by(mid, f32::total_cmp).1);
+            if !keep(px.len(), median) {
+                continue;
+            }
             // The outline: each row's two ends, and each column's two ends (a row-run
             // outline, cheap and enough for a share).
             let (mut rows, mut cols) = (Ends::new(h), Ends::new(w));
@@ -395,7 +405,10 @@ impl SimulatedDetector {
         obs: &Observation,
         categories: &[Category],
     ) -> Result<Vec<(Detection, Truth)>, DetectorError> {
-        let views = Self::views(obs)?;
+        let (min_pixels, far_range) = (self.config.min_pixels, self.config.far_range);
+        // The views `detection_probability` gives 0; leaving them out draws nothing from
+        // any other view's random stream, so the detections are the same.
+        let views = Self::views_where(obs, |n, depth| n >= min_pixels && depth <= far_range)?;
         let frame = self.frame;
         self.frame += 1;
         let c = self.config;

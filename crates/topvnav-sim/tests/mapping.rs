@@ -254,3 +254,71 @@ fn the_simulator_feeds_the_map_detector_frontiers_and_markers() {
     assert_eq!(layout.markers.len(), k.areas.len());
     assert_eq!((img.width, img.height), (1000, 1000));
 }
+
+#[test]
+fn a_marker_disc_that_would_cover_a_label_moves_to_the_nearest_free_spot() {
+    // A 60 x 20 px box; a disc (radius 13, ring 1, gap 2: 16 px clear) at its centre
+    // (130, 110) covers it. Straight down, the first free ring is 27 px out (the 9th, 3 px
+    // apart): 137 − 120 = 17 ≥ 16, where 24 px gives 14; the directions before "down" on
+    // that ring (0, π/8, π/4, 3π/8) stay within 16 px of the box.
+    let boxes = [[100.0, 100.0, 160.0, 120.0]];
+    let p = avpg::place_disc((130.0, 110.0), &boxes, &[], (1000, 1000));
+    assert!((p.0 - 130.0).abs() < 1e-9 && (p.1 - 137.0).abs() < 1e-9, "{p:?}");
+    assert!(!avpg::disc_covers(p, &boxes[0]) && avpg::disc_covers((130.0, 134.0), &boxes[0]));
+    // Free where it is: stays. A disc already at (130, 137): the next one avoids it too.
+    assert_eq!(avpg::place_disc((300.0, 300.0), &boxes, &[], (1000, 1000)), (300.0, 300.0));
+    let q = avpg::place_disc((130.0, 110.0), &boxes, &[p], (1000, 1000));
+    assert!(!avpg::disc_covers(q, &boxes[0]) && ((q.0 - p.0).powi(2) + (q.1 - p.1).powi(2)).sqrt() >= 30.0, "{q:?}");
+    // A key area outside the image keeps its place.
+    assert_eq!(avpg::place_disc((-5.0, 110.0), &[[-40.0, 100.0, 30.0, 120.0]], &[], (1000, 1000)), (-5.0, 110.0));
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(100))]
+
+    /// On crowded maps (up to 24 objects and 10 key areas within 4 m), no marker disc
+    /// covers a text box, every moved disc is joined to its key area by a leader line, and
+    /// a marker's number is drawn on its disc.
+    #[test]
+    fn no_marker_disc_covers_a_text_box(
+        objects in proptest::collection::vec((0usize..8, -2.0f64..2.0, -2.0f64..2.0), 0..24),
+        areas in proptest::collection::vec((-2.0f64..2.0, -2.0f64..2.0), 1..10),
+    ) {
+        let map = explored_map();
+        let cats = [Category::Chair, Category::Bed, Category::TvMonitor, Category::Table, Category::Sofa,
+                    Category::Toilet, Category::Plant, Category::Sink];
+        let objects: Vec<_> = objects.iter().enumerate()
+            .map(|(i, (c, x, y))| instance(i as u32 + 1, cats[*c], *x, *y)).collect();
+        let markers: Vec<_> = areas.iter().enumerate()
+            .map(|(i, (x, y))| topvnav_core::key_area::KeyArea {
+                id: i as u32 + 1, centroid: WorldPoint::new(*x, *y), members: vec![] })
+            .collect();
+        let scene = avpg::Scene { map: &map, objects: &objects, frontiers: &[], markers: &markers,
+                                  agent: Pose::default(), history: &[] };
+        let opts = AvpgOptions::default();
+        let (img, layout) = avpg::render(&scene, View::centered(WorldPoint::new(0.0, 0.0), 6.0, 6.0), &opts);
+        for m in &layout.markers {
+            for b in &layout.text_boxes {
+                proptest::prop_assert!(!avpg::disc_covers(m.pixel, &b.rect), "marker {} at {:?} covers {:?}", m.id, m.pixel, b.rect);
+            }
+            // The disc's fill where no number is: the marker colour, 8 px left of centre
+            // (unless the agent, drawn last, stands there).
+            let (x, y) = ((m.pixel.0 - 8.0) as u32, m.pixel.1 as u32);
+            let near_agent = ((m.pixel.0 - layout.agent.0).powi(2) + (m.pixel.1 - layout.agent.1).powi(2)).sqrt() < 40.0;
+            if !near_agent {
+                proptest::prop_assert_eq!(img.get(x, y), palette::MARKER);
+            }
+            if m.pixel != m.anchor {
+                let mid = ((m.anchor.0 + m.pixel.0) / 2.0, (m.anchor.1 + m.pixel.1) / 2.0);
+                let d = ((m.anchor.0 - m.pixel.0).powi(2) + (m.anchor.1 - m.pixel.1).powi(2)).sqrt();
+                // Halfway along a leader longer than the disc, the line shows (unless
+                // another element is drawn over it there).
+                if d > 2.0 * 14.0 && !layout.text_boxes.iter().any(|b| avpg::disc_covers(mid, &b.rect))
+                    && !layout.markers.iter().any(|o| ((o.pixel.0 - mid.0).powi(2) + (o.pixel.1 - mid.1).powi(2)).sqrt() < 17.0)
+                {
+                    proptest::prop_assert_eq!(img.get(mid.0 as u32, mid.1 as u32), palette::MARKER);
+                }
+            }
+        }
+    }
+}
