@@ -5,7 +5,7 @@ use std::process::Command;
 use topvnav_testkit::{Reply, Server};
 
 /// A server answering every chat-completions request with `content`.
-fn serve(content: &'static str) -> (String, Server) {
+fn serve(content: &str) -> (String, Server) {
     let server = Server::repeating(Reply::chat(content));
     (server.url("/v1"), server)
 }
@@ -50,14 +50,23 @@ fn eval_with_output(
     )
 }
 
+/// A model's answer to every question: `prose`, then the map's middle as the region, this
+/// target, marker 1 scored `first` and markers 2 to 20 scored 0.5 (a zoomed view lists only
+/// the markers it shows, and a reply that scores none of them is unusable).
+fn answer(prose: &str, target: [f64; 2], first: f64) -> String {
+    let others: String = (2..=20).map(|i| format!(", \"{i}\": 0.5")).collect();
+    format!(
+        "{prose} {{\"center\": [25.0, 25.0], \"target\": [{}, {}], \"scores\": {{\"1\": {first}{others}}}}}",
+        target[0], target[1]
+    )
+}
+
 #[test]
 fn a_model_server_answers_the_pipeline_and_a_broken_one_is_counted() {
     let dir = std::env::temp_dir().join(format!("topvnav-openai-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     // A model that always points at the map's middle and likes marker 1.
-    let (url, hits) = serve(
-        "The layout suggests a bedroom. {\"center\": [25.0, 25.0], \"target\": [25.5, 25.5], \"scores\": {\"1\": 0.9}}",
-    );
+    let (url, hits) = serve(&answer("The layout suggests a bedroom.", [25.5, 25.5], 0.9));
     let (r, err, summary) = eval_with_output(&url, &dir.join("good"), &["--cache", "off"]);
     let calls = r["reasoner_calls"].as_u64().unwrap();
     assert!(calls >= 2, "{r}");
@@ -89,8 +98,7 @@ fn a_model_server_answers_the_pipeline_and_a_broken_one_is_counted() {
     assert!(why.starts_with("unusable_reply"), "{d}");
     assert!(d["target"]["prompt"].as_str().is_some_and(|p| p.contains("looking for a")), "{d}");
     // The cache makes a rerun free: the second run sends nothing.
-    let (url, hits) =
-        serve("{\"center\": [25.0, 25.0], \"target\": [24.5, 25.5], \"scores\": {\"1\": 0.4, \"2\": 0.6}}");
+    let (url, hits) = serve(&answer("", [24.5, 25.5], 0.4));
     eval(&url, &dir.join("cached"), &[]);
     let first = hits.hits();
     assert!(first > 0);
@@ -103,8 +111,7 @@ fn a_model_server_answers_the_pipeline_and_a_broken_one_is_counted() {
     eval(&url, &dir.join("cached3"), &["--config", cfg.to_str().unwrap()]);
     assert_eq!(hits.hits(), before, "a cached rerun sent requests");
     // The cache is keyed on the server too: the same questions to another server are asked.
-    let (other_url, other) =
-        serve("{\"center\": [25.0, 25.0], \"target\": [24.5, 25.5], \"scores\": {\"1\": 0.4, \"2\": 0.6}}");
+    let (other_url, other) = serve(&answer("", [24.5, 25.5], 0.4));
     eval(&other_url, &dir.join("cached4"), &["--config", cfg.to_str().unwrap()]);
     assert!(other.hits() > 0, "another server's answers came from the cache");
     // --fresh starts a new cache in OUT: the same run again asks the server again.
