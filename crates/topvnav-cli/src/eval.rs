@@ -4,7 +4,7 @@
 
 use crate::images::save_rgb;
 use anyhow::{bail, Context, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -30,21 +30,11 @@ use topvnav_sim::oracle::oracle_action;
 use topvnav_sim::plan::{draw_plan, PlanMarks};
 use topvnav_sim::{Env, Episode, HouseCache, Split};
 
-/// PTD fusion on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FusionArg {
-    /// Gaussian probability fusion.
-    Gaussian,
-    /// No fusion: the pointwise maximum of the weighted bumps (the best marker, or the
-    /// target when β beats every score).
-    Max,
-}
-
 /// Run an agent over a split: one JSON line per episode in `OUT/episodes.jsonl`, the summary
 /// in `OUT/summary.json` and on the terminal, the resolved configuration in
 /// `OUT/config.toml`. An interrupted run resumes where it stopped: finished episodes are kept
-/// and never run twice. Settings come from the defaults (the paper's), then `--config`, then
-/// `--preset`, then the flags.
+/// and never run twice. Settings come from the defaults (this implementation's; `--preset paper` for the
+/// paper's setup, docs/deviations.md), then `--config`, then `--preset`, then the flags.
 #[derive(Debug, Args, Clone)]
 pub struct EvalArgs {
     /// A built-in split (val-mini: 30 episodes, val: 500 HM3D-style, val-mp3d: 500 MP3D-style) or a split file.
@@ -84,9 +74,10 @@ pub struct EvalArgs {
     /// Switch Potential Target Driven off (go to the best-scored marker).
     #[arg(long)]
     pub no_ptd: bool,
-    /// PTD fusion.
-    #[arg(long, value_enum)]
-    pub fusion: Option<FusionArg>,
+    /// PTD fusion: `gaussian` (Eq. 8) or `max` (the pointwise maximum of the weighted
+    /// bumps, the paper's Max variant).
+    #[arg(long)]
+    pub fusion: Option<Fusion>,
     /// PTD's β (peak of the target's bump).
     #[arg(long)]
     pub beta: Option<f64>,
@@ -125,19 +116,22 @@ pub struct EvalArgs {
 }
 
 /// The configuration in `path`, or the defaults when there is none.
-fn config_file(path: Option<&Path>) -> Result<EvalConfig> {
-    Ok(match path {
+/// The defaults, then the configuration file, then the presets: what every command that
+/// runs the agent (`eval`, `demo`, `map`) starts from.
+pub fn config_with(path: Option<&Path>, presets: Option<&str>) -> Result<EvalConfig> {
+    let mut cfg = match path {
         Some(p) => EvalConfig::load(p)?,
         None => EvalConfig::default(),
-    })
+    };
+    if let Some(p) = presets {
+        cfg.apply_preset(p)?;
+    }
+    Ok(cfg)
 }
 
 /// The configuration of a run: defaults, then the file, the preset, the flags.
 pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
-    let mut cfg = config_file(a.config.as_deref())?;
-    if let Some(p) = &a.preset {
-        cfg.apply_preset(p)?;
-    }
+    let mut cfg = config_with(a.config.as_deref(), a.preset.as_deref())?;
     let r = &mut cfg.reasoner;
     if let Some(k) = a.reasoner {
         r.kind = k;
@@ -163,10 +157,7 @@ pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
         t.ptd = false;
     }
     if let Some(f) = a.fusion {
-        t.fusion.fusion = match f {
-            FusionArg::Gaussian => Fusion::Gaussian,
-            FusionArg::Max => Fusion::Max,
-        };
+        t.fusion.fusion = f;
     }
     if let Some(b) = a.beta {
         if !(b.is_finite() && b >= 0.0) {
@@ -604,6 +595,9 @@ pub struct DemoArgs {
     /// episode of a run with the same settings, pass the run's `OUT/config.toml`.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Presets, as for `eval` (`--list-presets` there lists them).
+    #[arg(long)]
+    pub preset: Option<String>,
     /// Output folder.
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
@@ -612,7 +606,7 @@ pub struct DemoArgs {
 pub fn demo(a: DemoArgs) -> Result<()> {
     let split = Split::named_or_file(&a.split)?;
     let ep = split.episode(&a.episode).map_err(anyhow::Error::msg)?.clone();
-    let mut cfg = config_file(a.config.as_deref())?;
+    let mut cfg = config_with(a.config.as_deref(), a.preset.as_deref())?;
     if let Some(k) = a.reasoner {
         cfg.reasoner.kind = k;
     }
@@ -625,8 +619,15 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         gif: true,
         houses: HouseCache::default(),
     };
-    let summary =
-        run_episodes(&cfg, &split.name, &assemble::label(&cfg, None), std::slice::from_ref(&ep), &base, &a.out, &opts)?;
+    let summary = run_episodes(
+        &cfg,
+        &split.name,
+        &assemble::label(&cfg, a.preset.as_deref()),
+        std::slice::from_ref(&ep),
+        &base,
+        &a.out,
+        &opts,
+    )?;
     let dir = topvnav_eval::episode_dir(&a.out, &ep.id);
     println!(
         "episode {} (find a {}): {} — SPL {:.3}",

@@ -5,15 +5,15 @@ use crate::images::save_rgb;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
-use topvnav_core::agent::{Agent, AgentConfig};
 use topvnav_core::avpg::{self, AvpgOptions};
-use topvnav_core::decision::NearestFrontier;
-use topvnav_core::detection::GroundTruthDetector;
-use topvnav_core::key_area::{markers_of, KeyAreaConfig};
-use topvnav_sim::{Env, HouseCache, SimConfig, Split};
+use topvnav_core::key_area::markers_of;
+use topvnav_eval::{assemble, ReasonerKind};
+use topvnav_sim::{Env, HouseCache, Split};
 
 /// Run the nearest-frontier agent for a number of steps on one episode and write, at every
-/// decision, the AVPG image (`step-NNN.png`) and its layout record (`step-NNN.json`).
+/// decision, the AVPG image (`step-NNN.png`) and its layout record (`step-NNN.json`). The
+/// simulator, agent, detector, AVPG and key areas are the configuration's, as for `eval`;
+/// the `--no-*` flags switch AVPG elements off on top of it.
 #[derive(Debug, Args)]
 pub struct MapArgs {
     /// A built-in split or a split file.
@@ -28,6 +28,12 @@ pub struct MapArgs {
     /// Output folder.
     #[arg(long, default_value = "out/map")]
     out: PathBuf,
+    /// A TOML configuration file, as for `eval` (see docs/config.md).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Presets, as for `eval` (`paper` shows the whole map at 20 px/m).
+    #[arg(long)]
+    preset: Option<String>,
     /// Leave out the traversed path.
     #[arg(long)]
     no_history: bool,
@@ -58,23 +64,20 @@ pub fn run(a: MapArgs) -> Result<()> {
             .find(|e| e.id == a.episode)
             .with_context(|| format!("no episode `{}` in {}", a.episode, split.name))?,
     };
-    let cfg = SimConfig::default();
+    let mut cfg = crate::eval::config_with(a.config.as_deref(), a.preset.as_deref())?;
+    cfg.reasoner.kind = ReasonerKind::Frontier;
     let base = std::path::Path::new(&a.split).parent().map(|p| p.to_path_buf()).unwrap_or_default();
-    let house = HouseCache::default().get(&ep.scene, &base, &cfg.agent).map_err(anyhow::Error::msg)?;
-    let mut env = Env::new(house, cfg, ep.clone())?;
-    let mut agent = Agent::new(
-        AgentConfig::default(),
-        ep.goal,
-        Box::new(NearestFrontier),
-        Box::new(GroundTruthDetector::default()),
-    );
+    let house = HouseCache::default().get(&ep.scene, &base, &cfg.sim.agent).map_err(anyhow::Error::msg)?;
+    let mut env = Env::new(house, cfg.sim, ep.clone())?;
+    let max_steps = u32::try_from(cfg.sim.agent.max_steps).unwrap_or(u32::MAX);
+    let mut agent = assemble::agent(&cfg, ep.goal, &ep.id, &a.out, max_steps)?;
     let opts = AvpgOptions {
-        history: !a.no_history,
-        obstacles: !a.no_obstacles,
-        text_boxes: !a.no_text_boxes,
-        grid: !a.no_grid,
-        markers: !a.no_markers,
-        ..AvpgOptions::default()
+        history: cfg.topvnav.avpg.history && !a.no_history,
+        obstacles: cfg.topvnav.avpg.obstacles && !a.no_obstacles,
+        text_boxes: cfg.topvnav.avpg.text_boxes && !a.no_text_boxes,
+        grid: cfg.topvnav.avpg.grid && !a.no_grid,
+        markers: cfg.topvnav.avpg.markers && !a.no_markers,
+        ..cfg.topvnav.avpg
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
     let mut written = 0;
@@ -85,7 +88,7 @@ pub fn run(a: MapArgs) -> Result<()> {
         let decisions_before = agent.decisions;
         let action = agent.act(env.observation());
         if agent.decisions > decisions_before || step + 1 == a.steps {
-            let markers = markers_of(agent.frontiers(), agent.objects(), &KeyAreaConfig::default());
+            let markers = markers_of(agent.frontiers(), agent.objects(), &cfg.topvnav.key_areas);
             let Some(scene) = agent.avpg_scene(&markers.areas) else { continue };
             let (img, layout) = avpg::render(&scene, avpg::default_view(&scene, &opts), &opts);
             let stem = a.out.join(format!("step-{step:03}"));

@@ -202,6 +202,53 @@ fn demo_takes_a_configuration_file() {
 }
 
 #[test]
+fn map_takes_the_configuration_and_presets_as_eval_does() {
+    let dir = tmp("map");
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["map", "--split", "val-mini", "--episode", "0", "--steps", "30", "--out"];
+        args.push(out.to_str().unwrap());
+        args.extend_from_slice(extra);
+        topvnav(&args)
+    };
+    // The paper's setup: the whole 50 m map on the 1000 x 1000 image, 20 px/m.
+    let out = dir.join("paper");
+    let (ok, text) = run(&out, &["--preset", "paper"]);
+    assert!(ok, "{text}");
+    let first = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "json"))
+        .expect("a layout record");
+    let layout: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(first).unwrap()).unwrap();
+    assert_eq!(layout["scale"].as_f64(), Some(20.0), "{layout}");
+    assert_eq!(layout["drawn"]["view"], "full");
+    // A configuration file's AVPG settings count, and the flags switch elements off on top.
+    let cfg = dir.join("small.toml");
+    std::fs::write(
+        &cfg,
+        "[topvnav.avpg]
+width = 400
+height = 300
+",
+    )
+    .unwrap();
+    let out = dir.join("small");
+    let (ok, text) = run(&out, &["--config", cfg.to_str().unwrap(), "--no-grid"]);
+    assert!(ok, "{text}");
+    let png = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "png"))
+        .unwrap();
+    let img = image::open(png).unwrap();
+    assert_eq!((img.width(), img.height()), (400, 300));
+    // An unknown preset is named with the ones there are.
+    let (ok, text) = run(&out, &["--preset", "paper,nope"]);
+    assert!(!ok && text.contains("nope") && text.contains("no-grid"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn the_simulated_detector_gives_the_same_episodes_whatever_the_order_and_the_jobs() {
     // Episodes 0–3 with one job, then shard 0/2 of them (episodes 0 and 2) with two jobs:
     // each episode's detections are keyed on its id, so they act the same either way.

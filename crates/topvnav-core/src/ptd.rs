@@ -30,6 +30,19 @@ pub enum Fusion {
     Max,
 }
 
+impl std::str::FromStr for Fusion {
+    type Err = String;
+
+    /// The names of the configuration file: `gaussian`, `max`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "gaussian" => Ok(Self::Gaussian),
+            "max" => Ok(Self::Max),
+            other => Err(format!("fusion is \"gaussian\" or \"max\", not {other:?}")),
+        }
+    }
+}
+
 /// Which other point each bump's σ is measured to. The paper: "σ_i and σ_target are
 /// dynamically calculated to ensure that the probability map can gradually decrease to 0.1
 /// at its farthest marker".

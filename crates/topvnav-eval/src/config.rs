@@ -1,5 +1,7 @@
-//! The evaluation's configuration: one TOML file with every setting of the paper, whose
-//! defaults are the paper's; presets for every ablation row; command-line flags on top.
+//! The evaluation's configuration: one TOML file with every setting; defaults that add
+//! this implementation's decision rules to the paper's method (docs/deviations.md lists
+//! them), the `paper` preset that removes them, presets for every ablation row, and
+//! command-line flags on top.
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -477,7 +479,7 @@ mod tests {
     }
 
     #[test]
-    fn defaults_are_the_papers_and_bad_keys_are_named() {
+    fn the_papers_constants_are_defaults_and_bad_keys_are_named() {
         let c = EvalConfig::default();
         assert_eq!(c.agent.map.size, 1000);
         assert_eq!(c.agent.map.cells_per_meter, 20.0);

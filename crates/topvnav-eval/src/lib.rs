@@ -1,6 +1,6 @@
 //! What every topvnav evaluation shares, whoever drives it (`topvnav eval` on the built-in
-//! simulator, the Python bindings, the habitat-lab runner): the configuration with the
-//! paper's defaults and the ablation presets ([`config`]), building the agent it describes
+//! simulator, the Python bindings, the habitat-lab runner): the configuration (defaults,
+//! the paper's setup as a preset, and the ablation presets) ([`config`]), building the agent it describes
 //! ([`assemble`]), and the episode records and summaries they all write ([`record`]), and the paired
 //! statistics that compare two runs ([`stats`]).
 
