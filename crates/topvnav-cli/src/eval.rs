@@ -17,13 +17,14 @@ use topvnav_core::decision::DecisionLog;
 use topvnav_core::habitat::EpisodeFrame;
 use topvnav_core::ptd::Fusion;
 use topvnav_core::WorldPoint;
-use topvnav_eval::config::{DetectorKind, ReasoningMode};
+use topvnav_eval::config::DetectorKind;
 use topvnav_eval::record::{append_record, write_records};
 use topvnav_eval::run_dir::RunDir;
 use topvnav_eval::{
     assemble, load_finished, repair_for_resume, summarise, EpisodeRecord, EvalConfig, Means, ReasonerKind, Summary,
     PRESETS,
 };
+use topvnav_mllm::openai::Reasoning;
 use topvnav_mllm::CacheMode;
 use topvnav_sim::env::EndReason;
 use topvnav_sim::oracle::oracle_action;
@@ -62,12 +63,12 @@ pub struct EvalArgs {
     /// Model name (with --reasoner openai).
     #[arg(long)]
     pub model: Option<String>,
-    /// Image (TopV-Nav) or text (the LLM baseline) for the model.
-    #[arg(long, value_enum)]
-    pub reasoning: Option<ReasoningMode>,
-    /// Reply cache: off, read or readwrite.
+    /// `image` (TopV-Nav) or `text` (the LLM baseline) for the model.
     #[arg(long)]
-    pub cache: Option<String>,
+    pub reasoning: Option<Reasoning>,
+    /// Reply cache: `off`, `read` or `readwrite`.
+    #[arg(long)]
+    pub cache: Option<CacheMode>,
     /// Switch Dynamic Map Scaling off.
     #[arg(long)]
     pub no_dms: bool,
@@ -145,10 +146,9 @@ pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
     if let Some(m) = a.reasoning {
         r.reasoning = m;
     }
-    if let Some(c) = &a.cache {
-        r.cache = c.clone();
+    if let Some(c) = a.cache {
+        r.cache = c;
     }
-    r.cache.parse::<CacheMode>().map_err(anyhow::Error::msg)?;
     let t = &mut cfg.topvnav;
     if a.no_dms {
         t.dms = false;

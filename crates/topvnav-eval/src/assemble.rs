@@ -2,7 +2,7 @@
 //! and the step loop, the same way for `topvnav eval`, the Python bindings and the
 //! habitat-lab runner.
 
-use crate::config::{ConfigError, DetectorKind, EvalConfig, ReasonerKind, ReasoningMode};
+use crate::config::{ConfigError, DetectorKind, EvalConfig, ReasonerKind};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use topvnav_core::agent::Agent;
@@ -11,8 +11,7 @@ use topvnav_core::detection::Detector;
 use topvnav_core::topv::TopVNav;
 use topvnav_core::Category;
 use topvnav_mllm::{
-    CacheMode, HttpDetector, HttpDetectorConfig, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, Reasoning,
-    WithFallback,
+    CacheMode, HttpDetector, HttpDetectorConfig, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, WithFallback,
 };
 
 /// The decision maker of `cfg`; a model's reply cache defaults to `out/cache`.
@@ -34,11 +33,8 @@ pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, C
             oc.max_image_side = r.max_image_side;
             oc.temperature = r.temperature;
             oc.max_tokens = r.max_tokens;
-            oc.reasoning = match r.reasoning {
-                ReasoningMode::Image => Reasoning::Image,
-                ReasoningMode::Text => Reasoning::Text,
-            };
-            let mode: CacheMode = r.cache.parse().map_err(ConfigError::Invalid)?;
+            oc.reasoning = r.reasoning;
+            let mode = r.cache;
             let dir = r.cache_dir.as_ref().map(PathBuf::from).unwrap_or_else(|| out.join("cache"));
             oc.cache = (mode != CacheMode::Off).then_some((dir, mode));
             let prompts = match &r.prompts_dir {

@@ -11,6 +11,8 @@ use topvnav_core::detection::GroundTruthDetector;
 use topvnav_core::ptd::Fusion;
 use topvnav_core::topv::TopVNavConfig;
 use topvnav_mllm::detector::ReplyLimits;
+use topvnav_mllm::openai::Reasoning;
+use topvnav_mllm::CacheMode;
 use topvnav_sim::SimConfig;
 use topvnav_sim::SimulatedDetectorConfig;
 
@@ -29,17 +31,6 @@ pub enum ReasonerKind {
     Oracle,
 }
 
-/// Image or text for the model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum ReasoningMode {
-    /// The AVPG map image (TopV-Nav).
-    #[default]
-    Image,
-    /// A text description of the map (the paper's LLM-based baseline).
-    Text,
-}
-
 /// How to reach a model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -53,7 +44,7 @@ pub struct ReasonerConfig {
     /// Environment variable holding the API key.
     pub api_key_env: String,
     /// Image or text.
-    pub reasoning: ReasoningMode,
+    pub reasoning: Reasoning,
     /// Request timeout, seconds.
     pub timeout_s: f64,
     /// Retries on 429, 5xx and transport errors.
@@ -76,7 +67,7 @@ pub struct ReasonerConfig {
     /// Reply length cap.
     pub max_tokens: u32,
     /// `off`, `read` or `readwrite`.
-    pub cache: String,
+    pub cache: CacheMode,
     /// Reply cache folder (default: OUT/cache).
     pub cache_dir: Option<String>,
     /// Folder with prompt templates overriding the built-in ones.
@@ -116,7 +107,7 @@ impl Default for ReasonerConfig {
             base_url: None,
             model: None,
             api_key_env: "OPENAI_API_KEY".into(),
-            reasoning: ReasoningMode::Image,
+            reasoning: Reasoning::Image,
             timeout_s: 60.0,
             retries: 3,
             max_backoff_s: 30.0,
@@ -126,7 +117,7 @@ impl Default for ReasonerConfig {
             max_image_side: 1024,
             temperature: 0.0,
             max_tokens: 1024,
-            cache: "readwrite".into(),
+            cache: CacheMode::ReadWrite,
             cache_dir: None,
             prompts_dir: None,
             prior_distance_scale: topvnav_mllm::prior::DEFAULT_DISTANCE_SCALE,
@@ -306,7 +297,7 @@ pub const PRESETS: &[Preset] = &[
         name: "text-baseline",
         description: "the LLM-based baseline: the map as text, no DMS, no PTD (meant for --reasoner openai)",
         apply: |c| {
-            c.reasoner.reasoning = ReasoningMode::Text;
+            c.reasoner.reasoning = Reasoning::Text;
             c.topvnav.dms = false;
             c.topvnav.ptd = false;
         },
@@ -411,6 +402,20 @@ impl EvalConfig {
                 "--detector http needs --detector-url URL (see docs/detector-protocol.md)".into(),
             ));
         }
+        // The body and its actions are the simulator's; the agent's model of them must agree.
+        let (body, plan) = (&self.sim.agent, &self.agent.planner);
+        if (body.turn_deg - plan.turn_deg).abs() > 1e-9 {
+            return Err(ConfigError::Invalid(format!(
+                "agent.planner.turn_deg ({}) must equal sim.agent.turn_deg ({}): the planner turns by the body's step",
+                plan.turn_deg, body.turn_deg
+            )));
+        }
+        if plan.agent_radius < body.radius - 1e-9 {
+            return Err(ConfigError::Invalid(format!(
+                "agent.planner.agent_radius ({}) is smaller than the body, sim.agent.radius ({}): it would plan through gaps the body cannot pass",
+                plan.agent_radius, body.radius
+            )));
+        }
         if !(self.topvnav.fusion.beta.is_finite() && self.topvnav.fusion.beta >= 0.0) {
             return Err(ConfigError::Invalid(format!(
                 "topvnav.fusion.beta must be a non-negative number, got {}",
@@ -476,6 +481,17 @@ mod tests {
             let e = EvalConfig::from_toml(text, "c.toml").unwrap_err().to_string();
             assert!(e.starts_with(&format!("c.toml: {key}: ")), "{text}: {e}");
         }
+        // The agent's model of the body must agree with the simulator's body.
+        for (text, says) in [
+            ("[sim.agent]\nturn_deg = 15.0\n", "agent.planner.turn_deg (30) must equal sim.agent.turn_deg (15)"),
+            ("[sim.agent]\nradius = 0.25\n", "agent.planner.agent_radius (0.18) is smaller than the body"),
+        ] {
+            let e = EvalConfig::from_toml(text, "c.toml").unwrap().validate().unwrap_err().to_string();
+            assert!(e.contains(says), "{text}: {e}");
+        }
+        let both =
+            "[sim.agent]\nturn_deg = 15.0\nradius = 0.25\n[agent.planner]\nturn_deg = 15.0\nagent_radius = 0.3\n";
+        EvalConfig::from_toml(both, "c.toml").unwrap().validate().unwrap();
     }
 
     #[test]

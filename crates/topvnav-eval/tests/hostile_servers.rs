@@ -88,7 +88,7 @@ fn model(server: &Server) -> EvalConfig {
     r.retries = 1;
     r.max_backoff_s = 0.05;
     r.breaker_failures = 3;
-    r.cache = "off".into();
+    r.cache = topvnav_mllm::CacheMode::Off;
     cfg
 }
 

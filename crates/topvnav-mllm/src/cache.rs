@@ -5,8 +5,9 @@
 use sha2::{Digest, Sha256};
 use std::path::PathBuf;
 
-/// How the cache is used.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How the cache is used; `off`, `read`, `readwrite` in files and on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum CacheMode {
     /// Never read or write.
     Off,

@@ -14,14 +14,27 @@ use std::time::Duration;
 use topvnav_core::reasoner::{MarkerScores, Query, Reasoner, ReasonerError, RegionAnswer, Reply, TargetAnswer};
 use topvnav_core::{RgbImage, WorldPoint};
 
-/// Whether the model sees the map image or a text description of it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Whether the model sees the map image or a text description of it; `image`, `text` in
+/// files and on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Reasoning {
     /// The AVPG image (TopV-Nav).
     #[default]
     Image,
     /// Objects, markers and frontiers listed in words: the paper's "LLM-based baseline".
     Text,
+}
+
+impl std::str::FromStr for Reasoning {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "image" => Ok(Self::Image),
+            "text" => Ok(Self::Text),
+            other => Err(format!("reasoning is \"image\" or \"text\", not {other:?}")),
+        }
+    }
 }
 
 /// How to reach the model.
