@@ -10,7 +10,6 @@ use topvnav_core::avpg::ViewExtent;
 use topvnav_core::detection::GroundTruthDetector;
 use topvnav_core::ptd::Fusion;
 use topvnav_core::topv::TopVNavConfig;
-use topvnav_mllm::detector::ReplyLimits;
 use topvnav_mllm::openai::Reasoning;
 use topvnav_mllm::CacheMode;
 use topvnav_sim::SimConfig;
@@ -102,21 +101,23 @@ pub enum PriorKnowledge {
 
 impl Default for ReasonerConfig {
     fn default() -> Self {
+        let model = topvnav_mllm::OpenAiConfig::new("", "");
         Self {
             kind: ReasonerKind::Prior,
             base_url: None,
             model: None,
             api_key_env: "OPENAI_API_KEY".into(),
-            reasoning: Reasoning::Image,
-            timeout_s: 60.0,
-            retries: 3,
-            max_backoff_s: 30.0,
-            breaker_failures: 5,
-            breaker_cooldown_s: 60.0,
-            max_reply_bytes: 4 * 1024 * 1024,
-            max_image_side: 1024,
-            temperature: 0.0,
-            max_tokens: 1024,
+            // The model client's own defaults, stated once there.
+            reasoning: model.reasoning,
+            timeout_s: model.timeout.as_secs_f64(),
+            retries: model.retries,
+            max_backoff_s: model.max_backoff.as_secs_f64(),
+            breaker_failures: model.breaker_failures,
+            breaker_cooldown_s: model.breaker_cooldown.as_secs_f64(),
+            max_reply_bytes: model.max_reply_bytes,
+            max_image_side: model.max_image_side,
+            temperature: model.temperature,
+            max_tokens: model.max_tokens,
             cache: CacheMode::ReadWrite,
             cache_dir: None,
             prompts_dir: None,
@@ -213,16 +214,18 @@ pub struct DetectorConfig {
 
 impl Default for DetectorConfig {
     fn default() -> Self {
+        let http = topvnav_mllm::HttpDetectorConfig::new("");
         Self {
             kind: DetectorKind::Simulated,
             url: None,
-            timeout_s: 10.0,
-            min_score: 0.5,
-            max_detections: ReplyLimits::default().max_detections,
-            max_mask_pixels: ReplyLimits::default().max_mask_pixels,
-            max_reply_bytes: ReplyLimits::default().max_reply_bytes,
-            breaker_failures: 5,
-            breaker_cooldown_s: 60.0,
+            // The HTTP client's own defaults, stated once there.
+            timeout_s: http.timeout.as_secs_f64(),
+            min_score: http.min_score,
+            max_detections: http.limits.max_detections,
+            max_mask_pixels: http.limits.max_mask_pixels,
+            max_reply_bytes: http.limits.max_reply_bytes,
+            breaker_failures: http.breaker_failures,
+            breaker_cooldown_s: http.breaker_cooldown.as_secs_f64(),
             ground_truth: GroundTruthDetector::default(),
             simulated: SimulatedDetectorConfig::default(),
         }
