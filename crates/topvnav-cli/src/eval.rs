@@ -47,9 +47,14 @@ pub struct EvalArgs {
     /// Run only shard I of N (episodes I, I+N, I+2N, …), e.g. `--shard 3/8` for a batch array job.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Who decides: prior (TopV-Nav with the built-in reasoner), frontier, openai, oracle.
+    /// Who decides: prior (TopV-Nav with the built-in reasoner), frontier, openai.
     #[arg(long, value_enum)]
     pub reasoner: Option<ReasonerKind>,
+    /// Drive every episode with the simulator's privileged shortest-path follower instead of
+    /// the agent: what a perfect walker scores under the success rule (an upper bound of the
+    /// benchmark, not a method; no reasoner is asked).
+    #[arg(long)]
+    pub oracle: bool,
     /// Presets, applied left to right: `paper` (the paper's setup), the ablation rows, or
     /// several joined by commas (`paper,no-grid`); `--list-presets` lists them.
     #[arg(long)]
@@ -228,11 +233,12 @@ pub fn run(a: EvalArgs) -> Result<()> {
         save_maps: a.save_maps,
         gif: a.gif,
         houses: HouseCache::default(),
+        oracle: a.oracle,
     };
     if !topvnav_sim::episode::BUILTIN_SPLITS.iter().any(|s| s.name == a.split) {
         check_episodes(&cfg, &episodes, &base, &opts.houses)?;
     }
-    let label = assemble::label(&cfg, a.preset.as_deref());
+    let label = if a.oracle { "oracle".to_string() } else { assemble::label(&cfg, a.preset.as_deref()) };
     let summary = run_episodes(&cfg, &split.name, &label, &episodes, &base, &a.out, &opts)?;
     print_table(&summary);
     if let Some(w) = summary.fallback_warning() {
@@ -278,6 +284,8 @@ pub struct RunOptions {
     pub gif: bool,
     /// The houses, built once per scene (and shared with the split check).
     pub houses: HouseCache,
+    /// Walk with the privileged shortest-path follower instead of the agent.
+    pub oracle: bool,
 }
 
 /// Runs `episodes` (skipping those already finished in `out`), writes the records and
@@ -340,7 +348,7 @@ pub fn run_episodes(
                 let dir = topvnav_eval::episode_dir(out, &ep.id);
                 let maps = opts.save_maps.then(|| dir.clone());
                 let gif = opts.gif.then(|| dir.join("episode.gif"));
-                let record = run_episode(house, cfg, ep, out, maps.as_deref(), gif.as_deref())?;
+                let record = run_episode(house, cfg, ep, out, maps.as_deref(), gif.as_deref(), opts.oracle)?;
                 {
                     let mut f = writer.lock().map_err(|_| anyhow::anyhow!("writer poisoned"))?;
                     append_record(&mut *f, &record).with_context(|| format!("cannot append to {}", jsonl.display()))?;
@@ -380,13 +388,13 @@ fn run_episode(
     out: &Path,
     maps: Option<&Path>,
     gif: Option<&Path>,
+    oracle: bool,
 ) -> Result<EpisodeRecord> {
     let t0 = Instant::now();
     // Colour is drawn only for those who read it: a detection server and the animation.
     let mut sim = cfg.sim;
     sim.sensors.colour = cfg.detector.kind == DetectorKind::Http || gif.is_some();
     let mut env = Env::new(house, sim, ep.clone())?;
-    let oracle = cfg.reasoner.kind == ReasonerKind::Oracle;
     let mut agent = assemble::agent(cfg, ep.goal, &ep.id, out, cfg.sim.agent.max_steps as u32)?;
     let (mut t_sim, mut t_agent) = (Duration::ZERO, Duration::ZERO);
     let mut trajectory: Vec<WorldPoint> = vec![env.position()];
@@ -618,6 +626,7 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         save_maps: true,
         gif: true,
         houses: HouseCache::default(),
+        oracle: false,
     };
     let summary = run_episodes(
         &cfg,

@@ -18,7 +18,7 @@ use topvnav_mllm::{
 pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, ConfigError> {
     let r = &cfg.reasoner;
     Ok(match r.kind {
-        ReasonerKind::Frontier | ReasonerKind::Oracle => Box::new(NearestFrontier),
+        ReasonerKind::Frontier => Box::new(NearestFrontier),
         ReasonerKind::Prior => Box::new(TopVNav::new(cfg.topvnav, Box::new(prior(cfg)))),
         ReasonerKind::Openai => {
             let mut oc =
@@ -104,7 +104,6 @@ pub fn label(cfg: &EvalConfig, preset: Option<&str>) -> String {
     let base = match cfg.reasoner.kind {
         ReasonerKind::Prior => "prior".to_string(),
         ReasonerKind::Frontier => "frontier".to_string(),
-        ReasonerKind::Oracle => "oracle".to_string(),
         ReasonerKind::Openai => format!("openai:{}", cfg.reasoner.model.as_deref().unwrap_or("?")),
     };
     match preset {

@@ -26,8 +26,6 @@ pub enum ReasonerKind {
     Frontier,
     /// An OpenAI-compatible MLLM inside TopV-Nav (`--base-url`, `--model`).
     Openai,
-    /// The privileged shortest-path follower: an upper bound, not a method.
-    Oracle,
 }
 
 /// How to reach a model.
