@@ -8,6 +8,7 @@ use crate::dms;
 use crate::frontier::FrontierDistance;
 use crate::geometry::WorldPoint;
 use crate::key_area::{markers_of, KeyAreaConfig};
+use crate::map::Cell;
 use crate::ptd::{self, PtdConfig};
 use crate::reasoner::{Query, Reasoner, ReasonerStats, StepContext};
 use serde::{Deserialize, Serialize};
@@ -125,12 +126,43 @@ impl GoalSelector for TopVNav {
         self.last.as_ref()
     }
 
+    /// Markers, the reasoner's answers on the map image ([`TopVNav::ask`]), the candidate
+    /// moving locations ([`TopVNav::candidates`]), and the choice among them
+    /// ([`TopVNav::choose`]); each rule beyond the paper can hand the decision to the
+    /// nearest frontier, logged.
     fn select(&mut self, ctx: &DecisionContext) -> Option<Decision> {
-        let cfg = self.config;
-        let markers = markers_of(ctx.frontiers, ctx.objects, &cfg.key_areas);
+        let markers = markers_of(ctx.frontiers, ctx.objects, &self.config.key_areas);
         if markers.areas.is_empty() && ctx.frontiers.is_empty() {
             return None;
         }
+        let log = self.ask(ctx, markers);
+        let scored = scored_markers(&log);
+        // Decided before the reachable cells are flooded: it needs only the scores.
+        let below = self.config.explore_below;
+        if below > 0.0 && scored.iter().all(|(_, a)| *a < below) {
+            self.unpromising += 1;
+            return self.hand_to_nearest_frontier(ctx, log, "no marker scored above explore_below");
+        }
+        match self.candidates(ctx) {
+            Ok(candidates) => self.choose(ctx, log, &scored, candidates),
+            Err(why) => self.hand_to_nearest_frontier(ctx, log, why),
+        }
+    }
+}
+
+/// Each marker's centroid with its score α (0 when the reasoner gave none).
+fn scored_markers(log: &DecisionLog) -> Vec<(WorldPoint, f64)> {
+    let alpha = |id: u32| {
+        log.scores.as_ref().and_then(|s| s.answer.scores.iter().find(|(i, _)| *i == id).map(|(_, a)| *a)).unwrap_or(0.0)
+    };
+    log.markers.areas.iter().map(|m| (m.centroid, alpha(m.id))).collect()
+}
+
+impl TopVNav {
+    /// The map image with `markers`, DMS's region and zoom, and PTD's target and marker
+    /// scores on the (possibly zoomed) image: what the reasoner says, in a fresh log.
+    fn ask(&mut self, ctx: &DecisionContext, markers: crate::key_area::KeyAreas) -> DecisionLog {
+        let cfg = self.config;
         let scene = avpg::Scene {
             map: ctx.map,
             objects: ctx.objects,
@@ -139,8 +171,7 @@ impl GoalSelector for TopVNav {
             agent: ctx.pose,
             history: ctx.history,
         };
-        let full_view = avpg::default_view(&scene, &cfg.avpg);
-        let full = avpg::render(&scene, full_view, &cfg.avpg);
+        let full = avpg::render(&scene, avpg::default_view(&scene, &cfg.avpg), &cfg.avpg);
         let context = StepContext {
             step: ctx.step,
             agent: ctx.pose,
@@ -176,41 +207,37 @@ impl GoalSelector for TopVNav {
             }
         }
         // PTD: the target and the marker scores, on the (possibly zoomed) map.
-        {
-            let (image, layout) = match &log.zoom {
-                Some((_, img, l)) => (img, l),
-                None => (&log.full.0, &log.full.1),
-            };
-            let q = Query { image, layout, goal: ctx.goal, context };
-            if cfg.ptd && cfg.fused_query {
+        let (image, layout) = match &log.zoom {
+            Some((_, img, l)) => (img, l),
+            None => (&log.full.0, &log.full.1),
+        };
+        let q = Query { image, layout, goal: ctx.goal, context };
+        let (mut target, mut scores) = (None, None);
+        if cfg.ptd && cfg.fused_query {
+            self.calls += 1;
+            if let Ok((t, s)) = self.reasoner.target_and_scores(&q) {
+                (target, scores) = (Some(t), Some(s));
+            }
+        } else {
+            if cfg.ptd {
                 self.calls += 1;
-                if let Ok((t, s)) = self.reasoner.target_and_scores(&q) {
-                    log.target = Some(t);
-                    log.scores = Some(s);
-                }
-            } else {
-                if cfg.ptd {
-                    self.calls += 1;
-                    log.target = self.reasoner.predict_target(&q).ok();
-                }
-                if !markers.areas.is_empty() {
-                    self.calls += 1;
-                    log.scores = self.reasoner.score_markers(&q).ok();
-                }
+                target = self.reasoner.predict_target(&q).ok();
+            }
+            if !markers.areas.is_empty() {
+                self.calls += 1;
+                scores = self.reasoner.score_markers(&q).ok();
             }
         }
-        let alpha = |id: u32| {
-            log.scores
-                .as_ref()
-                .and_then(|s| s.answer.scores.iter().find(|(i, _)| *i == id).map(|(_, a)| *a))
-                .unwrap_or(0.0)
-        };
-        let scored: Vec<(WorldPoint, f64)> = markers.areas.iter().map(|m| (m.centroid, alpha(m.id))).collect();
-        // Decided before the reachable cells are flooded: it needs only the scores.
-        if cfg.explore_below > 0.0 && scored.iter().all(|(_, a)| *a < cfg.explore_below) {
-            self.unpromising += 1;
-            return self.hand_to_nearest_frontier(ctx, log, "no marker scored above explore_below");
-        }
+        (log.target, log.scores) = (target, scores);
+        log
+    }
+
+    /// The candidate moving locations: reachable explored free cells at least
+    /// `min_goal_distance` away, not within `visited_radius` of the walked path, and (with
+    /// `frontier_reach`) near a frontier while any are. `Err` says why the nearest frontier
+    /// decides instead: every reachable place was visited.
+    fn candidates(&mut self, ctx: &DecisionContext) -> Result<Vec<(Cell, WorldPoint)>, &'static str> {
+        let cfg = self.config;
         let p = ctx.pose.position;
         let candidates: Vec<_> = ctx
             .planner
@@ -233,19 +260,33 @@ impl GoalSelector for TopVNav {
         // between visited places, so the nearest frontier decides.
         if fresh.is_empty() && reachable > 0 {
             self.all_visited += 1;
-            return self.hand_to_nearest_frontier(ctx, log, "every reachable place was visited");
+            return Err("every reachable place was visited");
         }
-        let candidates = fresh;
-        let near_frontier: Vec<_> = if cfg.frontier_reach > 0.0 {
+        if cfg.frontier_reach > 0.0 {
             let reach = FrontierDistance::new(ctx.map, ctx.frontiers);
-            candidates.iter().copied().filter(|(c, _)| reach.at(*c) <= cfg.frontier_reach).collect()
-        } else {
-            Vec::new()
-        };
-        let candidates = if near_frontier.is_empty() { candidates } else { near_frontier };
+            let near: Vec<_> = fresh.iter().copied().filter(|(c, _)| reach.at(*c) <= cfg.frontier_reach).collect();
+            if !near.is_empty() {
+                return Ok(near);
+            }
+        }
+        Ok(fresh)
+    }
+
+    /// The moving location among `candidates`: PTD's value map (Eq. 8, or Max) and its
+    /// argmax, kept on the location being followed while it is worth `commitment` of the
+    /// best; with PTD off the best-scored marker, reached at its nearest candidate.
+    fn choose(
+        &mut self,
+        ctx: &DecisionContext,
+        mut log: DecisionLog,
+        scored: &[(WorldPoint, f64)],
+        candidates: Vec<(Cell, WorldPoint)>,
+    ) -> Option<Decision> {
+        let cfg = self.config;
+        let p = ctx.pose.position;
         let target = log.target.as_ref().map(|t| t.answer.target);
         let goal = if cfg.ptd && (target.is_some() || !scored.is_empty()) {
-            let mut vm = ptd::ValueMap::new(ptd::bumps(&scored, target, &cfg.fusion), candidates, cfg.fusion.fusion);
+            let mut vm = ptd::ValueMap::new(ptd::bumps(scored, target, &cfg.fusion), candidates, cfg.fusion.fusion);
             if cfg.path_scale > 0.0 {
                 if let Some(field) = ctx.planner.costs_from(ctx.map, p) {
                     vm = vm.weighed(|c| (-field.at(c) / cfg.path_scale).exp());
@@ -264,7 +305,7 @@ impl GoalSelector for TopVNav {
             g
         } else {
             // PTD off: the best-scored marker, reached at its nearest reachable cell.
-            ptd::best_marker(&scored)
+            ptd::best_marker(scored)
                 .and_then(|m| candidates.iter().min_by(|a, b| a.1.distance(m).total_cmp(&b.1.distance(m))).map(|c| c.1))
         };
         let Some(g) = goal else {
@@ -275,9 +316,7 @@ impl GoalSelector for TopVNav {
         self.last = Some(log);
         Some(Decision { goal: g, tolerance: cfg.goal_tolerance })
     }
-}
 
-impl TopVNav {
     /// Hands the decision to the nearest frontier, logging `why`.
     fn hand_to_nearest_frontier(&mut self, ctx: &DecisionContext, mut log: DecisionLog, why: &str) -> Option<Decision> {
         let decision = NearestFrontier.select(ctx);
