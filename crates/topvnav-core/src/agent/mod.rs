@@ -4,18 +4,30 @@
 //! Where to go is a [`GoalSelector`]'s decision ([`crate::decision`]), made when the previous
 //! goal is reached, becomes unreachable, or after a fixed number of steps: the
 //! nearest-frontier baseline, or TopV-Nav's MLLM-driven decision (AVPG, DMS, PTD).
+//!
+//! [`Agent::act`] reads initialise → perceive → approach or explore; each stage is a
+//! module: [`perception`] (alignment, map, objects, collisions), [`approach`] (the goal
+//! approach and tilt search), [`explore`] (decisions, stuck detection, the escape ladder).
+
+mod approach;
+mod explore;
+mod perception;
+
+pub use approach::line_of_sight;
+use explore::Escape;
+use perception::rotate;
 
 use crate::action::Action;
-use crate::alignment::{wall_direction, AlignmentConfig};
+use crate::alignment::AlignmentConfig;
 use crate::category::Category;
 pub use crate::confirm::GoalCheck;
-use crate::decision::{Decision, DecisionContext, GoalSelector, NearestFrontier};
+use crate::decision::{Decision, GoalSelector, NearestFrontier};
 use crate::detection::Detector;
-use crate::frontier::{frontiers, Frontier};
-use crate::geometry::{wrap_angle, Pose, WorldPoint};
+use crate::frontier::Frontier;
+use crate::geometry::{Pose, WorldPoint};
 use crate::map::{cell_flags, MapConfig, TopViewMap};
 use crate::objects::{ObjectConfig, ObjectInstance, ObjectMap};
-use crate::observation::{CameraPose, Observation};
+use crate::observation::Observation;
 use crate::policy::{Planner, PlannerConfig};
 use serde::{Deserialize, Serialize};
 
@@ -295,34 +307,11 @@ impl Agent {
         rotate(p, self.alignment.unwrap_or(0.0))
     }
 
-    /// A camera pose of the observations' frame in the map's frame.
-    fn to_map(&self, camera: CameraPose) -> CameraPose {
-        let a = self.alignment.unwrap_or(0.0);
-        let pose = Pose::new(rotate(camera.pose.position, -a), wrap_angle(camera.pose.heading - a));
-        CameraPose { pose, ..camera }
-    }
-
-    /// The next action for this observation.
+    /// The next action for this observation: initialise (align the map to the walls,
+    /// turning until it is), perceive, then approach a confirmed goal or explore.
     pub fn act(&mut self, obs: &Observation) -> Action {
-        let cfg = self.config;
-        if self.alignment.is_none() {
-            let found =
-                if cfg.manhattan_alignment { wall_direction(obs, obs.camera.pose, &cfg.alignment) } else { Some(0.0) };
-            match found {
-                Some(a) => self.alignment = Some(a),
-                // No wall in sight yet: keep the frame and turn on, as the initial turns would.
-                None if self.step + 1 < cfg.initial_turns.min(cfg.max_steps) => {
-                    self.unaligned.push((obs.clone(), self.step));
-                    self.step += 1;
-                    self.last_action = Some(Action::TurnLeft);
-                    return Action::TurnLeft;
-                }
-                None => self.alignment = Some(0.0),
-            }
-            for (past, step) in std::mem::take(&mut self.unaligned) {
-                let camera = self.to_map(past.camera);
-                self.perceive(&past, camera, step);
-            }
+        if let Some(turn) = self.align(obs) {
+            return turn;
         }
         let camera = self.to_map(obs.camera);
         let pose = camera.pose;
@@ -351,134 +340,17 @@ impl Agent {
         action
     }
 
-    /// After a forward step: one that barely moved hit something, so the cells in front
-    /// are blocked; three in a row queue an escape manoeuvre.
-    fn note_forward_step(&mut self, pose: Pose) {
-        let cfg = self.config;
-        let (Some(map), Some(prev)) = (self.map.as_mut(), self.history.last()) else { return };
-        if prev.distance(pose.position) >= cfg.collision_move {
-            self.blocked_in_a_row = 0;
-            return;
-        }
-        self.collisions += 1;
-        self.blocked_in_a_row += 1;
-        // Pinned against something the map does not show: turn away and step out before
-        // planning again (a queued manoeuvre, popped from the end).
-        if self.blocked_in_a_row >= 3 {
-            self.blocked_in_a_row = 0;
-            self.pending = vec![Action::MoveForward, Action::TurnLeft, Action::TurnLeft, Action::TurnLeft];
-        }
-        let ahead = pose.position + pose.forward() * (cfg.planner.agent_radius + 0.05);
-        for side in [-0.1, 0.0, 0.1] {
-            let q = ahead + pose.forward().perp() * side;
-            if let Some(c) = map.geometry.cell_of(q) {
-                map.mark(c, cell_flags::BLOCKED | cell_flags::EXPLORED);
-            }
-        }
-        self.current = None;
-    }
-
-    /// Maps one frame seen from `camera` (map frame) at `step`: occupancy, detections,
-    /// objects, the path walked.
-    fn perceive(&mut self, obs: &Observation, camera: CameraPose, step: u32) {
-        let cfg = self.config;
-        let map = self.map.get_or_insert_with(|| TopViewMap::new(cfg.map, camera.pose.position));
-        map.integrate_from(obs, &camera);
-        self.seen_now.clear();
-        match self.detector.detect(obs, &[]) {
-            Ok(dets) => {
-                let ids = self.objects.integrate_from(obs, &camera, &dets, &cfg.objects, step);
-                for (d, id) in dets.iter().zip(ids) {
-                    if d.category == self.goal {
-                        self.seen_now.push(id);
-                    }
-                }
-                let c = cfg.confirm;
-                let gone = self.objects.note_misses(obs, &camera, &self.seen_now, self.goal, &c);
-                self.forgotten += gone.len() as u32;
-            }
-            Err(e) => *self.detector_failures.entry(e.cause().to_string()).or_default() += 1,
-        }
-        for note in self.detector.take_notes() {
-            *self.detector_failures.entry(note.to_string()).or_default() += 1;
-        }
-        self.pitch = camera.pitch;
-        self.history.push(camera.pose.position);
-        self.pose = Some(camera.pose);
-    }
-
+    /// Approach a confirmed goal instance, else explore (after the initial turns).
     fn choose(&mut self, pose: Pose) -> Action {
-        let Some(map) = self.map.as_ref() else { return Action::TurnLeft };
-        // 1. A confirmed goal instance: go to it, face it, stop where it is in view.
-        let p = pose.position;
-        let step = self.step;
-        self.set_aside.retain(|(_, until)| *until > step);
-        let set_aside = &self.set_aside;
-        let target = self
-            .objects
-            .of_category(self.goal)
-            .filter(|o| {
-                o.observations >= self.config.confirm_observations
-                    && self.config.confirm.passes(o)
-                    && !set_aside.iter().any(|(id, _)| *id == o.id)
-            })
-            .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
-            .cloned();
-        if let Some(o) = target {
+        if self.map.is_none() {
+            return Action::TurnLeft;
+        }
+        if let Some(o) = self.confirmed_goal(pose.position) {
             self.mode = Mode::ApproachGoal;
-            'approach: {
-                let near = WorldPoint::new(p.x.clamp(o.min.x, o.max.x), p.y.clamp(o.min.y, o.max.y));
-                let in_sight = line_of_sight(map, p, near, 0.25);
-                if o.distance(p) <= self.config.stop_distance && in_sight {
-                    let d = o.centroid - p;
-                    let err = wrap_angle(d.y.atan2(d.x) - pose.heading);
-                    if err.abs() > self.config.planner.turn_deg.to_radians() / 2.0 {
-                        self.looked_up = false;
-                        return if err > 0.0 { Action::TurnLeft } else { Action::TurnRight };
-                    }
-                    // Facing it: stop once this frame shows it within reach (or a step
-                    // towards it was blocked); else tilt to find it.
-                    // This frame was step − 1 (the count moved on after perceiving it).
-                    let frames_since = step.saturating_sub(1).saturating_sub(o.last_seen);
-                    let memory = self.config.confirm.stop_memory;
-                    let recent = memory > 1 && frames_since < memory;
-                    if self.seen_now.contains(&o.id) || (recent && self.pitch.abs() < 1e-6) {
-                        let blocked = self.blocked_in_a_row > 0 && self.last_action == Some(Action::MoveForward);
-                        return if o.last_range <= self.config.stop_reach || blocked {
-                            self.stopped_at_goal = true;
-                            Action::Stop
-                        } else {
-                            Action::MoveForward
-                        };
-                    }
-                    // Up first (pictures, wall tvs), back to level, then down to −60°. Level
-                    // after looking up reads like level before it, hence the flag.
-                    if self.pitch.abs() < 1e-6 && !self.looked_up {
-                        self.looked_up = true;
-                        return Action::LookUp;
-                    }
-                    if self.pitch > -0.6 {
-                        return Action::LookDown;
-                    }
-                    // In view at no tilt: it is not where the map has it (or was seen
-                    // through a gap the map lacks). Look elsewhere for a while.
-                    self.looked_up = false;
-                    break 'approach;
-                }
-                self.looked_up = false;
-                if self.pitch.abs() > 1e-6 {
-                    return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
-                }
-                let tolerance = if in_sight { self.config.stop_distance * 0.8 } else { 0.3 };
-                let planner = self.escape.planner(self.step, &self.planner, &self.squeeze);
-                if let Some(plan) = planner.plan(map, p, near, tolerance) {
-                    if let Some(a) = planner.action(pose, &plan) {
-                        return a;
-                    }
-                }
-                // No way to stand in view of it as the map is now: explore for a while.
+            if let Some(a) = self.approach(&o, pose) {
+                return a;
             }
-            self.set_aside.push((o.id, step + SET_ASIDE_STEPS));
+            self.set_aside.push((o.id, self.step + SET_ASIDE_STEPS));
             self.mode = Mode::Explore;
         } else {
             self.mode = Mode::Explore;
@@ -486,125 +358,17 @@ impl Agent {
                 return Action::TurnLeft;
             }
         }
-        if self.pitch.abs() > 1e-6 {
-            return if self.pitch > 0.0 { Action::LookDown } else { Action::LookUp };
-        }
-        // Stuck: little progress for a while (turning on the spot, bumping): decide anew.
-        let n = self.config.stuck_steps as usize;
-        if self.current.is_some() && self.since_decision as usize >= n && self.history.len() > n {
-            let moved = self.history[self.history.len() - 1 - n].distance(p);
-            if moved < self.config.stuck_distance {
-                self.current = None;
-                self.stuck += 1;
-            }
-        }
-        // 2. Explore: decide when needed, then follow the plan.
-        self.last_frontiers = frontiers(map, self.config.min_frontier_cells);
-        for attempt in 0..3 {
-            let planner = self.escape.planner(self.step, &self.planner, &self.squeeze);
-            let arrived = self.current.as_ref().is_some_and(|d| d.goal.distance(p) <= d.tolerance + 0.1);
-            if self.current.is_none() || arrived || self.since_decision >= self.config.decision_interval || attempt >= 1
-            {
-                let ctx = DecisionContext {
-                    map,
-                    objects: &self.objects.instances,
-                    frontiers: &self.last_frontiers,
-                    pose,
-                    history: &self.history,
-                    goal: self.goal,
-                    planner,
-                    step: self.step,
-                    current: self.current.as_ref().filter(|_| attempt == 0 && !arrived).map(|d| d.goal),
-                };
-                self.current = self.selector.select(&ctx);
-                self.decisions += 1;
-                self.since_decision = 0;
-            }
-            let Some(goal) = self.current.clone() else {
-                match self.escape.next(&self.config, self.step) {
-                    Some(a) => return a,
-                    None => continue,
-                }
-            };
-            if let Some(plan) = planner.plan(map, p, goal.goal, goal.tolerance) {
-                if let Some(a) = planner.action(pose, &plan) {
-                    self.escape.reached();
-                    self.since_decision += 1;
-                    return a;
-                }
-            }
-            self.current = None;
-        }
-        // Every decision named a place no path leads to: the same as none at all.
-        self.escape.next(&self.config, self.step).unwrap_or(Action::TurnLeft)
+        self.explore(pose)
     }
-}
-
-/// The ladder the agent climbs while no moving location can be reached: squeeze, search,
-/// stop. Climbing begins anew once something is reachable again.
-#[derive(Debug, Clone, Copy, Default)]
-struct Escape {
-    /// Plans use the squeeze radius before this step.
-    squeezing_until: u32,
-    /// Search turns so far.
-    searching: u32,
-}
-
-impl Escape {
-    /// Something was reachable: the next time nothing is, the climb starts again (the
-    /// squeeze excepted, which runs its course).
-    fn reached(&mut self) {
-        self.searching = 0;
-    }
-
-    /// The planner to use at `step`: the squeeze body's while the squeeze lasts.
-    fn planner<'a>(&self, step: u32, normal: &'a Planner, squeeze: &'a Planner) -> &'a Planner {
-        if step < self.squeezing_until {
-            squeeze
-        } else {
-            normal
-        }
-    }
-
-    /// What the agent does when no moving location can be reached: first plan with the
-    /// narrower squeeze body for `squeeze_steps` (the map may draw a door or a gap between
-    /// furniture a little narrower than it is; `None`: decide again now), then look around
-    /// for `search_turns`, then give up with a stop.
-    fn next(&mut self, cfg: &AgentConfig, step: u32) -> Option<Action> {
-        let squeeze = cfg.planner.squeeze_radius;
-        if step >= self.squeezing_until && cfg.squeeze_steps > 0 && squeeze > 0.0 && squeeze < cfg.planner.agent_radius
-        {
-            self.squeezing_until = step + cfg.squeeze_steps;
-            return None;
-        }
-        self.searching += 1;
-        Some(if self.searching <= cfg.search_turns { Action::TurnLeft } else { Action::Stop })
-    }
-}
-
-/// `p` turned counter-clockwise by `angle` about the origin.
-fn rotate(p: WorldPoint, angle: f64) -> WorldPoint {
-    let (s, c) = angle.sin_cos();
-    WorldPoint::new(c * p.x - s * p.y, s * p.x + c * p.y)
-}
-
-/// Whether the segment from `a` to `b` crosses no obstacle cell of the map, ignoring the
-/// last `skip` metres (the object itself may be mapped as an obstacle).
-pub fn line_of_sight(map: &TopViewMap, a: WorldPoint, b: WorldPoint, skip: f64) -> bool {
-    let d = b.distance(a);
-    let step = map.geometry.cell_size() * 0.5;
-    let n = ((d - skip).max(0.0) / step) as usize;
-    (1..=n).all(|i| {
-        let q = a + (b - a) * (i as f64 * step / d.max(1e-9));
-        map.geometry.cell_of(q).is_none_or(|c| !map.is_obstacle(c))
-    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::decision::DecisionContext;
     use crate::detection::GroundTruthDetector;
     use crate::map::walled_area;
+    use crate::observation::CameraPose;
     use crate::observation::{DepthImage, Intrinsics, RgbImage};
 
     /// Names a place far outside any map.
