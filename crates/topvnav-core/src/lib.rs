@@ -1,33 +1,39 @@
 //! The TopV-Nav method without I/O.
 //!
-//! This crate holds what every other part of topvnav agrees on: world geometry
-//! ([`geometry`]), what a camera delivers ([`observation`]), the object vocabulary
-//! ([`category`]), the discrete action space ([`action`]) and a bit-stable random
-//! generator ([`rng`]). It never reads a file or opens a socket, so a real robot,
-//! Habitat and the built-in simulator feed it the same way.
+//! It never reads a file or opens a socket, so a real robot, Habitat and the built-in
+//! simulator feed it the same way. The modules follow the paper's Fig. 2, left to right:
+//!
+//! - [`perception`]: [`observation`] (RGB-D frames and camera poses), [`detection`] (the
+//!   detector seam and the ground-truth detector), [`map`] (the top-view map M_t),
+//!   [`objects`] (object instances on it), [`alignment`] (the map turned to the walls),
+//!   [`frontier`] (frontiers between explored and unknown);
+//! - [`prompting`]: [`key_area`] (DBSCAN key areas, the markers), [`avpg`] (the map image
+//!   with its visual prompts), [`canvas`] (drawing and text), [`dms`] (Dynamic Map Scaling);
+//! - [`reasoning`]: [`reasoner`] (the three questions and their answers), [`ptd`] (Eq. 8's
+//!   value map), [`decision`] (the seam between the agent and who decides, and the
+//!   nearest-frontier baseline), [`topv`] (TopV-Nav's decision);
+//! - [`acting`]: [`agent`] (the step loop), [`policy`] (the local planner), [`confirm`]
+//!   (goal checks before stopping).
+//!
+//! Shared by all: [`geometry`] (points and poses in metres), [`category`] (the object
+//! vocabulary), [`action`] (the discrete actions), [`rng`] (a bit-stable random
+//! generator), [`habitat`] (Habitat's frames and conventions). Every module is also
+//! reachable at the crate's root (`topvnav_core::map`), as the rest of topvnav uses them.
 
+pub mod acting;
 pub mod action;
-pub mod agent;
-pub mod alignment;
-pub mod avpg;
-pub mod canvas;
 pub mod category;
-pub mod confirm;
-pub mod decision;
-pub mod detection;
-pub mod dms;
-pub mod frontier;
 pub mod geometry;
 pub mod habitat;
-pub mod key_area;
-pub mod map;
-pub mod objects;
-pub mod observation;
-pub mod policy;
-pub mod ptd;
-pub mod reasoner;
+pub mod perception;
+pub mod prompting;
+pub mod reasoning;
 pub mod rng;
-pub mod topv;
+
+pub use acting::{agent, confirm, policy};
+pub use perception::{alignment, detection, frontier, map, objects, observation};
+pub use prompting::{avpg, canvas, dms, key_area};
+pub use reasoning::{decision, ptd, reasoner, topv};
 
 pub use action::Action;
 pub use category::Category;

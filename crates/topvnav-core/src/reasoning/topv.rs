@@ -126,10 +126,9 @@ impl GoalSelector for TopVNav {
         self.last.as_ref()
     }
 
-    /// Markers, the reasoner's answers on the map image ([`TopVNav::ask`]), the candidate
-    /// moving locations ([`TopVNav::candidates`]), and the choice among them
-    /// ([`TopVNav::choose`]); each rule beyond the paper can hand the decision to the
-    /// nearest frontier, logged.
+    /// Markers, the reasoner's answers on the map image (`ask`), the candidate moving
+    /// locations (`candidates`), and the choice among them (`choose`); each rule beyond the
+    /// paper can hand the decision to the nearest frontier, logged.
     fn select(&mut self, ctx: &DecisionContext) -> Option<Decision> {
         let markers = markers_of(ctx.frontiers, ctx.objects, &self.config.key_areas);
         if markers.areas.is_empty() && ctx.frontiers.is_empty() {

@@ -6,8 +6,8 @@
 //! nearest-frontier baseline, or TopV-Nav's MLLM-driven decision (AVPG, DMS, PTD).
 //!
 //! [`Agent::act`] reads initialise → perceive → approach or explore; each stage is a
-//! module: [`perception`] (alignment, map, objects, collisions), [`approach`] (the goal
-//! approach and tilt search), [`explore`] (decisions, stuck detection, the escape ladder).
+//! module: `perception.rs` (alignment, map, objects, collisions), `approach.rs` (the goal
+//! approach and tilt search), `explore.rs` (decisions, stuck detection, the escape ladder).
 
 mod approach;
 mod explore;

@@ -119,7 +119,7 @@ pub struct DecisionLog {
     pub goal: Option<WorldPoint>,
     /// Why the decision fell back to the nearest frontier, if it did.
     pub fallback: Option<String>,
-    /// Whether the decision kept the moving location being followed ([`TopVNavConfig::commitment`]).
+    /// Whether the decision kept the moving location being followed ([`crate::topv::TopVNavConfig::commitment`]).
     pub kept: bool,
 }
 

@@ -281,7 +281,7 @@ pub const MARKER_RADIUS: f64 = 13.0;
 const MARKER_GAP: f64 = 2.0;
 
 /// Whether a marker disc centred at `p` covers the box `r` (`[x0, y0, x1, y1]`) or comes
-/// within [`MARKER_GAP`] of it.
+/// within `MARKER_GAP` (2 px) of it.
 pub fn disc_covers(p: (f64, f64), r: &[f64; 4]) -> bool {
     let dx = p.0 - p.0.clamp(r[0], r[2]);
     let dy = p.1 - p.1.clamp(r[1], r[3]);
