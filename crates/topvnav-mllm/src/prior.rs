@@ -77,13 +77,12 @@ pub fn rooms_of(c: Category) -> &'static [(Room, f64)] {
 /// ([`PriorConfig::uniform`]).
 pub const UNIFORM_LIKELIHOOD: f64 = 0.5;
 
-/// The default distance discount of marker scores: none. Measured on `val`: 12 m raised SR
-/// on the first 200 episodes (79.5% → 86.5%; 4 m and 8 m: 85.5%) but lowered it on the
-/// other 300 (80.0% → 78.7%) and overall (83.0% → 81.8%), so the scores stay distance-blind.
+/// The default distance discount of marker scores: none. A discount helped on part of the
+/// earlier `val` and hurt overall (docs/experiments.md), so the scores stay distance-blind.
 pub const DEFAULT_DISTANCE_SCALE: f64 = 0.0;
 
 /// The default radius within which the drawn path makes a frontier "tried", metres
-/// (measured on `val` together with TopV-Nav's commitment 0.8: SR 85.4% → 85.8%).
+/// (chosen on the earlier `val`, docs/experiments.md; effect: docs/deviations.md).
 pub const DEFAULT_TRIED_RADIUS: f64 = 1.0;
 
 /// What a tried frontier still counts by default.

@@ -18,8 +18,8 @@ pub struct KeyAreaConfig {
     /// A frontier whose midpoint DBSCAN drops as an outlier keeps a marker of its own. Not
     /// in the paper, which removes outliers: but a lone frontier is often the one way into
     /// the unexplored half of a large house (a hallway's far end), and without a marker no
-    /// score can send the agent there. On by default (`val`: SR 88.2% → 88.8%, SPL 0.481
-    /// → 0.492); off is the paper's clustering.
+    /// score can send the agent there. On by default (chosen on the earlier `val`,
+    /// docs/experiments.md, 2026-12-15); off is the paper's clustering.
     pub lone_frontiers: bool,
 }
 

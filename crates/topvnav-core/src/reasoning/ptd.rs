@@ -74,9 +74,8 @@ pub struct PtdConfig {
     /// The widest a bump may be, metres (0: no bound, as in the paper). With markers
     /// spread over a large house the paper's rule makes every bump house-wide and the sum
     /// peaks at the markers' centre of mass; a bound keeps each one local there and changes
-    /// nothing in a small house. Not in the paper; 1.5 m measured SR 88.2% → 88.2% on
-    /// `val` (SPL 0.477 → 0.481) and 87.0% → 89.2% on `val-mp3d` (SPL 0.491 both); with
-    /// lone-frontier markers, 1.0 m measured 88.8% → 90.4% on `val` (SPL 0.492 → 0.500).
+    /// nothing in a small house. Not in the paper; 1.0 m chosen on the earlier `val`
+    /// (docs/experiments.md, 2026-12-15; effect: docs/deviations.md).
     pub max_sigma: f64,
 }
 

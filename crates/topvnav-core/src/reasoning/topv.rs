@@ -44,13 +44,13 @@ pub struct TopVNavConfig {
     /// Hysteresis of periodic re-decisions: the moving location still being followed is
     /// kept while its fused value is at least this share of the new argmax's (0: always
     /// take the new argmax). Not in the paper; it stops an agent whose markers score
-    /// alike from crossing the house back and forth at every decision interval. On `val`
-    /// (with the other rules): 0.8 gave SR 86.6% / SPL 0.477, 0.6 gave 87.4% / 0.478.
+    /// alike from crossing the house back and forth at every decision interval. Chosen on
+    /// the earlier `val` (docs/experiments.md, 2026-12-15; effect: docs/deviations.md).
     pub commitment: f64,
     /// When no marker scores above this, no area looks more promising than another and the
     /// fused map's argmax is arbitrary: the decision goes to the nearest frontier instead
-    /// (0, the default: always fuse). Not in the paper; 0.25 was measured on the first 229
-    /// `val` episodes and lost SR (84.7% → 84.3%) and SPL (0.457 → 0.435), so it is off.
+    /// (0, the default: always fuse). Not in the paper; off because it lost SR and SPL
+    /// where it was measured (docs/experiments.md, 2026-12-15).
     pub explore_below: f64,
     /// The fused value of each candidate is weighed by exp(−c / path_scale), c its path
     /// cost from the agent, metres (0, the default: not weighed, the paper's argmax). Not in
