@@ -152,7 +152,7 @@ impl PriorReasoner {
             return UNIFORM_LIKELIHOOD;
         }
         let mut evidence = [0.0f64; ROOMS];
-        for o in q.context.objects {
+        for o in q.context.now.objects {
             let d = o.centroid.distance(p);
             if d > self.config.evidence_radius || o.category == q.goal {
                 continue;
@@ -172,9 +172,9 @@ impl PriorReasoner {
     /// already went within `tried_radius` of it and it is still a frontier (a pocket
     /// behind furniture the camera cannot see into).
     pub fn openness(&self, q: &Query, i: usize) -> f64 {
-        let f = &q.context.frontiers[i];
+        let f = &q.context.now.frontiers[i];
         let r = self.config.tried_radius;
-        let tried = r > 0.0 && q.context.history.iter().any(|h| h.distance(f.midpoint_world) <= r);
+        let tried = r > 0.0 && q.context.now.history.iter().any(|h| h.distance(f.midpoint_world) <= r);
         let size = match self.config.full_frontier {
             full if full > 0.0 => (f.cells.len() as f64 * q.layout.map.cell_size() / full).min(1.0),
             _ => 1.0,
@@ -197,7 +197,7 @@ impl PriorReasoner {
                 let l = self.likelihood_near(q, m.centroid);
                 let mut alpha = l * (0.5 + 0.5 * frontier_share) + 0.2 * frontier_share;
                 if self.config.distance_scale > 0.0 {
-                    alpha *= (-m.centroid.distance(q.context.agent.position) / self.config.distance_scale).exp();
+                    alpha *= (-m.centroid.distance(q.context.now.pose.position) / self.config.distance_scale).exp();
                 }
                 (m.id, alpha.clamp(0.0, 1.0))
             })
@@ -235,7 +235,7 @@ impl Reasoner for PriorReasoner {
         });
         let center = match best {
             Some(i) => boxes[i].world,
-            None => q.context.agent.position,
+            None => q.context.now.pose.position,
         };
         Ok(Reply::plain(RegionAnswer { center }))
     }
@@ -246,8 +246,8 @@ impl Reasoner for PriorReasoner {
         // of may still hide the goal from the detector (behind a shower, under a table), and
         // its centre is a closer second look.
         let pick = scores.iter().max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0))).map(|(id, _)| *id);
-        let explored_centre = q.context.history.iter().fold(WorldPoint::default(), |s, p| s + *p)
-            * (1.0 / q.context.history.len().max(1) as f64);
+        let explored_centre = q.context.now.history.iter().fold(WorldPoint::default(), |s, p| s + *p)
+            * (1.0 / q.context.now.history.len().max(1) as f64);
         let target = match pick.and_then(|id| q.context.markers.iter().find(|m| m.id == id)) {
             Some(m) => {
                 // Beyond the area's frontier nearest its marker, away from where the agent has been.
@@ -255,7 +255,7 @@ impl Reasoner for PriorReasoner {
                     .members
                     .iter()
                     .filter_map(|k| k.frontier())
-                    .map(|i| (self.openness(q, i), q.context.frontiers[i].midpoint_world))
+                    .map(|i| (self.openness(q, i), q.context.now.frontiers[i].midpoint_world))
                     .min_by(|a, b| {
                         b.0.total_cmp(&a.0).then(a.1.distance(m.centroid).total_cmp(&b.1.distance(m.centroid)))
                     })
@@ -275,6 +275,7 @@ impl Reasoner for PriorReasoner {
             }
             None => q
                 .context
+                .now
                 .frontiers
                 .first()
                 .map(|f| f.midpoint_world)

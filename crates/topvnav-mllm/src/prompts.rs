@@ -146,7 +146,7 @@ pub fn fill(template: &str, q: &Query, metres: bool) -> String {
     let l = q.layout;
     let m = |p: topvnav_core::WorldPoint| l.map.to_map_coords(p);
     let (lo, hi) = l.map_range();
-    let agent = m(q.context.agent.position);
+    let agent = m(q.context.now.pose.position);
     let visible: Vec<_> = l.visible_markers().collect();
     let markers: Vec<String> = visible
         .iter()
@@ -161,6 +161,7 @@ pub fn fill(template: &str, q: &Query, metres: bool) -> String {
         .collect();
     let objects: Vec<String> = q
         .context
+        .now
         .objects
         .iter()
         .map(|o| {
@@ -170,6 +171,7 @@ pub fn fill(template: &str, q: &Query, metres: bool) -> String {
         .collect();
     let frontiers: Vec<String> = q
         .context
+        .now
         .frontiers
         .iter()
         .map(|f| {

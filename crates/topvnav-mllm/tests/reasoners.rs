@@ -8,6 +8,7 @@ use topvnav_core::avpg::{self, AvpgOptions, Layout};
 use topvnav_core::key_area::{KeyArea, Member};
 use topvnav_core::map::{cell_flags, MapConfig, TopViewMap};
 use topvnav_core::objects::ObjectInstance;
+use topvnav_core::perception::Snapshot;
 use topvnav_core::reasoner::{Query, Reasoner, ReasonerError, StepContext};
 use topvnav_core::{Category, Pose, RgbImage, WorldPoint};
 use topvnav_mllm::parse::{parse_point, parse_scores, Bounds};
@@ -79,12 +80,15 @@ fn fixture() -> Fixture {
         },
     ];
     let scene = avpg::Scene {
-        map: &map,
-        objects: &objects,
-        frontiers: &frontiers,
+        now: Snapshot {
+            step: 0,
+            pose: Pose::default(),
+            map: &map,
+            objects: &objects,
+            frontiers: &frontiers,
+            history: &[WorldPoint::new(0.0, 0.0)],
+        },
         markers: &markers,
-        agent: Pose::default(),
-        history: &[WorldPoint::new(0.0, 0.0)],
     };
     let opts = AvpgOptions::default();
     let (image, layout) = avpg::render(&scene, avpg::default_view(&scene, &opts), &opts);
@@ -97,12 +101,15 @@ fn query<'a>(f: &'a Fixture, goal: Category, history: &'a [WorldPoint]) -> Query
         layout: &f.layout,
         goal,
         context: StepContext {
-            step: 10,
-            agent: Pose::default(),
-            objects: &f.objects,
-            frontiers: &f.frontiers,
+            now: Snapshot {
+                step: 10,
+                pose: Pose::default(),
+                map: &f.map,
+                objects: &f.objects,
+                frontiers: &f.frontiers,
+                history,
+            },
             markers: &f.markers,
-            history,
         },
     }
 }
@@ -281,7 +288,7 @@ fn the_priors_scores_fall_off_with_distance_as_exp_of_minus_d_over_the_scale() {
     // The agent stands 1 m east of the sink's marker side of the map.
     let at = Pose::new(WorldPoint::new(3.0, 1.0), 0.0);
     let mut q = query(&f, Category::Toilet, H);
-    q.context.agent = at;
+    q.context.now.pose = at;
     let s0 = blind.score_markers(&q).unwrap().answer.scores;
     let s12 = near.score_markers(&q).unwrap().answer.scores;
     for ((id, a0), (id12, a12)) in s0.iter().zip(&s12) {
@@ -326,7 +333,7 @@ fn the_priors_target_is_the_best_area_even_when_the_camera_has_seen_all_of_it() 
     markers.push(KeyArea { id: 3, centroid: WorldPoint::new(0.0, -1.5), members: vec![Member::Object(2)] });
     let walked = [WorldPoint::new(0.0, 0.0), WorldPoint::new(2.6, 1.5)];
     let mut q = query(&f, Category::Toilet, &walked);
-    q.context.objects = &objects;
+    q.context.now.objects = &objects;
     q.context.markers = &markers;
     let mut prior = PriorReasoner::default();
     let s = prior.score_markers(&q).unwrap().answer.scores;
@@ -381,12 +388,15 @@ proptest! {
 /// The fixture drawn with `opts` in `view` (the explored view when `None`).
 fn drawn(f: &Fixture, opts: AvpgOptions, view: Option<avpg::View>) -> (RgbImage, Layout) {
     let scene = avpg::Scene {
-        map: &f.map,
-        objects: &f.objects,
-        frontiers: &f.frontiers,
+        now: Snapshot {
+            step: 0,
+            pose: Pose::default(),
+            map: &f.map,
+            objects: &f.objects,
+            frontiers: &f.frontiers,
+            history: H,
+        },
         markers: &f.markers,
-        agent: Pose::default(),
-        history: H,
     };
     avpg::render(&scene, view.unwrap_or_else(|| avpg::default_view(&scene, &opts)), &opts)
 }

@@ -11,6 +11,7 @@ use topvnav_core::detection::{Detector, GroundTruthDetector};
 use topvnav_core::frontier::frontiers;
 use topvnav_core::key_area::{key_areas, markers_of, KeyAreaConfig};
 use topvnav_core::map::{MapConfig, TopViewMap};
+use topvnav_core::perception::Snapshot;
 use topvnav_core::topv::{TopVNav, TopVNavConfig};
 use topvnav_core::{Observation, WorldPoint};
 use topvnav_sim::{Env, HouseCache, SimConfig, Split};
@@ -136,14 +137,16 @@ fn topvnav_decision_prior(b: Bencher) {
     let planner = topvnav_core::policy::Planner::default();
     let mut sel = TopVNav::new(TopVNavConfig::default(), Box::new(topvnav_mllm::PriorReasoner::default()));
     let ctx = DecisionContext {
-        map: agent.map().unwrap(),
-        objects: agent.objects(),
-        frontiers: agent.frontiers(),
-        pose: agent.pose().unwrap(),
-        history: agent.history(),
+        now: Snapshot {
+            step: 150,
+            pose: agent.pose().unwrap(),
+            map: agent.map().unwrap(),
+            objects: agent.objects(),
+            frontiers: agent.frontiers(),
+            history: agent.history(),
+        },
         goal: env.episode().goal,
         planner: &planner,
-        step: 150,
         current: None,
     };
     b.bench_local(|| sel.select(black_box(&ctx)).map(|d| d.goal.x));

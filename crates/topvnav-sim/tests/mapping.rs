@@ -6,6 +6,7 @@ use topvnav_core::frontier::frontiers;
 use topvnav_core::key_area::{markers_of, KeyAreaConfig};
 use topvnav_core::map::{Cell, MapConfig, TopViewMap};
 use topvnav_core::objects::{ObjectConfig, ObjectInstance, ObjectMap};
+use topvnav_core::perception::Snapshot;
 use topvnav_core::{Action, CameraPose, Category, DepthImage, Intrinsics, Observation, Pose, RgbImage, WorldPoint};
 use topvnav_sim::dynamics::AgentState;
 use topvnav_sim::env::observe;
@@ -77,12 +78,8 @@ fn pixel_and_world_round_trip_at_several_zooms() {
     let map = explored_map();
     let objects = [instance(1, Category::Chair, 1.0, 0.5)];
     let scene = avpg::Scene {
-        map: &map,
-        objects: &objects,
-        frontiers: &[],
+        now: Snapshot { step: 0, pose: Pose::default(), map: &map, objects: &objects, frontiers: &[], history: &[] },
         markers: &[],
-        agent: Pose::default(),
-        history: &[],
     };
     let half_cell = 0.5 / map.geometry.cells_per_meter;
     for (w, h) in [(10.0, 10.0), (4.0, 4.0), (1.0, 1.0), (30.0, 12.0)] {
@@ -108,12 +105,8 @@ fn text_boxes_are_drawn_where_the_layout_says_and_switch_off_exactly_there() {
     let map = explored_map();
     let objects = [instance(1, Category::Chair, 1.0, 0.5), instance(2, Category::TvMonitor, 1.5, -0.8)];
     let scene = avpg::Scene {
-        map: &map,
-        objects: &objects,
-        frontiers: &[],
+        now: Snapshot { step: 0, pose: Pose::default(), map: &map, objects: &objects, frontiers: &[], history: &[] },
         markers: &[],
-        agent: Pose::default(),
-        history: &[],
     };
     let opts = AvpgOptions::default();
     let view = avpg::default_view(&scene, &opts);
@@ -160,12 +153,8 @@ fn zooming_in_pulls_overlapping_text_boxes_apart() {
     // Two objects 8 cm apart: at the default view their boxes overlap heavily.
     let objects = [instance(1, Category::Chair, 1.0, 0.0), instance(2, Category::Table, 1.08, 0.0)];
     let scene = avpg::Scene {
-        map: &map,
-        objects: &objects,
-        frontiers: &[],
+        now: Snapshot { step: 0, pose: Pose::default(), map: &map, objects: &objects, frontiers: &[], history: &[] },
         markers: &[],
-        agent: Pose::default(),
-        history: &[],
     };
     let opts = AvpgOptions::default();
     let full = avpg::default_view(&scene, &opts);
@@ -243,12 +232,15 @@ fn the_simulator_feeds_the_map_detector_frontiers_and_markers() {
     assert!(!k.areas.is_empty());
     let opts = AvpgOptions::default();
     let sc = avpg::Scene {
-        map: &map,
-        objects: &objects.instances,
-        frontiers: &f,
+        now: Snapshot {
+            step: 0,
+            pose: state.pose,
+            map: &map,
+            objects: &objects.instances,
+            frontiers: &f,
+            history: &[start],
+        },
         markers: &k.areas,
-        agent: state.pose,
-        history: &[start],
     };
     let (img, layout) = avpg::render(&sc, avpg::default_view(&sc, &opts), &opts);
     assert_eq!(layout.markers.len(), k.areas.len());
@@ -293,8 +285,7 @@ proptest::proptest! {
             .map(|(i, (x, y))| topvnav_core::key_area::KeyArea {
                 id: i as u32 + 1, centroid: WorldPoint::new(*x, *y), members: vec![] })
             .collect();
-        let scene = avpg::Scene { map: &map, objects: &objects, frontiers: &[], markers: &markers,
-                                  agent: Pose::default(), history: &[] };
+        let scene = avpg::Scene { now: Snapshot { step: 0, pose: Pose::default(), map: &map, objects: &objects, frontiers: &[], history: &[] }, markers: &markers };
         let opts = AvpgOptions::default();
         let (img, layout) = avpg::render(&scene, View::centered(WorldPoint::new(0.0, 0.0), 6.0, 6.0), &opts);
         for m in &layout.markers {

@@ -7,3 +7,27 @@ pub mod frontier;
 pub mod map;
 pub mod objects;
 pub mod observation;
+
+use crate::frontier::Frontier;
+use crate::geometry::{Pose, WorldPoint};
+use crate::map::TopViewMap;
+use crate::objects::ObjectInstance;
+
+/// What the agent knows at one step, in its map frame: the one snapshot that the decision
+/// ([`crate::decision::DecisionContext`]), the map image ([`crate::avpg::Scene`]) and the
+/// reasoner's questions ([`crate::reasoner::StepContext`]) all borrow.
+#[derive(Debug, Clone, Copy)]
+pub struct Snapshot<'a> {
+    /// The step number in the episode.
+    pub step: u32,
+    /// The agent's pose.
+    pub pose: Pose,
+    /// The top-view map.
+    pub map: &'a TopViewMap,
+    /// Object instances seen so far.
+    pub objects: &'a [ObjectInstance],
+    /// The current frontiers.
+    pub frontiers: &'a [Frontier],
+    /// Positions the agent has been at, oldest first.
+    pub history: &'a [WorldPoint],
+}

@@ -11,12 +11,11 @@
 
 use crate::canvas::{Canvas, Colour, LabelStyle};
 use crate::category::Category;
-use crate::frontier::Frontier;
-use crate::geometry::{Pose, WorldPoint};
+use crate::geometry::WorldPoint;
 use crate::key_area::KeyArea;
 use crate::map::{Cell, MapGeometry, TopViewMap};
-use crate::objects::ObjectInstance;
 use crate::observation::RgbImage;
+use crate::perception::Snapshot;
 use serde::{Deserialize, Serialize};
 
 /// Which visual prompts to draw and how big the image is; every element can be switched
@@ -244,30 +243,22 @@ impl Layout {
 /// What the AVPG draws.
 #[derive(Debug, Clone, Copy)]
 pub struct Scene<'a> {
-    /// The occupancy map.
-    pub map: &'a TopViewMap,
-    /// Object instances.
-    pub objects: &'a [ObjectInstance],
-    /// Frontiers.
-    pub frontiers: &'a [Frontier],
+    /// What the agent knows now: map, objects, frontiers, pose, path.
+    pub now: Snapshot<'a>,
     /// Key areas, numbered.
     pub markers: &'a [KeyArea],
-    /// The agent's pose.
-    pub agent: Pose,
-    /// Positions the agent has been at, oldest first.
-    pub history: &'a [WorldPoint],
 }
 
 /// The view before any zoom, as `opts.view` asks: the explored bounds (and the agent)
 /// plus the margin, or the whole map; fitted to the image's aspect ratio.
 pub fn default_view(scene: &Scene, opts: &AvpgOptions) -> View {
     if opts.view == ViewExtent::Full {
-        let g = scene.map.geometry;
+        let g = scene.now.map.geometry;
         let side = g.extent();
         return View { min: g.origin, max: g.origin + WorldPoint::new(side, side) }.fit_aspect(opts.width, opts.height);
     }
-    let (lo, hi) = scene.map.explored_bounds().unwrap_or((scene.agent.position, scene.agent.position));
-    let p = scene.agent.position;
+    let (lo, hi) = scene.now.map.explored_bounds().unwrap_or((scene.now.pose.position, scene.now.pose.position));
+    let p = scene.now.pose.position;
     let m = opts.margin;
     let lo = WorldPoint::new(lo.x.min(p.x) - m, lo.y.min(p.y) - m);
     let hi = WorldPoint::new(hi.x.max(p.x) + m, hi.y.max(p.y) + m);
@@ -329,7 +320,7 @@ fn grid_spacing(scale: f64) -> f64 {
 pub fn render(scene: &Scene, view: View, opts: &AvpgOptions) -> (RgbImage, Layout) {
     let view = view.fit_aspect(opts.width, opts.height);
     let scale = f64::from(opts.width) / view.width();
-    let g = scene.map.geometry;
+    let g = scene.now.map.geometry;
     let mut layout = Layout {
         view,
         width: opts.width,
@@ -343,14 +334,14 @@ pub fn render(scene: &Scene, view: View, opts: &AvpgOptions) -> (RgbImage, Layou
         drawn: *opts,
     };
     let mut c = Canvas::new(opts.width, opts.height, palette::UNKNOWN);
-    draw_cells(&mut c, scene.map, &layout, opts);
+    draw_cells(&mut c, scene.now.map, &layout, opts);
     if opts.grid {
         layout.grid_spacing = grid_spacing(scale);
         draw_grid_lines(&mut c, &layout);
     }
     if opts.frontiers {
         let cell_px = scale / g.cells_per_meter;
-        for f in scene.frontiers {
+        for f in scene.now.frontiers {
             for cell in &f.cells {
                 let (x, y) = layout.world_to_pixel(g.center(*cell));
                 let r = (cell_px / 2.0).max(1.5);
@@ -359,7 +350,7 @@ pub fn render(scene: &Scene, view: View, opts: &AvpgOptions) -> (RgbImage, Layou
         }
     }
     if opts.history {
-        for seg in scene.history.windows(2) {
+        for seg in scene.now.history.windows(2) {
             let (a, b) = (layout.world_to_pixel(seg[0]), layout.world_to_pixel(seg[1]));
             c.line(a.0, a.1, b.0, b.1, 3.0, palette::HISTORY);
         }
@@ -375,7 +366,7 @@ pub fn render(scene: &Scene, view: View, opts: &AvpgOptions) -> (RgbImage, Layou
         padding: 3.0,
     };
     if opts.text_boxes {
-        for o in scene.objects {
+        for o in scene.now.objects {
             let (x, y) = layout.world_to_pixel(o.centroid);
             let (w, h) = style.size(o.category.name());
             let r = style.rect(x - w / 2.0, y - h / 2.0, o.category.name());
@@ -413,8 +404,8 @@ pub fn render(scene: &Scene, view: View, opts: &AvpgOptions) -> (RgbImage, Layou
         let (tw, th) = Canvas::text_size(&label, 15.0);
         c.text(x - tw / 2.0, y - th / 2.0, &label, 15.0, [255, 255, 255]);
     }
-    let (ax, ay) = layout.world_to_pixel(scene.agent.position);
-    let tip = layout.world_to_pixel(scene.agent.position + scene.agent.forward() * (22.0 / scale));
+    let (ax, ay) = layout.world_to_pixel(scene.now.pose.position);
+    let tip = layout.world_to_pixel(scene.now.pose.position + scene.now.pose.forward() * (22.0 / scale));
     c.disc(ax, ay, 9.0, palette::AGENT);
     c.line(ax, ay, tip.0, tip.1, 4.0, palette::AGENT);
     layout.agent = (ax, ay);

@@ -7,12 +7,10 @@
 use crate::avpg::Layout;
 use crate::category::Category;
 use crate::dms::Zoom;
-use crate::frontier::Frontier;
-use crate::geometry::{Pose, WorldPoint};
+use crate::geometry::WorldPoint;
 use crate::key_area::KeyAreas;
-use crate::map::TopViewMap;
-use crate::objects::ObjectInstance;
 use crate::observation::RgbImage;
+use crate::perception::Snapshot;
 use crate::policy::Planner;
 use crate::ptd;
 use crate::reasoner::{MarkerScores, ReasonerStats, RegionAnswer, Reply, TargetAnswer};
@@ -24,22 +22,12 @@ const FRONTIER_TOLERANCE: f64 = 0.3;
 /// What a goal selector sees when it decides.
 #[derive(Debug, Clone, Copy)]
 pub struct DecisionContext<'a> {
-    /// The map.
-    pub map: &'a TopViewMap,
-    /// Objects seen so far.
-    pub objects: &'a [ObjectInstance],
-    /// Current frontiers.
-    pub frontiers: &'a [Frontier],
-    /// The agent's pose.
-    pub pose: Pose,
-    /// Where the agent has been.
-    pub history: &'a [WorldPoint],
+    /// What the agent knows now.
+    pub now: Snapshot<'a>,
     /// What it looks for.
     pub goal: Category,
     /// The planner, to test reachability.
     pub planner: &'a Planner,
-    /// The step number.
-    pub step: u32,
     /// The moving location still being followed when this is a periodic re-decision (the
     /// decision interval ran out before arrival); `None` after arrival, a failed plan or
     /// stuck detection. Selectors may keep it rather than turn back and forth.
@@ -78,11 +66,12 @@ pub struct NearestFrontier;
 
 impl GoalSelector for NearestFrontier {
     fn select(&mut self, ctx: &DecisionContext) -> Option<Decision> {
-        let p = ctx.pose.position;
+        let p = ctx.now.pose.position;
         // One search from the agent weighs every frontier: the nearest few by straight
         // line are often pockets behind furniture that no path reaches.
-        let field = ctx.planner.costs_from(ctx.map, p)?;
-        ctx.frontiers
+        let field = ctx.planner.costs_from(ctx.now.map, p)?;
+        ctx.now
+            .frontiers
             .iter()
             .filter(|f| f.midpoint_world.distance(p) > 0.5)
             .map(|f| (field.within(f.midpoint_world, FRONTIER_TOLERANCE), f))
@@ -126,7 +115,9 @@ pub struct DecisionLog {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::frontier::Frontier;
     use crate::map::walled_area;
+    use crate::Pose;
 
     #[test]
     fn the_nearest_frontier_is_nearest_by_path_among_all_of_them() {
@@ -147,14 +138,9 @@ mod tests {
         let planner = Planner::default();
         let pose = Pose::new(WorldPoint::new(1.0, 3.0), 0.0);
         let ctx = DecisionContext {
-            map: &map,
-            objects: &[],
-            frontiers: &fs,
-            pose,
-            history: &[],
+            now: Snapshot { step: 0, pose, map: &map, objects: &[], frontiers: &fs, history: &[] },
             goal: Category::Toilet,
             planner: &planner,
-            step: 0,
             current: None,
         };
         let d = NearestFrontier.select(&ctx).expect("the open frontier is reachable");
@@ -165,7 +151,7 @@ mod tests {
         // 1.94 m; (1.0, 1.0) is 2.0 m away, 1.7 m with the 0.3 m tolerance, straight down.
         let walled = walled_area(|p| (1.8..2.0).contains(&p.x) && p.y > 2.4);
         let fs = vec![frontier(2.6, 3.0), frontier(1.0, 1.0)];
-        let ctx = DecisionContext { map: &walled, frontiers: &fs, ..ctx };
+        let ctx = DecisionContext { now: Snapshot { map: &walled, frontiers: &fs, ..ctx.now }, ..ctx };
         let d = NearestFrontier.select(&ctx).unwrap();
         let by_path = |q: WorldPoint| planner.plan(&walled, pose.position, q, 0.3).unwrap().cost;
         let (a, b) = (by_path(fs[0].midpoint_world), by_path(fs[1].midpoint_world));

@@ -6,28 +6,19 @@
 
 use crate::avpg::Layout;
 use crate::category::Category;
-use crate::frontier::Frontier;
-use crate::geometry::{Pose, WorldPoint};
+use crate::geometry::WorldPoint;
 use crate::key_area::KeyArea;
-use crate::objects::ObjectInstance;
 use crate::observation::RgbImage;
+use crate::perception::Snapshot;
 use serde::{Deserialize, Serialize};
 
 /// What the agent knows at a decision, besides the image.
 #[derive(Debug, Clone, Copy)]
 pub struct StepContext<'a> {
-    /// Step number in the episode.
-    pub step: u32,
-    /// The agent's pose.
-    pub agent: Pose,
-    /// Objects on the map.
-    pub objects: &'a [ObjectInstance],
-    /// Frontiers on the map.
-    pub frontiers: &'a [Frontier],
+    /// What the agent knows now.
+    pub now: Snapshot<'a>,
     /// The key areas (markers) drawn on the image.
     pub markers: &'a [KeyArea],
-    /// Positions visited, oldest first.
-    pub history: &'a [WorldPoint],
 }
 
 /// One question's inputs: the rendered map image, its layout record, the goal and the

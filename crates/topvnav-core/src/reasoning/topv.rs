@@ -130,8 +130,8 @@ impl GoalSelector for TopVNav {
     /// locations (`candidates`), and the choice among them (`choose`); each rule beyond the
     /// paper can hand the decision to the nearest frontier, logged.
     fn select(&mut self, ctx: &DecisionContext) -> Option<Decision> {
-        let markers = markers_of(ctx.frontiers, ctx.objects, &self.config.key_areas);
-        if markers.areas.is_empty() && ctx.frontiers.is_empty() {
+        let markers = markers_of(ctx.now.frontiers, ctx.now.objects, &self.config.key_areas);
+        if markers.areas.is_empty() && ctx.now.frontiers.is_empty() {
             return None;
         }
         let log = self.ask(ctx, markers);
@@ -162,25 +162,11 @@ impl TopVNav {
     /// scores on the (possibly zoomed) image: what the reasoner says, in a fresh log.
     fn ask(&mut self, ctx: &DecisionContext, markers: crate::key_area::KeyAreas) -> DecisionLog {
         let cfg = self.config;
-        let scene = avpg::Scene {
-            map: ctx.map,
-            objects: ctx.objects,
-            frontiers: ctx.frontiers,
-            markers: &markers.areas,
-            agent: ctx.pose,
-            history: ctx.history,
-        };
+        let scene = avpg::Scene { now: ctx.now, markers: &markers.areas };
         let full = avpg::render(&scene, avpg::default_view(&scene, &cfg.avpg), &cfg.avpg);
-        let context = StepContext {
-            step: ctx.step,
-            agent: ctx.pose,
-            objects: ctx.objects,
-            frontiers: ctx.frontiers,
-            markers: &markers.areas,
-            history: ctx.history,
-        };
+        let context = StepContext { now: ctx.now, markers: &markers.areas };
         let mut log = DecisionLog {
-            step: ctx.step,
+            step: ctx.now.step,
             full,
             zoom: None,
             markers: markers.clone(),
@@ -237,10 +223,10 @@ impl TopVNav {
     /// decides instead: every reachable place was visited.
     fn candidates(&mut self, ctx: &DecisionContext) -> Result<Vec<(Cell, WorldPoint)>, &'static str> {
         let cfg = self.config;
-        let p = ctx.pose.position;
+        let p = ctx.now.pose.position;
         let candidates: Vec<_> = ctx
             .planner
-            .reachable_free_cells(ctx.map, p)
+            .reachable_free_cells(ctx.now.map, p)
             .into_iter()
             .filter(|(_, w)| w.distance(p) >= cfg.min_goal_distance)
             .collect();
@@ -249,7 +235,7 @@ impl TopVNav {
         let fresh: Vec<_> = if cfg.visited_radius > 0.0 {
             candidates
                 .into_iter()
-                .filter(|(_, w)| ctx.history.iter().all(|h| h.distance(*w) > cfg.visited_radius))
+                .filter(|(_, w)| ctx.now.history.iter().all(|h| h.distance(*w) > cfg.visited_radius))
                 .collect()
         } else {
             candidates
@@ -262,7 +248,7 @@ impl TopVNav {
             return Err("every reachable place was visited");
         }
         if cfg.frontier_reach > 0.0 {
-            let reach = FrontierDistance::new(ctx.map, ctx.frontiers);
+            let reach = FrontierDistance::new(ctx.now.map, ctx.now.frontiers);
             let near: Vec<_> = fresh.iter().copied().filter(|(c, _)| reach.at(*c) <= cfg.frontier_reach).collect();
             if !near.is_empty() {
                 return Ok(near);
@@ -282,18 +268,18 @@ impl TopVNav {
         candidates: Vec<(Cell, WorldPoint)>,
     ) -> Option<Decision> {
         let cfg = self.config;
-        let p = ctx.pose.position;
+        let p = ctx.now.pose.position;
         let target = log.target.as_ref().map(|t| t.answer.target);
         let goal = if cfg.ptd && (target.is_some() || !scored.is_empty()) {
             let mut vm = ptd::ValueMap::new(ptd::bumps(scored, target, &cfg.fusion), candidates, cfg.fusion.fusion);
             if cfg.path_scale > 0.0 {
-                if let Some(field) = ctx.planner.costs_from(ctx.map, p) {
+                if let Some(field) = ctx.planner.costs_from(ctx.now.map, p) {
                     vm = vm.weighed(|c| (-field.at(c) / cfg.path_scale).exp());
                 }
             }
             let mut g = vm.argmax();
             if let (Some(cur), Some(best)) = (ctx.current.filter(|_| cfg.commitment > 0.0), vm.best) {
-                let cell = ctx.map.geometry.cell_of(cur);
+                let cell = ctx.now.map.geometry.cell_of(cur);
                 let still = vm.values.iter().find(|v| Some(v.0) == cell);
                 if let Some(&(_, w, _)) = still.filter(|v| v.2 >= cfg.commitment * vm.values[best].2) {
                     g = Some(w);
@@ -333,6 +319,7 @@ mod tests {
     use crate::frontier::Frontier;
     use crate::geometry::Pose;
     use crate::map::{walled_area, TopViewMap};
+    use crate::perception::Snapshot;
     use crate::policy::Planner;
     use crate::reasoner::{MarkerScores, ReasonerError, RegionAnswer, Reply, TargetAnswer};
 
@@ -356,7 +343,7 @@ mod tests {
             "scripted".into()
         }
         fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
-            Ok(Reply::plain(RegionAnswer { center: q.context.agent.position }))
+            Ok(Reply::plain(RegionAnswer { center: q.context.now.pose.position }))
         }
         fn predict_target(&mut self, _: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
             Ok(Reply::plain(TargetAnswer { target: self.target }))
@@ -409,14 +396,16 @@ mod tests {
         let frontiers = [frontier_at(&map, frontier)];
         let planner = Planner::default();
         let ctx = DecisionContext {
-            map: &map,
-            objects: &[],
-            frontiers: &frontiers,
-            pose: Pose::new(WorldPoint::new(1.0, 1.0), 0.0),
-            history,
+            now: Snapshot {
+                step: 50,
+                pose: Pose::new(WorldPoint::new(1.0, 1.0), 0.0),
+                map: &map,
+                objects: &[],
+                frontiers: &frontiers,
+                history,
+            },
             goal: Category::Toilet,
             planner: &planner,
-            step: 50,
             current,
         };
         let mut t = TopVNav::new(config, Box::new(Scripted::uniform(target, alpha)));
@@ -477,14 +466,16 @@ mod tests {
         let planner = Planner::default();
         let at = WorldPoint::new(1.0, 1.0);
         let ctx = DecisionContext {
-            map: &map,
-            objects: &[],
-            frontiers: &frontiers,
-            pose: Pose::new(at, 0.0),
-            history: &[at],
+            now: Snapshot {
+                step: 50,
+                pose: Pose::new(at, 0.0),
+                map: &map,
+                objects: &[],
+                frontiers: &frontiers,
+                history: &[at],
+            },
             goal: Category::Toilet,
             planner: &planner,
-            step: 50,
             current: None,
         };
         let ask = |config: TopVNavConfig| {
@@ -554,14 +545,16 @@ mod tests {
         let planner = Planner::default();
         let at = WorldPoint::new(5.0, 1.0);
         let ctx = DecisionContext {
-            map: &map,
-            objects: &[],
-            frontiers: &frontiers,
-            pose: Pose::new(at, 0.0),
-            history: &[at],
+            now: Snapshot {
+                step: 50,
+                pose: Pose::new(at, 0.0),
+                map: &map,
+                objects: &[],
+                frontiers: &frontiers,
+                history: &[at],
+            },
             goal: Category::Toilet,
             planner: &planner,
-            step: 50,
             current: None,
         };
         let fusion = PtdConfig { beta: 0.0, max_sigma: 1.0, ..PtdConfig::default() };

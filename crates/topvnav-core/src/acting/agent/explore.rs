@@ -7,6 +7,7 @@ use crate::action::Action;
 use crate::decision::DecisionContext;
 use crate::frontier::frontiers;
 use crate::geometry::Pose;
+use crate::perception::Snapshot;
 use crate::policy::Planner;
 
 impl Agent {
@@ -34,15 +35,18 @@ impl Agent {
             let arrived = self.current.as_ref().is_some_and(|d| d.goal.distance(p) <= d.tolerance + 0.1);
             if self.current.is_none() || arrived || self.since_decision >= self.config.decision_interval || attempt >= 1
             {
-                let ctx = DecisionContext {
+                let now = Snapshot {
+                    step: self.step,
+                    pose,
                     map,
                     objects: &self.objects.instances,
                     frontiers: &self.last_frontiers,
-                    pose,
                     history: &self.history,
+                };
+                let ctx = DecisionContext {
+                    now,
                     goal: self.goal,
                     planner,
-                    step: self.step,
                     current: self.current.as_ref().filter(|_| attempt == 0 && !arrived).map(|d| d.goal),
                 };
                 self.current = self.selector.select(&ctx);

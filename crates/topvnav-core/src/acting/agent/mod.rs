@@ -292,14 +292,15 @@ impl Agent {
     /// What an AVPG picture of the agent's state shows, with `markers` numbered on it (none
     /// before the first mapped observation).
     pub fn avpg_scene<'a>(&'a self, markers: &'a [crate::key_area::KeyArea]) -> Option<crate::avpg::Scene<'a>> {
-        Some(crate::avpg::Scene {
+        let now = crate::perception::Snapshot {
+            step: self.step,
+            pose: self.pose?,
             map: self.map.as_ref()?,
             objects: &self.objects.instances,
             frontiers: &self.last_frontiers,
-            markers,
-            agent: self.pose?,
             history: &self.history,
-        })
+        };
+        Some(crate::avpg::Scene { now, markers })
     }
 
     /// A point of the map's frame in the frame of the observations' poses.
