@@ -202,6 +202,32 @@ fn demo_takes_a_configuration_file() {
 }
 
 #[test]
+fn the_ground_truth_detector_is_spelt_as_in_the_configuration_file() {
+    let dir = tmp("gt");
+    for (spelling, out) in [("ground_truth", "a"), ("ground-truth", "b")] {
+        let out = dir.join(out);
+        let (ok, text) = topvnav(&[
+            "eval",
+            "--split",
+            "val-mini",
+            "--limit",
+            "1",
+            "--reasoner",
+            "frontier",
+            "--detector",
+            spelling,
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{spelling}: {text}");
+        let cfg = std::fs::read_to_string(out.join("config.toml")).unwrap();
+        assert!(cfg.contains("kind = \"ground_truth\""), "{spelling}: {cfg}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn map_takes_the_configuration_and_presets_as_eval_does() {
     let dir = tmp("map");
     let run = |out: &Path, extra: &[&str]| {

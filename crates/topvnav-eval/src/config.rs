@@ -172,6 +172,8 @@ pub enum DetectorKind {
     #[default]
     Simulated,
     /// The semantic image as it is: a perfect detector, the upper bound (needs semantics).
+    /// Spelt as in the configuration file on the command line too (`ground-truth` also).
+    #[value(name = "ground_truth", alias = "ground-truth")]
     GroundTruth,
     /// A detection server speaking docs/detector-protocol.md (`url`).
     Http,

@@ -119,13 +119,15 @@ fn a_model_server_answering_garbage_errors_or_nonsense_numbers_is_survived_and_c
         let server = Server::repeating(reply);
         all_fell_back(&episode(model(&server)), cause);
     }
-    // Scores only for markers that do not exist: the PTD question falls back (one per
-    // decision), while the DMS question's point, [25, 25], is usable.
+    // Scores only for markers that do not exist: the PTD question falls back wherever its
+    // view shows a marker (at most one per decision; a zoomed view that shows none asks for
+    // no scores, and its target is usable), while the DMS question's point, [25, 25], is.
     let ids = "{\"target\": [25, 25], \"scores\": {\"-3\": 0.5, \"99\": 0.4, \"1e9\": 0.2}}";
     let server = Server::repeating(Reply::chat(ids));
     let o = episode(model(&server));
     assert!(o.calls >= 2 && o.calls.is_multiple_of(2));
-    assert_eq!(o.fallbacks.get("unusable_reply").copied(), Some(o.calls / 2), "{:?}", o.fallbacks);
+    let unusable = o.fallbacks.get("unusable_reply").copied().unwrap_or(0);
+    assert!(unusable >= 1 && unusable <= o.calls / 2, "{:?} of {} calls", o.fallbacks, o.calls);
     assert_eq!(o.fallbacks.len(), 1);
 }
 
