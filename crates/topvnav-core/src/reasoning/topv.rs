@@ -364,6 +364,20 @@ mod tests {
         TopVNavConfig { dms: false, commitment: 0.0, explore_below: 0.0, fusion, key_areas, ..TopVNavConfig::default() }
     }
 
+    /// The decision context at step 50 of a toilet search in `map`, the agent at `at`
+    /// facing east, no objects.
+    fn context<'a>(
+        map: &'a TopViewMap,
+        frontiers: &'a [Frontier],
+        planner: &'a Planner,
+        at: WorldPoint,
+        history: &'a [WorldPoint],
+        current: Option<WorldPoint>,
+    ) -> DecisionContext<'a> {
+        let now = Snapshot { step: 50, pose: Pose::new(at, 0.0), map, objects: &[], frontiers, history };
+        DecisionContext { now, goal: Category::Toilet, planner, current }
+    }
+
     /// A one-cell frontier at the centre of the cell holding `p`.
     fn frontier_at(map: &TopViewMap, p: WorldPoint) -> Frontier {
         let g = map.geometry;
@@ -395,19 +409,7 @@ mod tests {
         let map = walled_area(|_| false);
         let frontiers = [frontier_at(&map, frontier)];
         let planner = Planner::default();
-        let ctx = DecisionContext {
-            now: Snapshot {
-                step: 50,
-                pose: Pose::new(WorldPoint::new(1.0, 1.0), 0.0),
-                map: &map,
-                objects: &[],
-                frontiers: &frontiers,
-                history,
-            },
-            goal: Category::Toilet,
-            planner: &planner,
-            current,
-        };
+        let ctx = context(&map, &frontiers, &planner, WorldPoint::new(1.0, 1.0), history, current);
         let mut t = TopVNav::new(config, Box::new(Scripted::uniform(target, alpha)));
         let goal = t.select(&ctx).map(|d| d.goal);
         (goal, t.last_decision().cloned().expect("a decision log"))
@@ -465,19 +467,8 @@ mod tests {
         let frontiers = [frontier_at(&map, WorldPoint::new(5.5, 3.5)), frontier_at(&map, WorldPoint::new(5.5, 3.0))];
         let planner = Planner::default();
         let at = WorldPoint::new(1.0, 1.0);
-        let ctx = DecisionContext {
-            now: Snapshot {
-                step: 50,
-                pose: Pose::new(at, 0.0),
-                map: &map,
-                objects: &[],
-                frontiers: &frontiers,
-                history: &[at],
-            },
-            goal: Category::Toilet,
-            planner: &planner,
-            current: None,
-        };
+        let walked = [at];
+        let ctx = context(&map, &frontiers, &planner, at, &walked, None);
         let ask = |config: TopVNavConfig| {
             let asked = Asked::default();
             let r = Recording(Scripted::uniform(WorldPoint::new(5.0, 1.0), 0.5), asked.clone());
@@ -544,19 +535,8 @@ mod tests {
         let (far, near) = (frontiers[0].midpoint_world, frontiers[1].midpoint_world);
         let planner = Planner::default();
         let at = WorldPoint::new(5.0, 1.0);
-        let ctx = DecisionContext {
-            now: Snapshot {
-                step: 50,
-                pose: Pose::new(at, 0.0),
-                map: &map,
-                objects: &[],
-                frontiers: &frontiers,
-                history: &[at],
-            },
-            goal: Category::Toilet,
-            planner: &planner,
-            current: None,
-        };
+        let walked = [at];
+        let ctx = context(&map, &frontiers, &planner, at, &walked, None);
         let fusion = PtdConfig { beta: 0.0, max_sigma: 1.0, ..PtdConfig::default() };
         let decide = |path_scale| {
             let mut t = TopVNav::new(
