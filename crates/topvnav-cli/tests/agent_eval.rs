@@ -2,33 +2,11 @@
 //! reasoner, survives being killed, shards and merges, and saves its maps.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_topvnav"))
-}
-
-fn topvnav(args: &[&str]) -> (bool, String) {
-    let out = bin().args(args).output().expect("run topvnav");
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("topvnav-eval-{name}-{}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn records(dir: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(dir.join("episodes.jsonl"))
-        .unwrap_or_default()
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect()
-}
+mod common;
+use common::{bin, records, tmp, topvnav};
 
 #[test]
 fn the_prior_reasoner_succeeds_end_to_end_and_saves_its_maps() {

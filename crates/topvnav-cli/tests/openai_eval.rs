@@ -1,7 +1,8 @@
 //! `topvnav eval --reasoner openai` end to end against a model server started on 127.0.0.1:
 //! the whole TopV-Nav pipeline asks it, and a broken model is survived and counted.
 
-use std::process::Command;
+mod common;
+
 use topvnav_testkit::{Reply, Server};
 
 /// A server answering every chat-completions request with `content`.
@@ -38,7 +39,7 @@ fn eval_with_output(
         "--fresh",
     ];
     args.extend_from_slice(extra);
-    let o = Command::new(env!("CARGO_BIN_EXE_topvnav")).args(&args).output().unwrap();
+    let o = common::bin().args(&args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
     let recs: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
@@ -146,7 +147,7 @@ fn an_eval_with_a_dead_detection_server_finishes_and_counts_every_frame() {
         dir.to_str().unwrap(),
         "--quiet",
     ];
-    let o = Command::new(env!("CARGO_BIN_EXE_topvnav")).args(args).output().unwrap();
+    let o = common::bin().args(args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(dir.join("episodes.jsonl")).unwrap();
     let r: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
@@ -160,10 +161,7 @@ fn an_eval_with_a_dead_detection_server_finishes_and_counts_every_frame() {
     assert_eq!(server.hits() as u64, failures);
     assert!(!r["success"].as_bool().unwrap(), "no detections, no goal: {r}");
     // Without a URL the flag is refused with a message that says what is missing.
-    let o = Command::new(env!("CARGO_BIN_EXE_topvnav"))
-        .args(["eval", "--detector", "http", "--out", dir.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = common::bin().args(["eval", "--detector", "http", "--out", dir.to_str().unwrap()]).output().unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--detector-url"));
     std::fs::remove_dir_all(&dir).ok();

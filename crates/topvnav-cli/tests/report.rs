@@ -2,19 +2,17 @@
 //! exist, the numbers of summary.json; comparisons with zero and non-zero deltas.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
+mod common;
+use common::tmp;
+
+/// Runs `topvnav ARGS`, which must succeed, and returns its standard output.
 fn topvnav(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_topvnav")).args(args).output().unwrap();
+    let o = common::bin().args(args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("topvnav-report-{name}-{}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    d
 }
 
 /// Checks that every non-void element is closed in order; returns the tags seen.
