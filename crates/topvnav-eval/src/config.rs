@@ -260,6 +260,12 @@ pub struct Preset {
     pub apply: fn(&mut EvalConfig),
 }
 
+/// The full method's components on: DMS and PTD (`full`, `avpg-dms-ptd`).
+fn dms_and_ptd(c: &mut EvalConfig) {
+    c.topvnav.dms = true;
+    c.topvnav.ptd = true;
+}
+
 /// Every preset, in the order `--list-presets` shows them.
 pub const PRESETS: &[Preset] = &[
     Preset {
@@ -291,10 +297,7 @@ pub const PRESETS: &[Preset] = &[
         name: "full",
         description:
             "TopV-Nav: AVPG + DMS + PTD (Gaussian fusion, beta = 0.5) with this project's decision rules; the default",
-        apply: |c| {
-            c.topvnav.dms = true;
-            c.topvnav.ptd = true;
-        },
+        apply: dms_and_ptd,
     },
     Preset {
         name: "text-baseline",
@@ -321,14 +324,7 @@ pub const PRESETS: &[Preset] = &[
             c.topvnav.ptd = false;
         },
     },
-    Preset {
-        name: "avpg-dms-ptd",
-        description: "+PTD: AVPG, DMS and PTD all on (as full)",
-        apply: |c| {
-            c.topvnav.dms = true;
-            c.topvnav.ptd = true;
-        },
-    },
+    Preset { name: "avpg-dms-ptd", description: "+PTD: AVPG, DMS and PTD all on (as full)", apply: dms_and_ptd },
     Preset {
         name: "no-history",
         description: "AVPG without the traversed path",
