@@ -232,7 +232,7 @@ impl NativeAgent {
         let Some(log) = self.agent.as_ref().and_then(|a| a.selector().last_log()) else { return Ok(None) };
         let avpg = image_array(py, log.full.0.clone())?;
         let dms = log.zoom.as_ref().map(|(_, img, _)| image_array(py, img.clone())).transpose()?;
-        let value = assemble::value_map_picture(log).map(|img| image_array(py, img)).transpose()?;
+        let value = log.value_map_picture().map(|img| image_array(py, img)).transpose()?;
         let rows: Vec<f64> = log
             .value_map
             .as_ref()
@@ -399,24 +399,19 @@ impl NativeEnv {
     /// The metrics so far as JSON (habitat-lab's names plus topvnav's record fields).
     fn metrics_json(&self) -> PyResult<String> {
         let env = self.current_ref()?;
-        let m = env.metrics();
         let ep = env.episode();
-        Ok(serde_json::json!({
-            "episode_id": ep.id,
-            "scene": ep.scene.to_string(),
-            "goal_category": ep.goal.name(),
-            "success": m.success,
-            "spl": m.spl,
-            "soft_spl": m.soft_spl,
-            "distance_to_goal": m.distance_to_goal,
-            "steps": m.steps,
-            "path_length": m.path_length,
-            "geodesic_distance": m.geodesic_distance,
-            "collisions": env.collisions(),
-            "end_reason": env.end(),
-            "goal_seen_step": env.goal_seen_at(),
-        })
-        .to_string())
+        let mut m = serde_json::to_value(env.metrics()).map_err(value_error)?;
+        if let Some(o) = m.as_object_mut() {
+            o.extend([
+                ("episode_id".into(), ep.id.clone().into()),
+                ("scene".into(), ep.scene.to_string().into()),
+                ("goal_category".into(), ep.goal.name().into()),
+                ("collisions".into(), env.collisions().into()),
+                ("end_reason".into(), serde_json::to_value(env.end()).unwrap_or_default()),
+                ("goal_seen_step".into(), env.goal_seen_at().into()),
+            ]);
+        }
+        Ok(m.to_string())
     }
 
     /// Whether the episode ended in a failed stop at a false detection, the agent having
@@ -443,6 +438,22 @@ fn record_line(record_json: &str) -> PyResult<String> {
     let r: EpisodeRecord =
         serde_json::from_str(record_json).map_err(|e| value_error(format!("episode record: {e}")))?;
     Ok(r.to_line())
+}
+
+/// The record line of the episode `agent` just finished in `env` (the built-in simulator),
+/// built by the same `record_of` as `topvnav eval`'s.
+#[pyfunction]
+fn sim_record(
+    env: PyRef<'_, NativeEnv>,
+    agent: PyRef<'_, NativeAgent>,
+    seconds_sim: f64,
+    seconds_agent: f64,
+    seconds: f64,
+) -> PyResult<String> {
+    let env = env.current_ref()?;
+    let agent = agent.agent.as_ref().ok_or_else(|| PyRuntimeError::new_err("the agent has not started an episode"))?;
+    let timing = topvnav_eval::Timing { sim: seconds_sim, agent: seconds_agent, total: seconds };
+    Ok(topvnav_eval::record_of(env, agent, timing).to_line())
 }
 
 /// The finished episode ids of `episodes.jsonl` (a torn last line is repaired).
@@ -493,6 +504,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeAgent>()?;
     m.add_class::<NativeEnv>()?;
     m.add_function(wrap_pyfunction!(record_line, m)?)?;
+    m.add_function(wrap_pyfunction!(sim_record, m)?)?;
     m.add_function(wrap_pyfunction!(finished_ids, m)?)?;
     m.add_function(wrap_pyfunction!(write_summary, m)?)?;
     m.add_function(wrap_pyfunction!(habitat_to_world, m)?)?;

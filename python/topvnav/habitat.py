@@ -132,16 +132,8 @@ def _agent_fields(agent: Agent, timing: dict) -> dict:
 
 
 def _sim_record(env: Any, agent: Agent, timing: dict) -> dict:
-    m = env.get_metrics()
-    record = {k: m[k] for k in (
-        "episode_id", "scene", "goal_category", "success", "spl", "soft_spl", "distance_to_goal", "steps",
-        "path_length", "geodesic_distance", "collisions", "end_reason", "goal_seen_step")}
-    record.update(_agent_fields(agent, timing))
-    s = agent.stats()
-    record["stopped_at_false_detection"] = env.stopped_at_false_detection(s.get("stopped_at_goal", False))
-    record["claimed_goal"] = bool(s.get("stopped_at_goal", False))
-    record["goals_forgotten"] = s.get("goals_forgotten", 0)
-    return record
+    line = _native.sim_record(env._native, agent._native, timing["seconds_sim"], timing["seconds_agent"], timing["seconds"])
+    return json.loads(line)
 
 
 def _topvnav_sim(args: argparse.Namespace, agent_config: Any) -> dict:

@@ -18,7 +18,7 @@ use topvnav_core::habitat::EpisodeFrame;
 use topvnav_core::ptd::Fusion;
 use topvnav_core::WorldPoint;
 use topvnav_eval::config::DetectorKind;
-use topvnav_eval::record::{append_record, write_records};
+use topvnav_eval::record::{append_record, write_records, Timing};
 use topvnav_eval::run_dir::RunDir;
 use topvnav_eval::{
     assemble, load_finished, repair_for_resume, summarise, EpisodeRecord, EvalConfig, Means, ReasonerKind, Summary,
@@ -26,7 +26,6 @@ use topvnav_eval::{
 };
 use topvnav_mllm::openai::Reasoning;
 use topvnav_mllm::CacheMode;
-use topvnav_sim::env::EndReason;
 use topvnav_sim::oracle::oracle_action;
 use topvnav_sim::plan::{draw_plan, PlanMarks};
 use topvnav_sim::{Env, Episode, HouseCache, Split};
@@ -288,6 +287,27 @@ pub struct RunOptions {
     pub oracle: bool,
 }
 
+/// Refuses to resume `run`, which holds `n` finished episodes, under a configuration other
+/// than the one its `config.toml` says they ran with: the records would mix two agents.
+fn same_configuration(run: &RunDir, cfg: &EvalConfig, n: usize) -> Result<()> {
+    let path = run.config();
+    if !path.exists() {
+        return Ok(());
+    }
+    let fix = "pass --fresh to start over, or choose another --out";
+    let before = EvalConfig::load(&path).with_context(|| {
+        format!("cannot tell which configuration ran the {n} episodes in {}; {fix}", run.root().display())
+    })?;
+    if let Some(d) = before.first_difference(cfg) {
+        bail!(
+            "{} holds {n} episodes run with another configuration ({} differs: {d}, before vs now); {fix}",
+            run.root().display(),
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 /// Runs `episodes` (skipping those already finished in `out`), writes the records and
 /// the summary, and returns the summary.
 pub fn run_episodes(
@@ -303,8 +323,6 @@ pub fn run_episodes(
     let _lock = run.lock(|pid| {
         eprintln!("taking over {}: the run that held it (process {pid}) is no longer running", out.display())
     })?;
-    std::fs::write(run.config(), toml::to_string(cfg).unwrap_or_default())
-        .with_context(|| format!("cannot write {}", run.config().display()))?;
     let jsonl = run.episodes();
     if opts.fresh {
         std::fs::remove_file(&jsonl).ok();
@@ -318,6 +336,11 @@ pub fn run_episodes(
         eprintln!("{w} (unreadable lines moved to {})", run.rejected().display());
     }
     let finished = loaded.records;
+    if !finished.is_empty() {
+        same_configuration(&run, cfg, finished.len())?;
+    }
+    std::fs::write(run.config(), toml::to_string(cfg).unwrap_or_default())
+        .with_context(|| format!("cannot write {}", run.config().display()))?;
     let wanted: HashSet<&str> = episodes.iter().map(|e| e.id.as_str()).collect();
     let done: HashSet<String> =
         finished.iter().filter(|r| wanted.contains(r.episode_id.as_str())).map(|r| r.episode_id.clone()).collect();
@@ -447,33 +470,8 @@ fn run_episode(
     if maps.is_some() {
         save_rgb(&trajectory_picture(&env.house().world, &record).image, &traj_dir.join("trajectory.png"))?;
     }
-    let m = env.metrics();
-    let stats = agent.selector().stats();
-    Ok(EpisodeRecord {
-        episode_id: ep.id.clone(),
-        scene: ep.scene.to_string(),
-        goal_category: ep.goal.name().to_string(),
-        success: m.success,
-        spl: m.spl,
-        soft_spl: m.soft_spl,
-        distance_to_goal: m.distance_to_goal,
-        steps: m.steps,
-        path_length: m.path_length,
-        geodesic_distance: m.geodesic_distance,
-        collisions: env.collisions(),
-        end_reason: env.end().unwrap_or(EndReason::StepLimit),
-        decisions: agent.decisions,
-        reasoner_calls: stats.calls,
-        fallbacks: stats.fallbacks,
-        detector_failures: agent.detector_failures.clone(),
-        seconds_sim: t_sim.as_secs_f64(),
-        seconds_agent: t_agent.as_secs_f64(),
-        seconds: t0.elapsed().as_secs_f64(),
-        goal_seen_step: env.goal_seen_at(),
-        stopped_at_false_detection: env.stopped_at_false_detection(agent.stopped_at_goal),
-        claimed_goal: Some(agent.stopped_at_goal),
-        goals_forgotten: agent.forgotten,
-    })
+    let timing = Timing { sim: t_sim.as_secs_f64(), agent: t_agent.as_secs_f64(), total: t0.elapsed().as_secs_f64() };
+    Ok(topvnav_eval::record_of(&env, &agent, timing))
 }
 
 /// One episode's walk, as `maps/EPISODE/trajectory.json`.
@@ -517,7 +515,7 @@ fn save_decision(dir: &Path, log: &DecisionLog) -> Result<()> {
     if let Some((_, img, _)) = &log.zoom {
         save_rgb(img, &stem.with_extension("dms.png"))?;
     }
-    if let Some(img) = assemble::value_map_picture(log) {
+    if let Some(img) = log.value_map_picture() {
         save_rgb(&img, &stem.with_extension("value.png"))?;
     }
     let json = assemble::decision_json(log);

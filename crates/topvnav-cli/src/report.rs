@@ -108,7 +108,7 @@ pub fn failure_text(runs: &[(&str, &[EpisodeRecord])]) -> String {
 
 /// Why an episode failed (None for a success), from what its record shows.
 pub fn failure_cause(r: &EpisodeRecord) -> Option<&'static str> {
-    if r.success {
+    if r.metrics.success {
         return None;
     }
     let at_limit = r.end_reason == topvnav_sim::env::EndReason::StepLimit;
@@ -278,14 +278,14 @@ fn report_one(run: &Run) -> Result<String> {
     )?);
     h.push_str(&histogram(
         "SPL of all episodes",
-        &run.records.iter().map(|r| r.spl).collect::<Vec<_>>(),
+        &run.records.iter().map(|r| r.metrics.spl).collect::<Vec<_>>(),
         0.0,
         1.0,
         10,
     )?);
     h.push_str(&histogram(
         "Episode length (steps)",
-        &run.records.iter().map(|r| r.steps as f64).collect::<Vec<_>>(),
+        &run.records.iter().map(|r| r.metrics.steps as f64).collect::<Vec<_>>(),
         0.0,
         500.0,
         10,
@@ -309,20 +309,20 @@ fn report_one(run: &Run) -> Result<String> {
             "<tr><td><a href=\"#{id}\">{}</a></td><td>{}</td><td data-value=\"{}\" class=\"{}\">{}</td><td data-value=\"{:.6}\">{:.3}</td><td data-value=\"{:.6}\">{:.3}</td><td data-value=\"{:.6}\">{:.2}</td><td>{}</td><td data-value=\"{:.6}\">{:.2}</td><td data-value=\"{:.6}\">{:.2}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             esc(&r.episode_id),
             esc(&r.goal_category),
-            u8::from(r.success),
-            if r.success { "ok" } else { "bad" },
-            if r.success { "yes" } else { "no" },
-            r.spl,
-            r.spl,
-            r.soft_spl,
-            r.soft_spl,
-            r.distance_to_goal,
-            r.distance_to_goal,
-            r.steps,
-            r.path_length,
-            r.path_length,
-            r.geodesic_distance,
-            r.geodesic_distance,
+            u8::from(r.metrics.success),
+            if r.metrics.success { "ok" } else { "bad" },
+            if r.metrics.success { "yes" } else { "no" },
+            r.metrics.spl,
+            r.metrics.spl,
+            r.metrics.soft_spl,
+            r.metrics.soft_spl,
+            r.metrics.distance_to_goal,
+            r.metrics.distance_to_goal,
+            r.metrics.steps,
+            r.metrics.path_length,
+            r.metrics.path_length,
+            r.metrics.geodesic_distance,
+            r.metrics.geodesic_distance,
             r.decisions,
             fb,
             failure_cause(r).unwrap_or(""),
@@ -338,17 +338,17 @@ fn report_one(run: &Run) -> Result<String> {
             anchor(k),
             esc(&r.episode_id),
             esc(&r.goal_category),
-            if r.success { "success" } else { "failure" }
+            if r.metrics.success { "success" } else { "failure" }
         );
         let _ = write!(
             h,
             "<p>SPL {:.3}, soft SPL {:.3}, {} steps, walked {:.2} m (shortest {:.2} m), ended {:.2} m from the goal, {} collisions, {} decisions, {} reasoner calls{}.</p>",
-            r.spl,
-            r.soft_spl,
-            r.steps,
-            r.path_length,
-            r.geodesic_distance,
-            r.distance_to_goal,
+            r.metrics.spl,
+            r.metrics.soft_spl,
+            r.metrics.steps,
+            r.metrics.path_length,
+            r.metrics.geodesic_distance,
+            r.metrics.distance_to_goal,
             r.collisions,
             r.decisions,
             r.reasoner_calls,
@@ -471,7 +471,7 @@ fn report_compare(a: &Run, b: &Run) -> String {
     let (mut only_a, mut only_b) = (Vec::new(), Vec::new());
     for r in &a.records {
         if let Some(o) = bmap.get(r.episode_id.as_str()) {
-            match (r.success, o.success) {
+            match (r.metrics.success, o.metrics.success) {
                 (true, false) => only_a.push(r.episode_id.clone()),
                 (false, true) => only_b.push(r.episode_id.clone()),
                 _ => {}

@@ -36,6 +36,28 @@ fn eval_writes_results_and_resumes_without_repeating() {
 }
 
 #[test]
+fn resuming_under_another_configuration_is_refused_and_keeps_the_records() {
+    let dir = tmp("eval-mixed");
+    let out = dir.to_str().unwrap();
+    let (ok, text) = topvnav(&["eval", "--split", "val-mini", "--limit", "1", "--out", out, "--quiet"]);
+    assert!(ok, "{text}");
+    let before = std::fs::read(dir.join("episodes.jsonl")).unwrap();
+    let config = std::fs::read(dir.join("config.toml")).unwrap();
+    let args = ["eval", "--split", "val-mini", "--limit", "2", "--out", out, "--quiet", "--preset", "no-grid"];
+    let (ok, text) = topvnav(&args);
+    assert!(!ok, "{text}");
+    assert!(text.contains("holds 1 episodes run with another configuration"), "{text}");
+    assert!(text.contains("topvnav.avpg.grid (true vs false)") && text.contains("--fresh"), "{text}");
+    assert_eq!(std::fs::read(dir.join("episodes.jsonl")).unwrap(), before);
+    assert_eq!(std::fs::read(dir.join("config.toml")).unwrap(), config);
+    // --fresh starts over under the new configuration.
+    let (ok, text) = topvnav(&[&args[..], &["--fresh"]].concat());
+    assert!(ok, "{text}");
+    assert_eq!(lines(&dir.join("episodes.jsonl")).len(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn render_writes_readable_images() {
     let dir = tmp("render");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");

@@ -110,6 +110,8 @@ fn the_report_is_well_formed_links_real_files_and_shows_summary_numbers() {
         s["soft_spl"].as_f64().unwrap(),
         s["distance_to_goal"].as_f64().unwrap(),
     ];
+    // Episodes, SR, SPL, soft SPL, DTG: all five shown, each equal to the summary's.
+    assert_eq!(v.len(), want.len(), "{v:?}");
     for (got, want) in v.iter().zip(want) {
         assert!((got - want).abs() < 1e-5, "{v:?} vs {want}");
     }

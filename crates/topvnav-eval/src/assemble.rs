@@ -129,27 +129,6 @@ pub fn decision_json(log: &DecisionLog) -> serde_json::Value {
     })
 }
 
-/// PTD's value map over the decision's AVPG image: every candidate cell coloured from blue
-/// (low P) to red (the highest), the chosen moving location ringed in black.
-pub fn value_map_picture(log: &DecisionLog) -> Option<topvnav_core::RgbImage> {
-    let vm = log.value_map.as_ref()?;
-    let l = &log.full.1;
-    let max = vm.values.iter().map(|v| v.2).fold(1e-12, f64::max);
-    let half = l.scale / l.map.cells_per_meter / 2.0;
-    let mut canvas = topvnav_core::canvas::Canvas { image: log.full.0.clone() };
-    for (_, w, v) in &vm.values {
-        let (x, y) = l.world_to_pixel(*w);
-        let t = (v / max).clamp(0.0, 1.0);
-        let c = [(255.0 * t) as u8, (80.0 * (1.0 - t)) as u8, (255.0 * (1.0 - t)) as u8];
-        canvas.fill_rect(x - half, y - half, x + half, y + half, c, 0.75);
-    }
-    if let Some(g) = log.goal {
-        let (x, y) = l.world_to_pixel(g);
-        canvas.ring(x, y, 10.0, 3.0, [0, 0, 0]);
-    }
-    Some(canvas.image)
-}
-
 /// A duration of `s` seconds; never panics (the ranges keep `s` within an hour; anything
 /// else, NaN included, is an hour).
 fn secs(s: f64) -> Duration {

@@ -382,6 +382,33 @@ impl EvalConfig {
         Ok(cfg)
     }
 
+    /// The first setting (dotted key, with both values) where `self` and `other` differ;
+    /// None when they are the same configuration. A resuming run uses it to refuse adding
+    /// episodes run under one configuration to records of another.
+    pub fn first_difference(&self, other: &Self) -> Option<String> {
+        fn walk(a: &toml::Value, b: &toml::Value, key: &str) -> Option<String> {
+            match (a, b) {
+                (toml::Value::Table(x), toml::Value::Table(y)) => {
+                    let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+                    keys.into_iter().find_map(|k| {
+                        let sub = if key.is_empty() { k.clone() } else { format!("{key}.{k}") };
+                        match (x.get(k), y.get(k)) {
+                            (Some(va), Some(vb)) => walk(va, vb, &sub),
+                            (va, vb) => Some(format!("{sub} ({} vs {})", shown(va), shown(vb))),
+                        }
+                    })
+                }
+                _ if a == b => None,
+                _ => Some(format!("{key} ({a} vs {b})")),
+            }
+        }
+        fn shown(v: Option<&toml::Value>) -> String {
+            v.map_or_else(|| "unset".into(), ToString::to_string)
+        }
+        let value = |c: &Self| toml::Value::try_from(c).unwrap_or(toml::Value::Boolean(false));
+        walk(&value(self), &value(other), "")
+    }
+
     /// Checks every numeric setting against its documented range ([`crate::ranges`]);
     /// `file` names the source in the error.
     pub fn check_ranges(&self, file: &str) -> Result<(), ConfigError> {
@@ -481,16 +508,36 @@ mod tests {
             assert!(e.starts_with(&format!("c.toml: {key}: ")), "{text}: {e}");
         }
         // The agent's model of the body must agree with the simulator's body.
+        // (The messages quote the defaults, whatever they are tuned to.)
+        let d = EvalConfig::default().agent.planner;
         for (text, says) in [
-            ("[sim.agent]\nturn_deg = 15.0\n", "agent.planner.turn_deg (30) must equal sim.agent.turn_deg (15)"),
-            ("[sim.agent]\nradius = 0.25\n", "agent.planner.agent_radius (0.18) is smaller than the body"),
+            (
+                "[sim.agent]\nturn_deg = 15.0\n",
+                format!("agent.planner.turn_deg ({}) must equal sim.agent.turn_deg (15)", d.turn_deg),
+            ),
+            (
+                "[sim.agent]\nradius = 1.0\n",
+                format!("agent.planner.agent_radius ({}) is smaller than the body", d.agent_radius),
+            ),
         ] {
             let e = EvalConfig::from_toml(text, "c.toml").unwrap().validate().unwrap_err().to_string();
-            assert!(e.contains(says), "{text}: {e}");
+            assert!(e.contains(&says), "{text}: {e}");
         }
         let both =
             "[sim.agent]\nturn_deg = 15.0\nradius = 0.25\n[agent.planner]\nturn_deg = 15.0\nagent_radius = 0.3\n";
         EvalConfig::from_toml(both, "c.toml").unwrap().validate().unwrap();
+    }
+
+    #[test]
+    fn the_first_difference_names_the_key_and_both_values() {
+        let a = EvalConfig::default();
+        assert_eq!(a.first_difference(&a.clone()), None);
+        let mut b = a.clone();
+        b.topvnav.fusion.beta = 0.6;
+        assert_eq!(a.first_difference(&b).as_deref(), Some("topvnav.fusion.beta (0.5 vs 0.6)"));
+        b.reasoner.model = Some("m".into());
+        let d = a.first_difference(&b).unwrap();
+        assert!(d.starts_with("reasoner.model (unset vs "), "{d}");
     }
 
     #[test]

@@ -13,6 +13,6 @@ pub mod stats;
 
 pub use config::{ConfigError, DetectorConfig, DetectorKind, EvalConfig, ReasonerConfig, ReasonerKind, PRESETS};
 pub use record::{
-    episode_dir, episode_dir_name, load_finished, read_records, repair_for_resume, summarise, EpisodeRecord, Loaded,
-    Means, Summary,
+    episode_dir, episode_dir_name, load_finished, read_records, record_of, repair_for_resume, summarise, EpisodeRecord,
+    Loaded, Means, Summary, Timing,
 };

@@ -7,6 +7,7 @@ use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
 use std::path::Path;
 use topvnav_sim::env::EndReason;
+use topvnav_sim::metrics::{number_or_null, EpisodeMetrics};
 
 /// One finished episode, as written to `episodes.jsonl`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -17,25 +18,10 @@ pub struct EpisodeRecord {
     pub scene: String,
     /// Goal category.
     pub goal_category: String,
-    /// Success.
-    pub success: bool,
-    /// SPL.
-    #[serde(deserialize_with = "number_or_null")]
-    pub spl: f64,
-    /// Soft SPL.
-    #[serde(deserialize_with = "number_or_null")]
-    pub soft_spl: f64,
-    /// Geodesic distance to the goal region at the end, metres.
-    #[serde(deserialize_with = "number_or_null")]
-    pub distance_to_goal: f64,
-    /// Actions taken.
-    pub steps: usize,
-    /// Metres walked.
-    #[serde(deserialize_with = "number_or_null")]
-    pub path_length: f64,
-    /// Geodesic start-to-goal distance, metres.
-    #[serde(deserialize_with = "number_or_null")]
-    pub geodesic_distance: f64,
+    /// Success, SPL, soft SPL, distance to goal, steps, path length and ℓ, as habitat-lab
+    /// measures them (written as fields of the record itself).
+    #[serde(flatten)]
+    pub metrics: EpisodeMetrics,
     /// Forward steps cut short by obstacles.
     pub collisions: usize,
     /// Why it ended.
@@ -78,12 +64,6 @@ pub struct EpisodeRecord {
     /// Goal instances the agent forgot because later frames contradicted them.
     #[serde(default)]
     pub goals_forgotten: u32,
-}
-
-/// A metric as written: a number, or `null`, which is how JSON writes a non-finite one (read
-/// back as NaN, so that such a record is still read and never run again).
-fn number_or_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// Mean metrics over a set of episodes.
@@ -157,10 +137,10 @@ fn means<'a>(records: impl Iterator<Item = &'a EpisodeRecord>) -> Means {
     let mut m = Means::default();
     for r in records {
         m.episodes += 1;
-        m.sr += f64::from(u8::from(r.success));
-        m.spl += r.spl;
-        m.soft_spl += r.soft_spl;
-        m.distance_to_goal += r.distance_to_goal;
+        m.sr += f64::from(u8::from(r.metrics.success));
+        m.spl += r.metrics.spl;
+        m.soft_spl += r.metrics.soft_spl;
+        m.distance_to_goal += r.metrics.distance_to_goal;
     }
     if m.episodes > 0 {
         let n = m.episodes as f64;
@@ -346,6 +326,43 @@ impl EpisodeRecord {
     }
 }
 
+/// Where an episode's time went, seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timing {
+    /// In the simulator (physics and rendering).
+    pub sim: f64,
+    /// In the agent (mapping, detection, planning, decisions).
+    pub agent: f64,
+    /// Wall clock, the whole episode.
+    pub total: f64,
+}
+
+/// The record of an episode `agent` finished in `env` on the built-in simulator: the one
+/// place `topvnav eval` and the Python runner's built-in path build it.
+pub fn record_of(env: &topvnav_sim::Env, agent: &topvnav_core::agent::Agent, timing: Timing) -> EpisodeRecord {
+    let ep = env.episode();
+    let stats = agent.selector().stats();
+    EpisodeRecord {
+        episode_id: ep.id.clone(),
+        scene: ep.scene.to_string(),
+        goal_category: ep.goal.name().to_string(),
+        metrics: env.metrics(),
+        collisions: env.collisions(),
+        end_reason: env.end().unwrap_or(EndReason::StepLimit),
+        decisions: agent.decisions,
+        reasoner_calls: stats.calls,
+        fallbacks: stats.fallbacks,
+        detector_failures: agent.detector_failures.clone(),
+        seconds_sim: timing.sim,
+        seconds_agent: timing.agent,
+        seconds: timing.total,
+        goal_seen_step: env.goal_seen_at(),
+        stopped_at_false_detection: env.stopped_at_false_detection(agent.stopped_at_goal),
+        claimed_goal: Some(agent.stopped_at_goal),
+        goals_forgotten: agent.forgotten,
+    }
+}
+
 /// The summary of a set of records.
 pub fn summarise(split: &str, label: &str, records: &[EpisodeRecord]) -> Summary {
     let mut per_category = BTreeMap::new();
@@ -428,7 +445,7 @@ mod tests {
         let ids: Vec<&str> = loaded.records.iter().map(|r| r.episode_id.as_str()).collect();
         assert_eq!(ids, ["a", "c", "e", "f"]);
         // The metric written as null (a NaN) reads back, so the episode is not run again.
-        assert!(loaded.records[2].spl.is_nan());
+        assert!(loaded.records[2].metrics.spl.is_nan());
         // Lines 2 (garbage), 3 (a string for a number), 5 (the bad byte), 7 (a repeat) and the torn 9th.
         let lines: Vec<usize> = loaded.rejected.iter().map(|r| r.line).collect();
         assert_eq!(lines, [2, 3, 5, 7, 9]);

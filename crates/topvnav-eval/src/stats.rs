@@ -127,7 +127,7 @@ pub fn compare(pairs: &[(EpisodeOutcome, EpisodeOutcome)]) -> Option<Comparison>
 pub fn compare_records(a: &[crate::EpisodeRecord], b: &[crate::EpisodeRecord]) -> Option<Comparison> {
     let by_id: std::collections::HashMap<&str, &crate::EpisodeRecord> =
         b.iter().map(|r| (r.episode_id.as_str(), r)).collect();
-    let outcome = |r: &crate::EpisodeRecord| (r.success, r.spl, r.soft_spl);
+    let outcome = |r: &crate::EpisodeRecord| (r.metrics.success, r.metrics.spl, r.metrics.soft_spl);
     let pairs: Vec<_> =
         a.iter().filter_map(|r| by_id.get(r.episode_id.as_str()).map(|o| (outcome(r), outcome(o)))).collect();
     compare(&pairs)

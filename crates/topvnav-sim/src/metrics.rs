@@ -9,23 +9,35 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The outcome of one episode.
+/// The outcome of one episode. A non-finite number is written as JSON's `null` and read
+/// back as NaN ([`number_or_null`]), so a record holding one is still read.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeMetrics {
     /// Whether the episode succeeded.
     pub success: bool,
     /// Success weighted by path length.
+    #[serde(deserialize_with = "number_or_null")]
     pub spl: f64,
     /// Progress towards the goal weighted by path length.
+    #[serde(deserialize_with = "number_or_null")]
     pub soft_spl: f64,
     /// Geodesic distance from the final position to the goal region, metres.
+    #[serde(deserialize_with = "number_or_null")]
     pub distance_to_goal: f64,
-    /// Length of the walked path, metres.
-    pub path_length: f64,
     /// Actions taken, the final stop included.
     pub steps: usize,
+    /// Length of the walked path, metres.
+    #[serde(deserialize_with = "number_or_null")]
+    pub path_length: f64,
     /// Geodesic distance from the start to the goal region, metres (ℓ).
+    #[serde(deserialize_with = "number_or_null")]
     pub geodesic_distance: f64,
+}
+
+/// A metric as written: a number, or `null`, which is how JSON writes a non-finite one (read
+/// back as NaN).
+pub fn number_or_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// SPL of one episode: `S · ℓ / max(p, ℓ)`.

@@ -112,6 +112,30 @@ pub struct DecisionLog {
     pub kept: bool,
 }
 
+impl DecisionLog {
+    /// PTD's value map over the decision's AVPG image: every candidate cell coloured from
+    /// blue (low P) to red (the highest), the chosen moving location ringed in black. None
+    /// without a value map (Max fusion, or a decision that fell back).
+    pub fn value_map_picture(&self) -> Option<RgbImage> {
+        let vm = self.value_map.as_ref()?;
+        let l = &self.full.1;
+        let max = vm.values.iter().map(|v| v.2).fold(1e-12, f64::max);
+        let half = l.scale / l.map.cells_per_meter / 2.0;
+        let mut canvas = crate::canvas::Canvas { image: self.full.0.clone() };
+        for (_, w, v) in &vm.values {
+            let (x, y) = l.world_to_pixel(*w);
+            let t = (v / max).clamp(0.0, 1.0);
+            let c = [(255.0 * t) as u8, (80.0 * (1.0 - t)) as u8, (255.0 * (1.0 - t)) as u8];
+            canvas.fill_rect(x - half, y - half, x + half, y + half, c, 0.75);
+        }
+        if let Some(g) = self.goal {
+            let (x, y) = l.world_to_pixel(g);
+            canvas.ring(x, y, 10.0, 3.0, [0, 0, 0]);
+        }
+        Some(canvas.image)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
