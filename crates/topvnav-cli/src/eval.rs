@@ -46,7 +46,8 @@ pub struct EvalArgs {
     /// Run only shard I of N (episodes I, I+N, I+2N, …), e.g. `--shard 3/8` for a batch array job.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Who decides: prior (TopV-Nav with the built-in reasoner), frontier, openai.
+    /// Who decides: prior (TopV-Nav with the built-in reasoner), frontier, openai, reader
+    /// (TopV-Nav with the built-in picture reader, which sees only the PNG and the prompt).
     #[arg(long, value_enum)]
     pub reasoner: Option<ReasonerKind>,
     /// Drive every episode with the simulator's privileged shortest-path follower instead of
@@ -540,6 +541,19 @@ pub fn print_table(s: &Summary) {
         row(cat, m);
     }
     row("all", &s.overall);
+    if let Some(l) = &s.legibility {
+        println!(
+            "legibility of {} images: labels read {:.1}% ({} of {}, {} misread), markers read {:.1}% ({} of {})",
+            l.images,
+            100.0 * l.label_share(),
+            l.labels_read,
+            l.labels_present,
+            l.labels_misread,
+            100.0 * l.marker_share(),
+            l.markers_read,
+            l.markers_present
+        );
+    }
 }
 
 /// Join the results of shards (`topvnav eval --shard I/N` runs) into one folder.

@@ -11,7 +11,8 @@ use topvnav_core::detection::Detector;
 use topvnav_core::topv::TopVNav;
 use topvnav_core::Category;
 use topvnav_mllm::{
-    CacheMode, HttpDetector, HttpDetectorConfig, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, WithFallback,
+    CacheMode, HttpDetector, HttpDetectorConfig, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, ReaderReasoner,
+    WithFallback,
 };
 
 /// The decision maker of `cfg`; a model's reply cache defaults to `out/cache`.
@@ -37,15 +38,24 @@ pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, C
             let mode = r.cache;
             let dir = r.cache_dir.as_ref().map(PathBuf::from).unwrap_or_else(|| out.join("cache"));
             oc.cache = (mode != CacheMode::Off).then_some((dir, mode));
-            let prompts = match &r.prompts_dir {
-                Some(d) => Prompts::load_dir(Path::new(d))
-                    .map_err(|e| ConfigError::Invalid(format!("cannot load prompts from {d}: {e}")))?,
-                None => Prompts::default(),
-            };
-            let client = OpenAiReasoner::new(oc, prompts);
+            let client = OpenAiReasoner::new(oc, prompts(cfg)?);
             Box::new(TopVNav::new(cfg.topvnav, Box::new(WithFallback::with_backup(Box::new(client), prior(cfg)))))
         }
+        // No fallback to the prior reasoner, which reads the layout record: what the reader
+        // cannot answer goes to the nearest frontier (counted by TopV-Nav).
+        ReasonerKind::Reader => {
+            Box::new(TopVNav::new(cfg.topvnav, Box::new(ReaderReasoner::new(prompts(cfg)?, r.reasoning))))
+        }
     })
+}
+
+/// The prompt templates of `cfg`: the built-in ones, or those of `reasoner.prompts_dir`.
+fn prompts(cfg: &EvalConfig) -> Result<Prompts, ConfigError> {
+    match &cfg.reasoner.prompts_dir {
+        Some(d) => Prompts::load_dir(Path::new(d))
+            .map_err(|e| ConfigError::Invalid(format!("cannot load prompts from {d}: {e}"))),
+        None => Ok(Prompts::default()),
+    }
 }
 
 /// The built-in reasoner with `cfg`'s settings.
@@ -104,6 +114,7 @@ pub fn label(cfg: &EvalConfig, preset: Option<&str>) -> String {
     let base = match cfg.reasoner.kind {
         ReasonerKind::Prior => "prior".to_string(),
         ReasonerKind::Frontier => "frontier".to_string(),
+        ReasonerKind::Reader => "reader".to_string(),
         ReasonerKind::Openai => format!("openai:{}", cfg.reasoner.model.as_deref().unwrap_or("?")),
     };
     match preset {

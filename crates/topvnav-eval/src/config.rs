@@ -26,6 +26,10 @@ pub enum ReasonerKind {
     Frontier,
     /// An OpenAI-compatible MLLM inside TopV-Nav (`--base-url`, `--model`).
     Openai,
+    /// The built-in picture reader inside TopV-Nav: it gets only the PNG and the prompt, as a
+    /// model does, reads labels, markers and grid off the pixels and answers with the
+    /// built-in commonsense. A stand-in for a model's reading, not a model.
+    Reader,
 }
 
 /// How to reach a model.
@@ -325,6 +329,11 @@ pub const PRESETS: &[Preset] = &[
         },
     },
     Preset { name: "avpg-dms-ptd", description: "+PTD: AVPG, DMS and PTD all on (as full)", apply: dms_and_ptd },
+    Preset {
+        name: "no-dms",
+        description: "DMS off: PTD's questions are asked on the unzoomed map image",
+        apply: |c| c.topvnav.dms = false,
+    },
     Preset {
         name: "no-history",
         description: "AVPG without the traversed path",

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
 use std::path::Path;
+use topvnav_core::reasoner::Legibility;
 use topvnav_sim::env::EndReason;
 use topvnav_sim::metrics::{number_or_null, EpisodeMetrics};
 
@@ -64,6 +65,10 @@ pub struct EpisodeRecord {
     /// Goal instances the agent forgot because later frames contradicted them.
     #[serde(default)]
     pub goals_forgotten: u32,
+    /// What a picture-reading reasoner read of the images of its PTD questions
+    /// (`--reasoner reader`); absent for the others.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub legibility: Option<Legibility>,
 }
 
 /// Mean metrics over a set of episodes.
@@ -104,6 +109,9 @@ pub struct Summary {
     /// run's numbers are largely the built-in reasoner's, whatever its label says.
     #[serde(default)]
     pub fallback_share: f64,
+    /// The images' legibility over all episodes, for a picture-reading reasoner.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub legibility: Option<Legibility>,
 }
 
 /// The fallback causes that mean the model did not answer: what [`Summary::fallback_share`]
@@ -360,6 +368,7 @@ pub fn record_of(env: &topvnav_sim::Env, agent: &topvnav_core::agent::Agent, tim
         stopped_at_false_detection: env.stopped_at_false_detection(agent.stopped_at_goal),
         claimed_goal: Some(agent.stopped_at_goal),
         goals_forgotten: agent.forgotten,
+        legibility: stats.legibility,
     }
 }
 
@@ -378,6 +387,10 @@ pub fn summarise(split: &str, label: &str, records: &[EpisodeRecord]) -> Summary
         reasoner_calls: calls,
         model_fallbacks: fallbacks,
         fallback_share: if calls > 0 { fallbacks as f64 / calls as f64 } else { 0.0 },
+        legibility: records.iter().filter_map(|r| r.legibility).reduce(|mut a, b| {
+            a.add(&b);
+            a
+        }),
     }
 }
 

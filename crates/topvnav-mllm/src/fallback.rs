@@ -73,7 +73,7 @@ impl Reasoner for WithFallback {
     }
 
     fn stats(&self) -> ReasonerStats {
-        ReasonerStats { calls: self.calls, fallbacks: self.fallbacks.clone() }
+        ReasonerStats { calls: self.calls, fallbacks: self.fallbacks.clone(), legibility: None }
     }
 
     fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {

@@ -99,11 +99,23 @@ impl OpenAiConfig {
     }
 }
 
+/// Something in this process that answers a chat-completions request body with a response
+/// body, in place of a server: the picture reader ([`crate::reader`]).
+pub type Responder = Box<dyn FnMut(&str) -> Result<String, ReasonerError> + Send>;
+
+/// Where requests go.
+enum Transport {
+    /// An HTTP server.
+    Http(ureq::Agent),
+    /// A responder in this process (no retries: it does not fail transiently).
+    Local(Responder),
+}
+
 /// The client.
 pub struct OpenAiReasoner {
     config: OpenAiConfig,
     prompts: Prompts,
-    agent: ureq::Agent,
+    transport: Transport,
     cache: Option<ReplyCache>,
     breaker: CircuitBreaker,
     last_prompt: Option<String>,
@@ -124,9 +136,19 @@ impl OpenAiReasoner {
     /// A client with these settings and prompts.
     pub fn new(config: OpenAiConfig, prompts: Prompts) -> Self {
         let agent = ureq::AgentBuilder::new().timeout(config.timeout).build();
+        Self::with_transport(config, prompts, Transport::Http(agent))
+    }
+
+    /// A client whose requests `responder` answers, with the same prompts, image encoding
+    /// and reply parsing as a server's (`config.base_url` is not contacted).
+    pub fn with_responder(config: OpenAiConfig, prompts: Prompts, responder: Responder) -> Self {
+        Self::with_transport(config, prompts, Transport::Local(responder))
+    }
+
+    fn with_transport(config: OpenAiConfig, prompts: Prompts, transport: Transport) -> Self {
         let cache = config.cache.clone().map(|(dir, mode)| ReplyCache::new(dir, mode));
         let breaker = CircuitBreaker::new(&config.base_url, config.breaker_failures, config.breaker_cooldown);
-        Self { config, prompts, agent, cache, breaker, last_prompt: None, requests: 0 }
+        Self { config, prompts, transport, cache, breaker, last_prompt: None, requests: 0 }
     }
 
     /// The PNG actually sent: the map, downscaled if its longer side exceeds the cap.
@@ -199,12 +221,19 @@ impl OpenAiReasoner {
     /// doubled each time, or the server's `Retry-After`, never longer than `max_backoff`);
     /// returns the reply's text, read up to `max_reply_bytes`.
     fn send(&mut self, body: &str) -> Result<String, ReasonerError> {
+        let agent = match &mut self.transport {
+            Transport::Http(agent) => agent.clone(),
+            Transport::Local(respond) => {
+                self.requests += 1;
+                return respond(body);
+            }
+        };
         let url = format!("{}/chat/completions", self.config.base_url);
         let mut delay = self.config.backoff;
         let mut attempt = 0;
         loop {
             self.requests += 1;
-            let mut req = self.agent.post(&url).set("Content-Type", "application/json");
+            let mut req = agent.post(&url).set("Content-Type", "application/json");
             if let Some(k) = &self.config.api_key {
                 req = req.set("Authorization", &format!("Bearer {k}"));
             }

@@ -211,14 +211,15 @@ impl Canvas {
         }
     }
 
-    /// A text label on a filled box with a one-pixel border, top-left at (x, y); returns the
-    /// box as `(x0, y0, x1, y1)`.
+    /// A text label on a filled box with a one-pixel border, top-left at (x, y) rounded to
+    /// whole pixels (so a label looks the same wherever it is drawn); returns the box as
+    /// `(x0, y0, x1, y1)`.
     pub fn label(&mut self, x: f64, y: f64, text: &str, style: &LabelStyle) -> (f64, f64, f64, f64) {
         let rect = style.rect(x, y, text);
         let pad = style.padding;
         self.fill_rect(rect.0, rect.1, rect.2, rect.3, style.background, 1.0);
         self.stroke_rect(rect.0, rect.1, rect.2, rect.3, 1.0, style.border);
-        self.text(x + pad, y + pad, text, style.px, style.text);
+        self.text(rect.0 + pad, rect.1 + pad, text, style.px, style.text);
         rect
     }
 }

@@ -130,6 +130,57 @@ pub struct ReasonerStats {
     pub calls: u32,
     /// Answers that came from the fallback instead, by cause (`timeout`, `http_error`, …).
     pub fallbacks: std::collections::BTreeMap<String, u32>,
+    /// What a reasoner that reads the picture read of it, for those that report it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub legibility: Option<Legibility>,
+}
+
+/// How much of the map images a picture-reading reasoner read correctly, summed over the
+/// images its PTD questions were asked on: the images' legibility.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Legibility {
+    /// Images read.
+    pub images: u32,
+    /// Object labels whose box centre lies inside the image.
+    pub labels_present: u32,
+    /// Of those, labels read with the right category at the right place.
+    pub labels_read: u32,
+    /// Labels read that no drawn label matches (a wrong category or place).
+    pub labels_misread: u32,
+    /// Markers whose disc the image shows.
+    pub markers_present: u32,
+    /// Of those, markers whose number was read at the right disc.
+    pub markers_read: u32,
+}
+
+impl Legibility {
+    /// The sum of two tallies.
+    pub fn add(&mut self, o: &Legibility) {
+        self.images += o.images;
+        self.labels_present += o.labels_present;
+        self.labels_read += o.labels_read;
+        self.labels_misread += o.labels_misread;
+        self.markers_present += o.markers_present;
+        self.markers_read += o.markers_read;
+    }
+
+    /// Labels read / labels present (1 when none are present).
+    pub fn label_share(&self) -> f64 {
+        if self.labels_present == 0 {
+            1.0
+        } else {
+            f64::from(self.labels_read) / f64::from(self.labels_present)
+        }
+    }
+
+    /// Markers read / markers present (1 when none are present).
+    pub fn marker_share(&self) -> f64 {
+        if self.markers_present == 0 {
+            1.0
+        } else {
+            f64::from(self.markers_read) / f64::from(self.markers_present)
+        }
+    }
 }
 
 /// Answers TopV-Nav's three questions.

@@ -1,0 +1,149 @@
+//! The reader's answers: the built-in commonsense of [`crate::prior::rooms_of`] applied to
+//! what was read off the picture, in pixels, with distances in metres through the scale
+//! the grid (or the prompt) gives.
+//!
+//! The rules mirror the prior reasoner's, with read things in place of the layout record:
+//! a marker's key area is where its leader line ends; its evidence is the labels read within
+//! 3 m (weighted by a 1.5 m Gaussian); it is open when frontier pixels lie within 1.5 m of
+//! it, and an open part the path already passed within 1 m of counts a quarter.
+
+use super::picture::Picture;
+use crate::prior::{rooms_of, Room};
+use topvnav_core::Category;
+
+/// The scale assumed when neither grid nor prompt gives one, pixels per metre: an image
+/// spanning 20 m, a typical explored area (the reader cannot know better without a grid).
+pub const GUESSED_SPAN_M: f64 = 20.0;
+
+/// Evidence radius, Gaussian width and "no idea" mass of the object–room evidence (the
+/// prior reasoner's defaults).
+const EVIDENCE_RADIUS: f64 = 3.0;
+const EVIDENCE_SIGMA: f64 = 1.5;
+const UNCERTAINTY: f64 = 0.3;
+/// Frontier pixels this close to a key area make it open, metres.
+const OPEN_RADIUS: f64 = 1.5;
+/// A frontier the path passed this close to is tried, metres, and counts this much.
+const TRIED_RADIUS: f64 = 1.0;
+const TRIED_WEIGHT: f64 = 0.25;
+/// How far beyond a frontier the target is put, metres.
+const BEYOND: f64 = 1.0;
+/// Labels whose centres are this close crowd each other, pixels.
+const CROWD_PX: f64 = 120.0;
+
+/// What the picture means for the goal.
+pub struct Judgement<'a> {
+    /// What was read.
+    pub picture: &'a Picture,
+    /// The goal.
+    pub goal: Category,
+    /// Pixels per metre.
+    pub scale: f64,
+}
+
+fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (a.0 - b.0).hypot(a.1 - b.1)
+}
+
+impl Judgement<'_> {
+    /// The probability mass of the goal's rooms in the labels read around pixel `p`.
+    pub fn likelihood_near(&self, p: (f64, f64)) -> f64 {
+        let mut evidence = std::collections::BTreeMap::<Room, f64>::new();
+        for l in &self.picture.labels {
+            let d = dist(l.center(), p) / self.scale;
+            if d > EVIDENCE_RADIUS || l.category == self.goal {
+                continue;
+            }
+            let w = (-(d * d) / (2.0 * EVIDENCE_SIGMA * EVIDENCE_SIGMA)).exp();
+            for (room, share) in rooms_of(l.category) {
+                *evidence.entry(*room).or_default() += w * share;
+            }
+        }
+        let total: f64 = evidence.values().sum();
+        let hit: f64 = rooms_of(self.goal).iter().map(|(r, s)| evidence.get(r).copied().unwrap_or(0.0) * s).sum();
+        hit / (total + UNCERTAINTY)
+    }
+
+    /// What a frontier pixel still promises: 1, or a quarter where the path passed close.
+    fn openness(&self, f: (f64, f64)) -> f64 {
+        let tried = self.picture.path.iter().any(|p| dist(*p, f) / self.scale <= TRIED_RADIUS);
+        if tried {
+            TRIED_WEIGHT
+        } else {
+            1.0
+        }
+    }
+
+    /// The frontier cells near a key area at pixel `a`, with their openness.
+    fn open_near(&self, a: (f64, f64)) -> Vec<((f64, f64), f64)> {
+        self.picture
+            .frontier
+            .iter()
+            .filter(|f| dist(**f, a) / self.scale <= OPEN_RADIUS)
+            .map(|f| (*f, self.openness(*f)))
+            .collect()
+    }
+
+    /// α of a key area at pixel `a`: the goal rooms' likelihood around it, raised where it
+    /// is still open.
+    pub fn score(&self, a: (f64, f64)) -> f64 {
+        let open = self.open_near(a);
+        let share = if open.is_empty() { 0.0 } else { open.iter().map(|o| o.1).sum::<f64>() / open.len() as f64 };
+        let l = self.likelihood_near(a);
+        (l * (0.5 + 0.5 * share) + 0.2 * share).clamp(0.0, 1.0)
+    }
+
+    /// Where the goal probably is, pixels: beyond the most open frontier of the best key
+    /// area (away from the path), or that area itself; without markers, the frontier nearest
+    /// the robot; with nothing at all, the robot (or the image's centre).
+    pub fn target(&self) -> (f64, f64) {
+        let p = self.picture;
+        let centre = (f64::from(p.width) / 2.0, f64::from(p.height) / 2.0);
+        let agent = p.agent.unwrap_or(centre);
+        let best = p.markers.iter().map(|m| (self.score(m.anchor), m)).max_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((_, m)) = best else {
+            return p
+                .frontier
+                .iter()
+                .copied()
+                .min_by(|a, b| dist(*a, agent).total_cmp(&dist(*b, agent)))
+                .unwrap_or(agent);
+        };
+        let open = self.open_near(m.anchor);
+        let Some((f, _)) =
+            open.iter().max_by(|a, b| a.1.total_cmp(&b.1).then(dist(b.0, m.anchor).total_cmp(&dist(a.0, m.anchor))))
+        else {
+            return m.anchor;
+        };
+        let walked = if p.path.is_empty() {
+            agent
+        } else {
+            let n = p.path.len() as f64;
+            (p.path.iter().map(|q| q.0).sum::<f64>() / n, p.path.iter().map(|q| q.1).sum::<f64>() / n)
+        };
+        let (dx, dy) = (f.0 - walked.0, f.1 - walked.1);
+        let n = dx.hypot(dy);
+        if n > 1e-6 {
+            let k = BEYOND * self.scale / n;
+            ((f.0 + dx * k).clamp(0.0, f64::from(p.width)), (f.1 + dy * k).clamp(0.0, f64::from(p.height)))
+        } else {
+            *f
+        }
+    }
+
+    /// The region that most needs a closer look, pixels: the text-box patch with the most
+    /// other patches within 120 px, larger patches (boxes merged by overlap) first; the
+    /// robot when no box is drawn.
+    pub fn region(&self) -> (f64, f64) {
+        let p = self.picture;
+        let centre = |r: &[f64; 4]| ((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0);
+        let crowd = |i: usize| {
+            let c = centre(&p.blobs[i].rect);
+            p.blobs.iter().enumerate().filter(|(j, b)| *j != i && dist(centre(&b.rect), c) <= CROWD_PX).count()
+        };
+        (0..p.blobs.len())
+            .max_by(|&a, &b| crowd(a).cmp(&crowd(b)).then(p.blobs[a].pixels.cmp(&p.blobs[b].pixels)).then(b.cmp(&a)))
+            .map(|i| centre(&p.blobs[i].rect))
+            .or(p.agent)
+            .unwrap_or((f64::from(p.width) / 2.0, f64::from(p.height) / 2.0))
+    }
+}
