@@ -256,6 +256,7 @@ impl NativeAgent {
             "steps": self.steps,
             "stopped_at_goal": a.stopped_at_goal,
             "goals_forgotten": a.forgotten,
+            "legibility": s.legibility,
         })
         .to_string()
     }

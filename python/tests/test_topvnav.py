@@ -198,3 +198,21 @@ def test_the_runner_writes_what_topvnav_eval_writes_and_resumes(tmp_path):
     for key in ["episodes", "sr", "spl", "soft_spl", "distance_to_goal"]:
         assert math.isclose(ours[key], theirs[key], rel_tol=1e-12), key
     assert ours["per_category"].keys() == theirs["per_category"].keys()
+
+
+@needs_bin
+def test_the_picture_reader_runs_from_python_as_from_the_cli_with_its_legibility(tmp_path):
+    out = tmp_path / "reader"
+    subprocess.run(
+        [sys.executable, "-m", "topvnav.habitat", "--simulator", "topvnav-sim", "--split", "val-mini",
+         "--limit", "1", "--reasoner", "reader", "--out", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    r = json.loads((out / "episodes.jsonl").read_text().splitlines()[0])
+    _, records = cli_eval(tmp_path, "--limit", "1", "--reasoner", "reader")
+    c = records[r["episode_id"]]
+    assert r["legibility"] == c["legibility"]
+    assert r["legibility"]["images"] > 0 and r["legibility"]["labels_present"] >= r["legibility"]["labels_read"]
+    for key in ["success", "spl", "steps", "decisions", "reasoner_calls"]:
+        assert r[key] == c[key], key

@@ -120,7 +120,7 @@ def run_episodes(
 
 def _agent_fields(agent: Agent, timing: dict) -> dict:
     s = agent.stats()
-    return {
+    fields = {
         "decisions": s["decisions"],
         "reasoner_calls": s["reasoner_calls"],
         "fallbacks": s["fallbacks"],
@@ -129,6 +129,9 @@ def _agent_fields(agent: Agent, timing: dict) -> dict:
         "seconds_agent": timing["seconds_agent"],
         "seconds": timing["seconds"],
     }
+    if s.get("legibility") is not None:
+        fields["legibility"] = s["legibility"]
+    return fields
 
 
 def _sim_record(env: Any, agent: Agent, timing: dict) -> dict:
@@ -309,7 +312,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--shard", help="only shard I of N, e.g. 3/8")
     p.add_argument("--fresh", action="store_true", help="discard earlier results in OUT")
     p.add_argument("--preset", help="an ablation preset (topvnav eval --list-presets)")
-    p.add_argument("--reasoner", choices=["prior", "frontier", "openai"])
+    p.add_argument("--reasoner", choices=["prior", "frontier", "openai", "reader"])
     p.add_argument("--base-url", help="OpenAI-compatible API root (with --reasoner openai)")
     p.add_argument("--model", help="model name (with --reasoner openai)")
     p.add_argument("--detector", choices=["ground_truth", "http"])

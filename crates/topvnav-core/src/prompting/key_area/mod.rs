@@ -71,33 +71,159 @@ pub struct KeyAreas {
     pub fallback: bool,
 }
 
-/// The neighbour lists N_ε(p_i) (Eq. 1), the point itself included, via a uniform grid
-/// with ε-sized buckets.
-fn neighbourhoods(points: &[WorldPoint], eps: f64) -> Vec<Vec<usize>> {
-    let key = |p: WorldPoint| ((p.x / eps).floor() as i64, (p.y / eps).floor() as i64);
-    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for (i, p) in points.iter().enumerate() {
-        grid.entry(key(*p)).or_default().push(i);
+/// DBSCAN (Eq. 1: N_ε(p_i), the point itself included; a core point has at least
+/// `min_pts` neighbours) in time linear in the number of points for bounded density: points
+/// are bucketed in square cells of side ε/√2, so that all points of one cell are neighbours
+/// (a cell holding `min_pts` points holds only core points), and only the 5 × 5 cells
+/// around a cell can hold neighbours. Clusters are the connected core points (two core
+/// cells join when any pair of their core points is within ε); a border point joins the
+/// first cluster that has a core point within ε of it. Clusters come in the order of their
+/// smallest core point, each sorted: exactly [`dbscan`]'s result, which visits points in
+/// index order.
+/// A cheap hasher for cell keys (pairs of small integers): a multiply–xorshift per word,
+/// several times faster than the default SipHash, which guards against attacks that cell
+/// coordinates cannot mount.
+#[derive(Default, Clone, Copy)]
+struct CellHasher(u64);
+
+impl std::hash::Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
     }
-    points
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u64(u64::from(*b));
+        }
+    }
+    fn write_i64(&mut self, v: i64) {
+        self.write_u64(v as u64);
+    }
+    fn write_u64(&mut self, v: u64) {
+        let h = (self.0 ^ v).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        self.0 = h ^ (h >> 29);
+    }
+}
+
+type CellMap<V> = HashMap<(i64, i64), V, std::hash::BuildHasherDefault<CellHasher>>;
+
+fn dbscan_grid(points: &[WorldPoint], eps: f64, min_pts: usize) -> Vec<Vec<usize>> {
+    let n = points.len();
+    if n == 0 || eps.is_nan() || eps <= 0.0 {
+        return Vec::new();
+    }
+    let side = eps / std::f64::consts::SQRT_2;
+    let key = |p: WorldPoint| ((p.x / side).floor() as i64, (p.y / side).floor() as i64);
+    // Occupied cells, numbered in order of first point; each point's cell.
+    let mut id_of: CellMap<usize> = CellMap::default();
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    let mut keys: Vec<(i64, i64)> = Vec::new();
+    let cell: Vec<usize> = points
         .iter()
-        .map(|p| {
-            let (kx, ky) = key(*p);
-            let mut n: Vec<usize> = (-1..=1)
-                .flat_map(|dx| (-1..=1).map(move |dy| (kx + dx, ky + dy)))
-                .filter_map(|k| grid.get(&k))
-                .flatten()
-                .copied()
-                .filter(|&j| points[j].distance(*p) <= eps)
-                .collect();
-            n.sort_unstable();
-            n
+        .enumerate()
+        .map(|(i, p)| {
+            let k = key(*p);
+            let c = *id_of.entry(k).or_insert_with(|| {
+                keys.push(k);
+                members.push(Vec::new());
+                keys.len() - 1
+            });
+            members[c].push(i);
+            c
         })
-        .collect()
+        .collect();
+    // The occupied cells of each cell's 5 × 5 block without its corners (which lie farther
+    // than ε from every point of the centre cell), itself included.
+    let block: Vec<Vec<usize>> = keys
+        .iter()
+        .map(|&(kx, ky)| {
+            (-2..=2i64)
+                .flat_map(|dx| (-2..=2i64).map(move |dy| (dx, dy)))
+                .filter(|(dx, dy)| dx.abs() + dy.abs() < 4)
+                .filter_map(|(dx, dy)| id_of.get(&(kx + dx, ky + dy)).copied())
+                .collect()
+        })
+        .collect();
+    let within = |i: usize, j: usize| points[i].distance(points[j]) <= eps;
+    // Core points: in a full cell, or with enough neighbours counted across the block.
+    let mut core = vec![false; n];
+    for (c, m) in members.iter().enumerate() {
+        if m.len() >= min_pts {
+            m.iter().for_each(|&i| core[i] = true);
+            continue;
+        }
+        for &i in m {
+            let mut count = 0;
+            'count: for &d in &block[c] {
+                for &j in &members[d] {
+                    count += usize::from(within(i, j));
+                    if count >= min_pts {
+                        break 'count;
+                    }
+                }
+            }
+            core[i] = count >= min_pts;
+        }
+    }
+    // Core cells joined by a close pair of core points (union–find over cells).
+    let cores: Vec<Vec<usize>> = members.iter().map(|m| m.iter().copied().filter(|&i| core[i]).collect()).collect();
+    let mut parent: Vec<usize> = (0..keys.len()).collect();
+    fn find(parent: &mut [usize], mut a: usize) -> usize {
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    }
+    for a in 0..keys.len() {
+        if cores[a].is_empty() {
+            continue;
+        }
+        for &b in &block[a] {
+            if b <= a || cores[b].is_empty() || find(&mut parent, a) == find(&mut parent, b) {
+                continue;
+            }
+            if cores[b].iter().any(|&j| cores[a].iter().any(|&i| within(i, j))) {
+                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    // Clusters in the order of their smallest core point.
+    let mut cluster_of_root: Vec<Option<usize>> = vec![None; keys.len()];
+    let mut label: Vec<Option<usize>> = vec![None; n];
+    let mut clusters: Vec<Vec<usize>> = Vec::new();
+    for i in (0..n).filter(|&i| core[i]) {
+        let root = find(&mut parent, cell[i]);
+        let c = *cluster_of_root[root].get_or_insert_with(|| {
+            clusters.push(Vec::new());
+            clusters.len() - 1
+        });
+        label[i] = Some(c);
+        clusters[c].push(i);
+    }
+    // Border points: the earliest cluster with a core point within ε.
+    for i in (0..n).filter(|&i| !core[i]) {
+        let best =
+            block[cell[i]].iter().flat_map(|&d| &cores[d]).filter(|&&j| within(i, j)).filter_map(|&j| label[j]).min();
+        if let Some(c) = best {
+            clusters[c].push(i);
+        }
+    }
+    for c in &mut clusters {
+        c.sort_unstable();
+    }
+    clusters
+}
+
+/// The neighbour lists N_ε(p_i) (Eq. 1), the point itself included, by brute force: the
+/// reference [`dbscan_grid`] is tested against.
+fn neighbourhoods_brute_force(points: &[WorldPoint], eps: f64) -> Vec<Vec<usize>> {
+    points.iter().map(|p| (0..points.len()).filter(|&j| points[j].distance(*p) <= eps).collect()).collect()
 }
 
 /// DBSCAN over `points` given their ε-neighbourhoods, visiting points in index order
 /// (so the result is deterministic); returns clusters of point indices, outliers dropped.
+/// The textbook algorithm, kept as the reference of [`dbscan_grid`].
 fn dbscan(neigh: &[Vec<usize>], min_pts: usize) -> Vec<Vec<usize>> {
     let n = neigh.len();
     let mut label: Vec<Option<usize>> = vec![None; n];
@@ -157,8 +283,7 @@ fn merge(points: &[WorldPoint], mut areas: Vec<Vec<usize>>, eps: f64) -> Vec<Vec
 /// `n_frontiers` points are frontier midpoints (members [`Member::Frontier`], the rest
 /// [`Member::Object`]), used for the fallback.
 pub fn key_areas(points: &[WorldPoint], n_frontiers: usize, cfg: &KeyAreaConfig) -> KeyAreas {
-    let neigh = neighbourhoods(points, cfg.eps);
-    let areas = merge(points, dbscan(&neigh, cfg.min_pts), cfg.eps);
+    let areas = merge(points, dbscan_grid(points, cfg.eps, cfg.min_pts), cfg.eps);
     finish(points, areas, n_frontiers, cfg)
 }
 
@@ -198,97 +323,13 @@ pub fn markers_of(
     key_areas(&pts, frontiers.len(), cfg)
 }
 
-/// The same clustering with brute-force O(n²) neighbourhoods: the reference the indexed
-/// version is tested against.
+/// The same clustering with brute-force O(n²) neighbourhoods and DBSCAN visiting points in
+/// index order: the reference the grid version is tested against.
 pub fn key_areas_brute_force(points: &[WorldPoint], n_frontiers: usize, cfg: &KeyAreaConfig) -> KeyAreas {
-    let neigh: Vec<Vec<usize>> =
-        points.iter().map(|p| (0..points.len()).filter(|&j| points[j].distance(*p) <= cfg.eps).collect()).collect();
+    let neigh = neighbourhoods_brute_force(points, cfg.eps);
     let areas = merge(points, dbscan(&neigh, cfg.min_pts), cfg.eps);
     finish(points, areas, n_frontiers, cfg)
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::rng::Rng;
-
-    #[test]
-    fn indexed_clustering_matches_brute_force_on_random_points() {
-        let cfg = KeyAreaConfig::default();
-        assert_eq!((cfg.eps, cfg.min_pts), (1.3, 2));
-        for seed in 0..40 {
-            let mut rng = Rng::new(seed);
-            let n = rng.int_in(0, 120);
-            let side = rng.range(3.0, 25.0);
-            let points: Vec<WorldPoint> =
-                (0..n).map(|_| WorldPoint::new(rng.range(0.0, side), rng.range(0.0, side))).collect();
-            let nf = n / 2;
-            assert_eq!(key_areas(&points, nf, &cfg), key_areas_brute_force(&points, nf, &cfg), "seed {seed}");
-        }
-    }
-
-    #[test]
-    fn hand_made_clusters_merge_and_drop_outliers() {
-        let p = WorldPoint::new;
-        let points = vec![
-            // Two pairs 1.0 m apart chain into one area (1.0 < ε).
-            p(0.0, 0.0),
-            p(0.5, 0.0),
-            p(1.5, 0.0),
-            p(2.0, 0.0),
-            // A pair 10 m away.
-            p(10.0, 0.0),
-            p(10.0, 1.0),
-            // A lone outlier.
-            p(5.0, 5.0),
-        ];
-        let k = key_areas(&points, 0, &KeyAreaConfig::default());
-        assert!(!k.fallback);
-        assert_eq!(k.areas.len(), 2);
-        let objects = |v: &[usize]| v.iter().map(|&i| Member::Object(i)).collect::<Vec<_>>();
-        assert_eq!(k.areas[0].members, objects(&[0, 1, 2, 3]));
-        assert!((k.areas[0].centroid.x - 1.0).abs() < 1e-12);
-        assert_eq!(k.areas[1].members, objects(&[4, 5]));
-        assert!((k.areas[1].centroid.y - 0.5).abs() < 1e-12);
-        // A tight pair at the origin ringed by eight points 1.5 m out: every ring point is
-        // farther than ε from the pair, so DBSCAN finds two clusters, but both centroids sit
-        // at the origin, within each other's ε-neighbourhood, so they merge into one area.
-        let mut ring = vec![p(-0.05, 0.0), p(0.05, 0.0)];
-        ring.extend((0..8).map(|k| {
-            let a = f64::from(k) * std::f64::consts::FRAC_PI_4;
-            p(1.5 * a.cos(), 1.5 * a.sin())
-        }));
-        assert_eq!(dbscan(&neighbourhoods(&ring, 1.3), 2).len(), 2);
-        let m = key_areas(&ring, 0, &KeyAreaConfig::default());
-        assert_eq!(m.areas.len(), 1, "{m:?}");
-        assert_eq!(m.areas[0].members.len(), 10);
-        // Only outliers, but frontiers exist: every frontier midpoint becomes a marker.
-        let lone = vec![p(0.0, 0.0), p(5.0, 0.0), p(10.0, 0.0)];
-        let f = key_areas(&lone, 2, &KeyAreaConfig::default());
-        assert!(f.fallback);
-        assert_eq!(f.areas.len(), 2);
-        assert_eq!(f.areas[1].centroid, p(5.0, 0.0));
-    }
-
-    #[test]
-    fn lone_frontiers_keep_a_marker_of_their_own_when_asked() {
-        let p = WorldPoint::new;
-        // Frontier midpoints first: one beside a chair pair, one alone at a hallway's end
-        // 8 m away; then the two chairs and a lone lamp.
-        let points = vec![p(0.0, 0.0), p(8.0, 0.0), p(0.5, 0.0), p(1.0, 0.0), p(4.0, 4.0)];
-        let paper = key_areas(&points, 2, &KeyAreaConfig { lone_frontiers: false, ..KeyAreaConfig::default() });
-        assert_eq!(paper.areas.len(), 1);
-        assert_eq!(paper.areas[0].members, vec![Member::Frontier(0), Member::Object(0), Member::Object(1)]);
-        let cfg = KeyAreaConfig::default();
-        assert!(cfg.lone_frontiers, "on by default");
-        let kept = key_areas(&points, 2, &cfg);
-        assert!(!kept.fallback);
-        assert_eq!(kept.areas.len(), 2, "{kept:?}");
-        assert_eq!(kept.areas[0], paper.areas[0]);
-        assert_eq!((kept.areas[1].id, kept.areas[1].members.clone()), (2, vec![Member::Frontier(1)]));
-        assert_eq!(kept.areas[1].centroid, p(8.0, 0.0));
-        // The lone lamp is not a frontier: it stays an outlier either way.
-        assert!(kept.areas.iter().all(|a| !a.members.contains(&Member::Object(2))));
-        assert_eq!(key_areas_brute_force(&points, 2, &cfg), kept);
-    }
-}
+mod tests;
