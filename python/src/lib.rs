@@ -257,6 +257,7 @@ impl NativeAgent {
             "stopped_at_goal": a.stopped_at_goal,
             "goals_forgotten": a.forgotten,
             "legibility": s.legibility,
+            "seconds_model": s.seconds_model,
         })
         .to_string()
     }

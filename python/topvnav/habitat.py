@@ -126,7 +126,8 @@ def _agent_fields(agent: Agent, timing: dict) -> dict:
         "fallbacks": s["fallbacks"],
         "detector_failures": s["detector_failures"],
         "seconds_sim": timing["seconds_sim"],
-        "seconds_agent": timing["seconds_agent"],
+        "seconds_agent": max(0.0, timing["seconds_agent"] - s.get("seconds_model", 0.0)),
+        "seconds_model": s.get("seconds_model", 0.0),
         "seconds": timing["seconds"],
     }
     if s.get("legibility") is not None:

@@ -93,9 +93,11 @@ pub struct EvalArgs {
     /// The detection server's endpoint, e.g. http://localhost:8001/detect (docs/detector-protocol.md).
     #[arg(long)]
     pub detector_url: Option<String>,
-    /// Episodes run in parallel (default: all cores).
-    #[arg(long)]
-    pub jobs: Option<usize>,
+    /// Episodes in flight at once (default: the core count; with a model server or an HTTP
+    /// detector, 32). Against a server, an episode waiting for its answer holds no core: at
+    /// most as many episodes as there are cores compute at once. Results never depend on it.
+    #[arg(long, visible_alias = "jobs", value_name = "N")]
+    pub concurrency: Option<usize>,
     /// Output folder.
     #[arg(long, default_value = "out/eval")]
     pub out: PathBuf,
@@ -205,9 +207,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
         print!("{}", toml::to_string(&cfg)?);
         return Ok(());
     }
-    if let Some(j) = a.jobs.filter(|j| !(1..=MAX_JOBS).contains(j)) {
+    if let Some(j) = a.concurrency.filter(|j| !(1..=MAX_JOBS).contains(j)) {
         bail!(
-            "--jobs {j}: give 1 to {MAX_JOBS} episodes in parallel (this machine has {} cores)",
+            "--concurrency {j}: give 1 to {MAX_JOBS} episodes in flight (this machine has {} cores)",
             rayon::current_num_threads()
         );
     }
@@ -226,8 +228,10 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
     // A split file may hold episodes its scenes cannot play: all of them are named now,
     // rather than the run dying at the first (built-in splits are valid by construction).
+    let remote = cfg.reasoner.kind == ReasonerKind::Openai || cfg.detector.kind == DetectorKind::Http;
     let opts = RunOptions {
-        jobs: a.jobs,
+        jobs: a.concurrency.or(remote.then_some(REMOTE_CONCURRENCY)),
+        remote,
         quiet: a.quiet,
         fresh: a.fresh,
         save_maps: a.save_maps,
@@ -286,6 +290,29 @@ pub struct RunOptions {
     pub houses: HouseCache,
     /// Walk with the privileged shortest-path follower instead of the agent.
     pub oracle: bool,
+    /// The agent talks to a server (a model or a detector): episodes waiting on it hold no
+    /// core ([`topvnav_mllm::gate`]).
+    pub remote: bool,
+}
+
+/// Episodes in flight by default against a server: enough to keep a GPU server busy from a
+/// small client.
+pub const REMOTE_CONCURRENCY: usize = 32;
+
+/// A thread that shows the server calls in flight and their rate on `bar` every second,
+/// until told to stop.
+fn server_ticker(bar: ProgressBar) -> (std::sync::Arc<AtomicBool>, std::thread::JoinHandle<()>) {
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let handle = std::thread::spawn(move || {
+        let (t0, c0) = (Instant::now(), topvnav_mllm::gate::calls());
+        while !flag.load(Relaxed) {
+            std::thread::sleep(Duration::from_millis(250));
+            let rate = (topvnav_mllm::gate::calls() - c0) as f64 / t0.elapsed().as_secs_f64().max(1e-3);
+            bar.set_message(format!("server calls in flight {}, {rate:.1}/s", topvnav_mllm::gate::in_flight()));
+        }
+    });
+    (stop, handle)
 }
 
 /// Refuses to resume `run`, which holds `n` finished episodes, under a configuration other
@@ -365,9 +392,15 @@ pub fn run_episodes(
     bar.set_position(done.len() as u64);
     let (asked, failed, warned) = (AtomicU64::new(0), AtomicU64::new(0), AtomicBool::new(false));
     let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs.unwrap_or(0)).build()?;
+    // Against a server, as many episodes compute at once as there are cores; the others
+    // wait on the server or for a core.
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    topvnav_mllm::gate::install(opts.remote.then_some(cores));
+    let ticker = opts.remote.then(|| server_ticker(bar.clone()));
     let results: Vec<Result<EpisodeRecord>> = pool.install(|| {
         todo.par_iter()
             .map(|ep| {
+                let _core = topvnav_mllm::gate::hold();
                 let house = opts.houses.get(&ep.scene, base, &cfg.sim.agent).map_err(anyhow::Error::msg)?;
                 let dir = topvnav_eval::episode_dir(out, &ep.id);
                 let maps = opts.save_maps.then(|| dir.clone());
@@ -390,6 +423,11 @@ pub fn run_episodes(
             })
             .collect()
     });
+    topvnav_mllm::gate::install(None);
+    if let Some((stop, handle)) = ticker {
+        stop.store(true, Relaxed);
+        handle.join().ok();
+    }
     bar.finish_and_clear();
     let mut records = finished;
     for r in results {
@@ -639,6 +677,7 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         gif: true,
         houses: HouseCache::default(),
         oracle: false,
+        remote: false,
     };
     let summary = run_episodes(
         &cfg,

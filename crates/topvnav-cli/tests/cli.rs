@@ -141,9 +141,9 @@ fn a_second_run_into_a_folder_in_use_is_refused_and_a_dead_runs_lock_is_taken_ov
     assert!(text.contains(&format!("process {dead}) is no longer running")), "{text}");
     assert!(!dir.join(".lock").exists());
     assert_eq!(lines(&dir.join("episodes.jsonl")).len(), 1);
-    // --jobs is bounded.
+    // --concurrency (alias --jobs) is bounded.
     let (ok, text) = topvnav(&["eval", "--split", "val-mini", "--jobs", "10000", "--out", out]);
-    assert!(!ok && text.contains("--jobs 10000"), "{text}");
+    assert!(!ok && text.contains("--concurrency 10000"), "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

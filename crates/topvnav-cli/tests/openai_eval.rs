@@ -166,3 +166,41 @@ fn an_eval_with_a_dead_detection_server_finishes_and_counts_every_frame() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--detector-url"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_model_bound_run_keeps_several_questions_in_flight_and_its_results_do_not_depend_on_how_many() {
+    // A server that answers every question after 30 ms.
+    let content = answer("East.", [27.0, 25.5], 0.9);
+    let run = |concurrency: &str, name: &str| {
+        let server = Server::repeating(Reply::chat(&content).after(std::time::Duration::from_millis(30)));
+        let out = common::tmp(name);
+        let args = ["--concurrency", concurrency];
+        let (_, _, summary) = eval_with_output(&server.url("/v1"), &out, &args);
+        // episodes.jsonl is in the order episodes finished.
+        let mut recs = common::records(&out);
+        recs.sort_by_key(|r| r["episode_id"].as_str().unwrap_or_default().to_string());
+        (recs, summary, server.most_in_flight())
+    };
+    let (one, s1, most1) = run("1", "concurrency-1");
+    let (four, s4, most4) = run("3", "concurrency-3");
+    assert_eq!(most1, 1, "one episode at a time asks one question at a time");
+    assert!(most4 >= 2, "three episodes in flight: at most {most4} questions were waiting at once");
+    assert_eq!(one.len(), 3);
+    for key in ["sr", "spl", "soft_spl", "distance_to_goal"] {
+        assert_eq!(s1[key], s4[key], "{key}");
+    }
+    for (a, b) in one.iter().zip(&four) {
+        for key in ["episode_id", "success", "steps", "spl", "decisions", "reasoner_calls", "fallbacks"] {
+            assert_eq!(a[key], b[key], "{key}");
+        }
+        // Every request waited at least 30 ms on the server: the records say where the
+        // time went.
+        let waited = a["seconds_model"].as_f64().unwrap();
+        assert!(
+            waited >= 0.03 * a["reasoner_calls"].as_f64().unwrap() * 0.9,
+            "{waited} s for {} calls",
+            a["reasoner_calls"]
+        );
+        assert!(a["seconds_agent"].as_f64().unwrap() >= 0.0);
+    }
+}

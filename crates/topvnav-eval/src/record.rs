@@ -44,10 +44,15 @@ pub struct EpisodeRecord {
     #[serde(default)]
     #[serde(deserialize_with = "number_or_null")]
     pub seconds_sim: f64,
-    /// Seconds in the agent (mapping, detection, planning, decisions).
+    /// Seconds the agent computed (mapping, detection, planning, decisions), its waits on
+    /// a model server excluded.
     #[serde(default)]
     #[serde(deserialize_with = "number_or_null")]
     pub seconds_agent: f64,
+    /// Seconds the agent waited on a model server (0 for the built-in reasoners).
+    #[serde(default)]
+    #[serde(deserialize_with = "number_or_null")]
+    pub seconds_model: f64,
     /// Wall-clock seconds the episode took.
     #[serde(deserialize_with = "number_or_null")]
     pub seconds: f64,
@@ -339,7 +344,8 @@ impl EpisodeRecord {
 pub struct Timing {
     /// In the simulator (physics and rendering).
     pub sim: f64,
-    /// In the agent (mapping, detection, planning, decisions).
+    /// In the agent (mapping, detection, planning, decisions), its waits on a model server
+    /// included.
     pub agent: f64,
     /// Wall clock, the whole episode.
     pub total: f64,
@@ -362,7 +368,8 @@ pub fn record_of(env: &topvnav_sim::Env, agent: &topvnav_core::agent::Agent, tim
         fallbacks: stats.fallbacks,
         detector_failures: agent.detector_failures.clone(),
         seconds_sim: timing.sim,
-        seconds_agent: timing.agent,
+        seconds_agent: (timing.agent - stats.seconds_model).max(0.0),
+        seconds_model: stats.seconds_model,
         seconds: timing.total,
         goal_seen_step: env.goal_seen_at(),
         stopped_at_false_detection: env.stopped_at_false_detection(agent.stopped_at_goal),

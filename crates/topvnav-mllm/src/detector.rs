@@ -122,20 +122,19 @@ impl HttpDetector {
             "categories": asked,
         });
         self.requests += 1;
-        let reply = match self
-            .agent
-            .post(&self.config.url)
-            .set("Content-Type", "application/json")
-            .send_string(&body.to_string())
-        {
+        // Waiting on the server holds no core ([`crate::gate`]).
+        let request = self.agent.post(&self.config.url).set("Content-Type", "application/json");
+        let reply = match crate::gate::waiting(|| request.send_string(&body.to_string()).map_err(Box::new)) {
             Ok(r) => r,
-            Err(ureq::Error::Status(code, _)) => return Err(failed("http_error", format!("HTTP {code}"))),
-            Err(ureq::Error::Transport(t)) => {
-                return Err(match transport_error(&t) {
-                    ReasonerError::Timeout => failed("timeout", t.to_string()),
-                    other => failed("transport", other.to_string()),
-                })
-            }
+            Err(e) => match *e {
+                ureq::Error::Status(code, _) => return Err(failed("http_error", format!("HTTP {code}"))),
+                ureq::Error::Transport(t) => {
+                    return Err(match transport_error(&t) {
+                        ReasonerError::Timeout => failed("timeout", t.to_string()),
+                        other => failed("transport", other.to_string()),
+                    })
+                }
+            },
         };
         let max = self.config.limits.max_reply_bytes;
         let mut buf = Vec::new();

@@ -73,7 +73,12 @@ impl Reasoner for WithFallback {
     }
 
     fn stats(&self) -> ReasonerStats {
-        ReasonerStats { calls: self.calls, fallbacks: self.fallbacks.clone(), legibility: None }
+        ReasonerStats {
+            calls: self.calls,
+            fallbacks: self.fallbacks.clone(),
+            legibility: None,
+            seconds_model: self.primary.stats().seconds_model,
+        }
     }
 
     fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {

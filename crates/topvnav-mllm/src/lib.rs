@@ -14,6 +14,7 @@ pub mod breaker;
 pub mod cache;
 pub mod detector;
 pub mod fallback;
+pub mod gate;
 pub mod openai;
 pub mod parse;
 pub mod prior;

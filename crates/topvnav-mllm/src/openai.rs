@@ -11,7 +11,9 @@ use base64::Engine;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Duration;
-use topvnav_core::reasoner::{MarkerScores, Query, Reasoner, ReasonerError, RegionAnswer, Reply, TargetAnswer};
+use topvnav_core::reasoner::{
+    MarkerScores, Query, Reasoner, ReasonerError, ReasonerStats, RegionAnswer, Reply, TargetAnswer,
+};
 use topvnav_core::{RgbImage, WorldPoint};
 
 /// Whether the model sees the map image or a text description of it; `image`, `text` in
@@ -121,6 +123,8 @@ pub struct OpenAiReasoner {
     last_prompt: Option<String>,
     /// Requests sent (cache hits excluded).
     pub requests: u32,
+    /// Time spent waiting on the server.
+    waited: std::time::Duration,
 }
 
 /// A question sent: the prompt, the reply's text, and the cache key to store it under once
@@ -148,7 +152,7 @@ impl OpenAiReasoner {
     fn with_transport(config: OpenAiConfig, prompts: Prompts, transport: Transport) -> Self {
         let cache = config.cache.clone().map(|(dir, mode)| ReplyCache::new(dir, mode));
         let breaker = CircuitBreaker::new(&config.base_url, config.breaker_failures, config.breaker_cooldown);
-        Self { config, prompts, transport, cache, breaker, last_prompt: None, requests: 0 }
+        Self { config, prompts, transport, cache, breaker, last_prompt: None, requests: 0, waited: Default::default() }
     }
 
     /// The PNG actually sent: the map, downscaled if its longer side exceeds the cap.
@@ -228,6 +232,15 @@ impl OpenAiReasoner {
                 return respond(body);
             }
         };
+        // Waiting on the server holds no core ([`crate::gate`]), and is timed.
+        let t = std::time::Instant::now();
+        let r = crate::gate::waiting(|| self.send_http(&agent, body));
+        self.waited += t.elapsed();
+        r
+    }
+
+    /// [`Self::send`] over HTTP.
+    fn send_http(&mut self, agent: &ureq::Agent, body: &str) -> Result<String, ReasonerError> {
         let url = format!("{}/chat/completions", self.config.base_url);
         let mut delay = self.config.backoff;
         let mut attempt = 0;
@@ -386,6 +399,10 @@ impl Reasoner for OpenAiReasoner {
 
     fn last_prompt(&self) -> Option<String> {
         self.last_prompt.clone()
+    }
+
+    fn stats(&self) -> ReasonerStats {
+        ReasonerStats { seconds_model: self.waited.as_secs_f64(), ..ReasonerStats::default() }
     }
 
     fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {

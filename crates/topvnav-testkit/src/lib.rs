@@ -87,6 +87,7 @@ pub struct Server {
     root: String,
     bodies: Arc<Mutex<Vec<String>>>,
     hits: Arc<AtomicUsize>,
+    most: Arc<AtomicUsize>,
 }
 
 impl Server {
@@ -113,7 +114,8 @@ impl Server {
         let root = format!("http://{}", listener.local_addr().expect("local address"));
         let bodies = Arc::new(Mutex::new(Vec::new()));
         let hits = Arc::new(AtomicUsize::new(0));
-        let (rec, count) = (bodies.clone(), hits.clone());
+        let (pending, most) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
+        let (rec, count, open, peak) = (bodies.clone(), hits.clone(), pending.clone(), most.clone());
         std::thread::spawn(move || {
             let mut served = 0;
             while limit.is_none_or(|n| served < n) {
@@ -138,13 +140,22 @@ impl Server {
                 rec.lock().unwrap_or_else(|p| p.into_inner()).push(body);
                 count.fetch_add(1, Ordering::SeqCst);
                 // A slow answer must not hold up the next connection's.
+                let now = open.fetch_add(1, Ordering::SeqCst) + 1;
+                peak.fetch_max(now, Ordering::SeqCst);
+                let open = open.clone();
                 std::thread::spawn(move || {
                     std::thread::sleep(reply.delay);
                     let _ = respond(&mut stream, &reply);
+                    open.fetch_sub(1, Ordering::SeqCst);
                 });
             }
         });
-        Self { root, bodies, hits }
+        Self { root, bodies, hits, most }
+    }
+
+    /// The most requests that were waiting for their answer at the same time.
+    pub fn most_in_flight(&self) -> usize {
+        self.most.load(Ordering::SeqCst)
     }
 
     /// The server's address followed by `path`, e.g. `url("/v1")`.

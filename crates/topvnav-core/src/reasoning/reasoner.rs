@@ -133,6 +133,9 @@ pub struct ReasonerStats {
     /// What a reasoner that reads the picture read of it, for those that report it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<Legibility>,
+    /// Seconds spent waiting on a model server (0 for the built-in reasoners).
+    #[serde(default)]
+    pub seconds_model: f64,
 }
 
 /// How much of the map images a picture-reading reasoner read correctly, summed over the

@@ -294,7 +294,12 @@ impl Reasoner for ReaderReasoner {
     }
 
     fn stats(&self) -> ReasonerStats {
-        ReasonerStats { calls: 0, fallbacks: self.failures.clone(), legibility: Some(self.legibility) }
+        ReasonerStats {
+            calls: 0,
+            fallbacks: self.failures.clone(),
+            legibility: Some(self.legibility),
+            seconds_model: 0.0,
+        }
     }
 
     fn last_prompt(&self) -> Option<String> {
