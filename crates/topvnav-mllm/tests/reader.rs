@@ -238,4 +238,6 @@ fn told_the_map_in_words_the_reader_reasons_from_the_text() {
     assert!(scores[&1] > scores[&2], "{scores:?}");
     // Beyond the east frontier (x ≈ 3.95 m), 1 m out.
     assert!(t.answer.target.x > 4.5, "{:?}", t.answer.target);
+    // No picture was read, so no legibility is reported.
+    assert_eq!(r.stats().legibility, None);
 }

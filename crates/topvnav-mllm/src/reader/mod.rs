@@ -247,6 +247,7 @@ pub struct ReaderReasoner {
     client: OpenAiReasoner,
     legibility: Legibility,
     failures: BTreeMap<String, u32>,
+    text_only: bool,
 }
 
 impl Default for ReaderReasoner {
@@ -263,7 +264,8 @@ impl ReaderReasoner {
         let mut config = OpenAiConfig::new("local://reader", "reader");
         config.reasoning = reasoning;
         let client = OpenAiReasoner::with_responder(config, prompts, Box::new(move |body| reader.respond(body)));
-        Self { client, legibility: Legibility::default(), failures: BTreeMap::new() }
+        let text_only = reasoning == Reasoning::Text;
+        Self { client, legibility: Legibility::default(), failures: BTreeMap::new(), text_only }
     }
 
     /// The legibility tallied so far.
@@ -274,11 +276,16 @@ impl ReaderReasoner {
     fn tally<T>(&mut self, r: &Result<Reply<T>, ReasonerError>, q: &Query) {
         match r {
             Ok(reply) => {
-                if let Some(raw) = &reply.raw {
-                    self.legibility.add(&legibility(raw, q.layout));
-                }
+                self.read(reply.raw.as_deref(), q);
             }
             Err(e) => self.failed(e),
+        }
+    }
+
+    /// Adds what a reply says it read of the query's image (a text-only question has none).
+    fn read(&mut self, raw: Option<&str>, q: &Query) {
+        if let (Some(raw), false) = (raw, self.text_only) {
+            self.legibility.add(&legibility(raw, q.layout));
         }
     }
 
@@ -297,7 +304,7 @@ impl Reasoner for ReaderReasoner {
         ReasonerStats {
             calls: 0,
             fallbacks: self.failures.clone(),
-            legibility: Some(self.legibility),
+            legibility: (!self.text_only).then_some(self.legibility),
             seconds_model: 0.0,
         }
     }
@@ -330,9 +337,7 @@ impl Reasoner for ReaderReasoner {
         let r = self.client.target_and_scores(q);
         match &r {
             Ok((t, _)) => {
-                if let Some(raw) = &t.raw {
-                    self.legibility.add(&legibility(raw, q.layout));
-                }
+                self.read(t.raw.as_deref(), q);
             }
             Err(e) => self.failed(e),
         }
