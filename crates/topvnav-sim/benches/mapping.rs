@@ -186,3 +186,18 @@ fn wall_direction_one_frame(b: Bencher) {
     let cfg = topvnav_core::alignment::AlignmentConfig::default();
     b.bench(|| topvnav_core::alignment::wall_direction(black_box(&obs), obs.camera.pose, &cfg));
 }
+
+/// The planner's distance field from the centre of a 1000 × 1000 map that is all free floor
+/// (the equal-work case of scikit-fmm's `distance` on a 1000² grid, bench/compare/).
+#[divan::bench(sample_count = 10)]
+fn planner_distance_field_1000x1000(b: Bencher) {
+    use topvnav_core::map::cell_flags;
+    use topvnav_core::policy::{Planner, PlannerConfig};
+    let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
+    let g = map.geometry;
+    for i in 0..(g.size * g.size) as usize {
+        map.mark(g.cell_at(i), cell_flags::EXPLORED | cell_flags::FREE);
+    }
+    let planner = Planner::new(PlannerConfig::default());
+    b.bench(|| planner.costs_from(black_box(&map), WorldPoint::new(0.0, 0.0)).is_some());
+}
