@@ -45,6 +45,16 @@ fn map_update_one_frame(b: Bencher) {
     b.bench_local(|| map.integrate(black_box(&obs)));
 }
 
+/// The map update from every pixel of the frame (stride 1: 307,200 rays), the equal-work
+/// case of VLFM's point-cloud stage (bench/compare/).
+#[divan::bench]
+fn map_update_full_resolution(b: Bencher) {
+    let (obs, agent, _) = explored();
+    let mut map = agent.map().unwrap().clone();
+    map.config.stride = 1;
+    b.bench_local(|| map.integrate(black_box(&obs)));
+}
+
 #[divan::bench]
 fn ground_truth_detection(b: Bencher) {
     let (obs, _, _) = explored();

@@ -266,42 +266,50 @@ impl TopViewMap {
         let f = cam.pose.forward();
         let right = WorldPoint::new(f.y, -f.x);
         let (w, h) = (depth.width, depth.height);
+        // Per row: the ray's slope b, how much of a unit depth goes forward (`along`), and
+        // how much up (`rise`): the same products for every column.
+        let rows: Vec<(u32, f64, f64)> = (0..h)
+            .skip((stride / 2) as usize)
+            .step_by(stride as usize)
+            .map(|v| {
+                let b = (f64::from(v) + 0.5 - f64::from(h) / 2.0) / fl;
+                (v, cp + b * sp, sp - b * cp)
+            })
+            .collect();
         let mut u = stride / 2;
         while u < w {
             let a = (f64::from(u) + 0.5 - f64::from(w) / 2.0) / fl;
             // Horizontal extent of clear sight in this column: up to the nearest obstacle,
-            // else the farthest floor point, else (nothing within range) the sensor range.
+            // else the farthest floor point, else (nothing within range) the sensor range
+            // (compared squared: the root of the extreme is the extreme of the roots).
             let mut nearest_obstacle = f64::INFINITY;
             let mut farthest_floor: f64 = 0.0;
             let mut any_hit = false;
-            let mut v = stride / 2;
-            while v < h {
+            for &(v, along, rise) in &rows {
                 let d = f64::from(depth.get(u, v));
                 if d > 0.0 && d < cfg.max_depth {
                     any_hit = true;
-                    let b = (f64::from(v) + 0.5 - f64::from(h) / 2.0) / fl;
-                    let along = cp + b * sp;
-                    let z = cam.height + d * (sp - b * cp);
+                    let z = cam.height + d * rise;
                     let p = o + f * (d * along) + right * (d * a);
-                    let horizontal = (p - o).norm();
+                    let q = p - o;
+                    let horizontal2 = q.x * q.x + q.y * q.y;
                     if let Some(c) = self.geometry.cell_of(p) {
                         if z < cfg.floor_height {
                             self.mark(c, cell_flags::EXPLORED | cell_flags::FREE);
-                            farthest_floor = farthest_floor.max(horizontal);
+                            farthest_floor = farthest_floor.max(horizontal2);
                         } else if z < cfg.obstacle_height {
                             self.mark(c, cell_flags::EXPLORED | cell_flags::OBSTACLE);
-                            nearest_obstacle = nearest_obstacle.min(horizontal);
+                            nearest_obstacle = nearest_obstacle.min(horizontal2);
                         } else {
                             self.mark(c, cell_flags::EXPLORED);
                         }
                     }
                 }
-                v += stride;
             }
             let reach = if nearest_obstacle.is_finite() {
-                nearest_obstacle - 1.5 * self.geometry.cell_size()
+                nearest_obstacle.sqrt() - 1.5 * self.geometry.cell_size()
             } else if any_hit {
-                farthest_floor
+                farthest_floor.sqrt()
             } else {
                 0.0
             };
@@ -319,9 +327,15 @@ impl TopViewMap {
     fn mark_free_ray(&mut self, o: WorldPoint, dir: WorldPoint, reach: f64) {
         let step = self.geometry.cell_size() * 0.5;
         let n = (reach / step) as usize;
+        let mut last = None;
         for i in 0..=n {
             let p = o + dir * (i as f64 * step);
             if let Some(c) = self.geometry.cell_of(p) {
+                // Half-cell steps visit most cells twice; the second visit changes nothing.
+                if last == Some(c) {
+                    continue;
+                }
+                last = Some(c);
                 if self.is_obstacle(c) {
                     break;
                 }
