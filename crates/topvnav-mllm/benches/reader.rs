@@ -27,15 +27,12 @@ struct Scene {
 
 fn scene() -> Scene {
     let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
+    map.mark_where(|p| {
+        let wall = (p.x.abs() - 2.0).abs() < 0.05 && p.y.abs() > 1.0;
+        let inside = p.x.abs() < 6.0 && p.y.abs() < 5.0;
+        u8::from(inside) * (cell_flags::EXPLORED | if wall { cell_flags::OBSTACLE } else { cell_flags::FREE })
+    });
     let g = map.geometry;
-    for i in 0..(g.size * g.size) as usize {
-        let c = g.cell_at(i);
-        let p = g.center(c);
-        if p.x.abs() < 6.0 && p.y.abs() < 5.0 {
-            let wall = (p.x.abs() - 2.0).abs() < 0.05 && p.y.abs() > 1.0;
-            map.mark(c, cell_flags::EXPLORED | if wall { cell_flags::OBSTACLE } else { cell_flags::FREE });
-        }
-    }
     let cats = [
         Category::Toilet,
         Category::Sink,

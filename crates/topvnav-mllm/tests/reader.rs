@@ -24,14 +24,8 @@ struct Fixture {
 
 fn fixture(objects: &[(Category, f64, f64)]) -> Fixture {
     let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
+    map.mark_where(|p| if p.x.abs() < 4.0 && p.y.abs() < 3.0 { cell_flags::EXPLORED | cell_flags::FREE } else { 0 });
     let g = map.geometry;
-    for i in 0..(g.size * g.size) as usize {
-        let c = g.cell_at(i);
-        let p = g.center(c);
-        if p.x.abs() < 4.0 && p.y.abs() < 3.0 {
-            map.mark(c, cell_flags::EXPLORED | cell_flags::FREE);
-        }
-    }
     let edge = |x: f64| {
         let cells: Vec<_> =
             (0..20).map(|k| g.cell_of(WorldPoint::new(x, -0.5 + 0.05 * f64::from(k))).unwrap()).collect();

@@ -48,14 +48,8 @@ fn object(id: u32, category: Category, x: f64, y: f64) -> ObjectInstance {
 
 fn fixture() -> Fixture {
     let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
+    map.mark_where(|p| if p.x.abs() < 3.0 && p.y.abs() < 2.0 { cell_flags::EXPLORED | cell_flags::FREE } else { 0 });
     let g = map.geometry;
-    for i in 0..(g.size * g.size) as usize {
-        let c = g.cell_at(i);
-        let p = g.center(c);
-        if p.x.abs() < 3.0 && p.y.abs() < 2.0 {
-            map.mark(c, cell_flags::EXPLORED | cell_flags::FREE);
-        }
-    }
     let objects = vec![object(1, Category::Sink, 2.0, 1.0), object(2, Category::Sofa, -2.0, 1.0)];
     let cell = |x: f64, y: f64| g.cell_of(WorldPoint::new(x, y)).unwrap();
     let frontiers = vec![

@@ -204,10 +204,7 @@ fn planner_distance_field_1000x1000(b: Bencher) {
     use topvnav_core::map::cell_flags;
     use topvnav_core::policy::{Planner, PlannerConfig};
     let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
-    let g = map.geometry;
-    for i in 0..(g.size * g.size) as usize {
-        map.mark(g.cell_at(i), cell_flags::EXPLORED | cell_flags::FREE);
-    }
+    map.mark_where(|_| cell_flags::EXPLORED | cell_flags::FREE);
     let planner = Planner::new(PlannerConfig::default());
     b.bench(|| planner.costs_from(black_box(&map), WorldPoint::new(0.0, 0.0)).is_some());
 }

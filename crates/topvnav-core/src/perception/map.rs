@@ -225,6 +225,19 @@ impl TopViewMap {
         }
     }
 
+    /// Marks every cell with the flags `flags_at` gives for its centre (0: leaves it): a map
+    /// drawn from a description of the floor, for tests, benchmarks and demos.
+    pub fn mark_where(&mut self, flags_at: impl Fn(WorldPoint) -> u8) {
+        let g = self.geometry;
+        for i in 0..g.size as usize * g.size as usize {
+            let c = g.cell_at(i);
+            let f = flags_at(g.center(c));
+            if f != 0 {
+                self.mark(c, f);
+            }
+        }
+    }
+
     /// Clears `flag` from every cell (e.g. [`cell_flags::BLOCKED`], when collision marks
     /// may have closed the only way on).
     pub fn forget(&mut self, flag: u8) {
@@ -370,13 +383,9 @@ impl TopViewMap {
 #[cfg(test)]
 pub(crate) fn walled_area(wall: impl Fn(WorldPoint) -> bool) -> TopViewMap {
     let mut map = TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(3.0, 2.0));
-    let g = map.geometry;
-    for i in 0..(g.size * g.size) as usize {
-        let c = g.cell_at(i);
-        let p = g.center(c);
+    map.mark_where(|p| {
         let inside = (0.0..6.0).contains(&p.x) && (0.0..4.0).contains(&p.y);
-        let flags = if inside && !wall(p) { cell_flags::FREE } else { cell_flags::OBSTACLE };
-        map.mark(c, cell_flags::EXPLORED | flags);
-    }
+        cell_flags::EXPLORED | if inside && !wall(p) { cell_flags::FREE } else { cell_flags::OBSTACLE }
+    });
     map
 }
