@@ -1,12 +1,19 @@
-//! `topvnav episodes`: write or summarise a split, or the oracle's walk of one episode.
+//! `topvnav episodes`: write or summarise a split, sample one on your own scene files, or
+//! write the oracle's walk of one episode.
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use topvnav_core::category::HM3D_GOALS;
+use topvnav_core::{Category, Rng};
+use topvnav_sim::episode::sample_episodes;
 use topvnav_sim::oracle::oracle_action;
-use topvnav_sim::{Env, House, SimConfig, Split};
+use topvnav_sim::{
+    AgentConfig, Env, Episode, GoalRegion, House, NavGrid, Scene, SceneRef, SensorConfig, SimConfig, Split,
+    SuccessRule, World,
+};
 
 /// Write a split to a JSON file, print its summary, or walk one of its episodes with the
 /// oracle follower and write the walk as a poses file for `topvnav render --poses`.
@@ -15,6 +22,20 @@ pub struct EpisodesArgs {
     /// A built-in split (val-mini, val, val-mp3d) or a split file.
     #[arg(long, default_value = "val-mini")]
     split: String,
+    /// Sample a new split on the scene files (`*.json`) of this folder instead: reachable
+    /// goals only, geodesic distances from the simulator, every skipped scene or goal named
+    /// with its reason. Needs `--out`.
+    #[arg(long, value_name = "DIR", requires = "out", conflicts_with = "oracle_walk")]
+    scenes: Option<PathBuf>,
+    /// With `--scenes`: the goal categories, comma-separated (default: HM3D's six).
+    #[arg(long, value_delimiter = ',', requires = "scenes")]
+    goals: Vec<String>,
+    /// With `--scenes`: episodes per scene.
+    #[arg(long, default_value_t = 5, requires = "scenes")]
+    per_scene: usize,
+    /// With `--scenes`: the seed of the draws (the same seed and files give the same split).
+    #[arg(long, default_value_t = 0, requires = "scenes")]
+    seed: u64,
     /// Write the split as JSON to this file.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -27,6 +48,20 @@ pub struct EpisodesArgs {
 }
 
 pub fn run(a: EpisodesArgs) -> Result<()> {
+    if let Some(dir) = &a.scenes {
+        let out = a.out.as_ref().context("--scenes needs --out")?;
+        let goals = a
+            .goals
+            .iter()
+            .map(|g| g.trim().parse::<Category>().map_err(anyhow::Error::msg))
+            .collect::<Result<Vec<_>>>()?;
+        let goals = if goals.is_empty() { HM3D_GOALS.to_vec() } else { goals };
+        let split = split_of_scenes(dir, out, &goals, a.per_scene, a.seed)?;
+        std::fs::write(out, split.to_json()).with_context(|| format!("cannot write {}", out.display()))?;
+        println!("wrote {} episodes to {}", split.episodes.len(), out.display());
+        let base = out.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
+        return summarise(&split, &base);
+    }
     let split = Split::named_or_file(&a.split)?;
     if let Some(out) = &a.out {
         std::fs::write(out, split.to_json()).with_context(|| format!("cannot write {}", out.display()))?;
@@ -67,6 +102,80 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
     }
     let base = std::path::Path::new(&a.split).parent().map(|p| p.to_path_buf()).unwrap_or_default();
     summarise(&split, &base)
+}
+
+/// A split of `per_scene` episodes on each scene file of `dir` (sorted by name), the files
+/// named relative to `out`'s folder where they lie under it. Prints why a scene or a goal
+/// gives no episode; fails only when no scene gives any.
+fn split_of_scenes(dir: &Path, out: &Path, goals: &[Category], per_scene: usize, seed: u64) -> Result<Split> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read the folder {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("{} holds no scene files (*.json)", dir.display());
+    }
+    let name = dir.file_name().map_or("scenes".into(), |n| n.to_string_lossy().into_owned());
+    let base = out.parent().map(Path::to_path_buf).unwrap_or_default();
+    let base = std::fs::canonicalize(&base).unwrap_or(base);
+    let (agent, sensors, rule) = (AgentConfig::default(), SensorConfig::default(), SuccessRule::default());
+    let mut episodes = Vec::new();
+    for (h, file) in files.iter().enumerate() {
+        let scene = match Scene::load(file) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("skipped {}: {e}", file.display());
+                continue;
+            }
+        };
+        let world = World::new(scene);
+        let grid = NavGrid::build(&world, agent.radius, agent.height, 0.05);
+        // Why an asked goal gives no episode: absent, or not reachable from the floor the
+        // starts are drawn on (the largest navigable area).
+        let (labels, sizes) = grid.components();
+        let main = (1..sizes.len()).max_by_key(|&l| sizes[l]);
+        for g in goals {
+            if !world.scene.objects.iter().any(|o| o.category == *g) {
+                continue;
+            }
+            let region = GoalRegion::new(&world, &grid, *g, &rule, sensors.camera_height);
+            let reachable = main.is_some_and(|m| region.cells.iter().any(|c| labels[grid.index(*c)] == m as u32));
+            if !reachable {
+                eprintln!(
+                    "{}: no {} episode: no {g} is reachable from the largest navigable area",
+                    file.display(),
+                    g.name()
+                );
+            }
+        }
+        let stem = file.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned());
+        let mut rng = Rng::derive(seed, &format!("{name}/{stem}"));
+        let drawn = sample_episodes(&world, &grid, goals, &rule, &sensors, per_scene, &mut rng);
+        if drawn.is_empty() {
+            eprintln!("skipped {}: no reachable goal of {} on its floor", file.display(), names(goals));
+        }
+        let path = std::fs::canonicalize(file).unwrap_or_else(|_| file.clone());
+        let scene_path = path.strip_prefix(&base).map(Path::to_path_buf).unwrap_or(path.clone());
+        for (k, (start, goal, d)) in drawn.into_iter().enumerate() {
+            episodes.push(Episode {
+                id: format!("{name}/{h:03}-{k}"),
+                scene: SceneRef::File(scene_path.clone()),
+                start,
+                goal,
+                geodesic_distance: (d * 1000.0).round() / 1000.0,
+            });
+        }
+    }
+    if episodes.is_empty() {
+        bail!("no scene of {} gave an episode (reasons above)", dir.display());
+    }
+    Ok(Split { name, episodes })
+}
+
+fn names(goals: &[Category]) -> String {
+    goals.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ")
 }
 
 /// Histogram bins of start-to-goal geodesic distance, metres.

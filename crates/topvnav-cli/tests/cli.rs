@@ -321,3 +321,53 @@ fn the_simulated_detector_gives_the_same_episodes_whatever_the_order_and_the_job
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn episodes_on_your_own_scenes_skip_a_sealed_goal_say_why_and_run() {
+    // Two copies of the example house, one with the bathroom's door walled up: its toilet
+    // cannot be reached.
+    let dir = tmp("own-scenes");
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("examples/house.json")).unwrap();
+    std::fs::write(scenes.join("a-open.json"), &text).unwrap();
+    let mut sealed: serde_json::Value = serde_json::from_str(&text).unwrap();
+    sealed["doors"].as_array_mut().unwrap().retain(|d| d["center"] != serde_json::json!([6, 1.5]));
+    std::fs::write(scenes.join("b-sealed.json"), sealed.to_string()).unwrap();
+    std::fs::write(scenes.join("c-broken.json"), "{ not a scene").unwrap();
+    let out = dir.join("split.json");
+    let args = ["episodes", "--scenes", scenes.to_str().unwrap(), "--goals", "toilet,bed", "--per-scene", "4"];
+    let (ok, text) = topvnav(&[&args[..], &["--out", out.to_str().unwrap()]].concat());
+    assert!(ok, "{text}");
+    assert!(text.contains("b-sealed.json: no toilet episode: no toilet is reachable"), "{text}");
+    assert!(text.contains("skipped") && text.contains("c-broken.json"), "{text}");
+    let split: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let eps = split["episodes"].as_array().unwrap();
+    assert_eq!(eps.len(), 8, "4 per readable scene");
+    let in_file = |e: &serde_json::Value, f: &str| e["scene"]["file"].as_str().is_some_and(|p| p.ends_with(f));
+    assert!(eps.iter().any(|e| in_file(e, "a-open.json") && e["goal"] == "toilet"));
+    assert!(eps.iter().filter(|e| in_file(e, "b-sealed.json")).all(|e| e["goal"] == "bed"));
+    assert!(eps.iter().all(|e| e["geodesic_distance"].as_f64().unwrap() >= 1.0), "{eps:?}");
+    // The same seed and files give the same split; the split runs.
+    let again = dir.join("again.json");
+    let (ok, _) = topvnav(&[&args[..], &["--out", again.to_str().unwrap()]].concat());
+    assert!(ok);
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), std::fs::read_to_string(&again).unwrap());
+    let run = dir.join("run");
+    let (ok, text) = topvnav(&[
+        "eval",
+        "--split",
+        out.to_str().unwrap(),
+        "--limit",
+        "2",
+        "--reasoner",
+        "frontier",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(ok, "{text}");
+    assert_eq!(lines(&run.join("episodes.jsonl")).len(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+}
