@@ -242,6 +242,12 @@ pub fn polygon_contains(poly: &[WorldPoint], p: WorldPoint) -> bool {
     inside
 }
 
+/// Distance from `p` to the infinite line through `a` and `b` (`a ≠ b`).
+pub fn line_distance(p: WorldPoint, a: WorldPoint, b: WorldPoint) -> f64 {
+    let d = b - a;
+    ((p - a).x * d.y - (p - a).y * d.x).abs() / d.norm()
+}
+
 /// Distance from `p` to the segment `a`–`b`.
 pub fn segment_distance(p: WorldPoint, a: WorldPoint, b: WorldPoint) -> f64 {
     let d = b - a;

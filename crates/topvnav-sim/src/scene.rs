@@ -5,7 +5,7 @@
 //! validates everything a renderer and a navigator rely on, and every error names the
 //! file and the field, e.g. `house.json: rooms[2].polygon: edges 0 and 2 cross`.
 
-use crate::geom2d::{polygon_contains, segment_distance, self_intersection, signed_area2, OrientedRect};
+use crate::geom2d::{line_distance, polygon_contains, segment_distance, self_intersection, signed_area2, OrientedRect};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
@@ -262,8 +262,75 @@ impl Scene {
                 message: e.into_inner().to_string(),
             }
         })?;
+        let mut scene = scene;
+        scene.join_walls_under_doors();
         scene.validate().map_err(|(field, message)| SceneError { file: file.to_string(), field, message })?;
         Ok(scene)
+    }
+
+    /// Joins the collinear wall pieces a door spans into one wall, as floor plans often draw
+    /// a wall in pieces that meet inside a doorway: pieces of one thickness on one line whose
+    /// spans touch or overlap, chained from the door's centre only until the door's width lies
+    /// inside the joined wall. Walls no door needs joined are left as they are.
+    fn join_walls_under_doors(&mut self) {
+        const TOL: f64 = 1e-3;
+        for d in self.doors.clone() {
+            if self.wall_of_door(&d).is_some() {
+                continue;
+            }
+            // The pieces whose centre line passes through the door's centre.
+            let on_line: Vec<usize> = (0..self.walls.len())
+                .filter(|&i| {
+                    let w = &self.walls[i];
+                    w.length() > 0.0 && line_distance(d.center, w.from, w.to) <= self.thickness_of(w) / 2.0 + TOL
+                })
+                .collect();
+            let Some(&first) = on_line.first() else { continue };
+            let (a, b) = (self.walls[first].from, self.walls[first].to);
+            let dir = (b - a) * (1.0 / a.distance(b));
+            let t = |p: WorldPoint| (p - a).dot(dir);
+            let thickness = self.thickness_of(&self.walls[first]);
+            let spans: Vec<(f64, f64, usize)> = on_line
+                .into_iter()
+                .filter(|&i| {
+                    let w = &self.walls[i];
+                    (self.thickness_of(w) - thickness).abs() <= TOL
+                        && line_distance(w.from, a, b) <= TOL
+                        && line_distance(w.to, a, b) <= TOL
+                })
+                .map(|i| {
+                    let (u, v) = (t(self.walls[i].from), t(self.walls[i].to));
+                    (u.min(v), u.max(v), i)
+                })
+                .collect();
+            let c = t(d.center);
+            let covered = |lo: f64, hi: f64| lo <= c - d.width / 2.0 + TOL && hi >= c + d.width / 2.0 - TOL;
+            let (mut lo, mut hi) = (c, c);
+            let mut used: Vec<usize> = Vec::new();
+            let (need_lo, need_hi) = (c - d.width / 2.0, c + d.width / 2.0);
+            while !covered(lo, hi) {
+                // A piece touching the span so far that reaches on towards a bare side.
+                let Some(&(u, v, i)) = spans.iter().find(|&&(u, v, i)| {
+                    !used.contains(&i)
+                        && u <= hi + TOL
+                        && v >= lo - TOL
+                        && ((u < lo && lo > need_lo + TOL) || (v > hi && hi < need_hi - TOL))
+                }) else {
+                    break;
+                };
+                (lo, hi) = (lo.min(u), hi.max(v));
+                used.push(i);
+            }
+            if used.len() < 2 || !covered(lo, hi) {
+                continue; // nothing to join, or the pieces leave part of the door bare: validation says so
+            }
+            used.sort_unstable();
+            self.walls[used[0]].from = a + dir * lo;
+            self.walls[used[0]].to = a + dir * hi;
+            for &i in used[1..].iter().rev() {
+                self.walls.remove(i);
+            }
+        }
     }
 
     /// The scene as pretty JSON (deterministic: same scene, same bytes).

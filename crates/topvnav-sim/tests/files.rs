@@ -74,6 +74,48 @@ fn door_in_no_wall_is_rejected() {
 }
 
 #[test]
+fn a_door_across_two_collinear_wall_pieces_opens_where_the_file_says() {
+    // The living room's east wall (x = 6, y 0–3) drawn as two pieces meeting at y = 1.5,
+    // the middle of its 0.9 m door (y 1.05–1.95), and, in another file, as pieces that
+    // overlap by 0.2 m: both load and look, through the doorway, exactly like the one-piece
+    // wall.
+    let split = |pieces: [[f64; 4]; 2]| {
+        edited(|v| {
+            let walls = v["walls"].as_array_mut().unwrap();
+            walls.retain(|w| w["from"] != serde_json::json!([6, 0]) || w["to"] != serde_json::json!([6, 3]));
+            for [x0, y0, x1, y1] in pieces {
+                walls.push(serde_json::json!({ "from": [x0, y0], "to": [x1, y1] }));
+            }
+        })
+    };
+    let cam = topvnav_core::CameraPose {
+        pose: topvnav_core::Pose::new(topvnav_core::WorldPoint::new(4.0, 1.5), 0.0),
+        height: 0.88,
+        pitch: 0.0,
+    };
+    let depth = |text: &str| {
+        let world = World::new(Scene::from_json(text, "house.json").unwrap());
+        render(&world, &cam, &SensorConfig::default()).depth.data
+    };
+    let whole = depth(&example());
+    // Through the doorway the camera sees the bathroom, 4.5 m to its far wall: far beyond the
+    // wall at x = 6, 2 m away.
+    let k = SensorConfig::default().intrinsics();
+    let centre = whole[(k.height / 2 * k.width + k.width / 2) as usize];
+    assert!(centre > 4.0, "{centre}");
+    for pieces in [[[6.0, 0.0, 6.0, 1.5], [6.0, 1.5, 6.0, 3.0]], [[6.0, 3.0, 6.0, 1.4], [6.0, 0.0, 6.0, 1.6]]] {
+        let text = split(pieces);
+        let scene = Scene::from_json(&text, "house.json").unwrap();
+        assert_eq!(scene.walls.len(), 9, "the two pieces became one wall: {pieces:?} {:?}", scene.walls);
+        assert_eq!(depth(&text), whole, "{pieces:?}");
+    }
+    // Pieces with a gap under the door still leave it in no wall: rejected, naming the door.
+    let (field, msg) = scene_error(&split([[6.0, 0.0, 6.0, 1.2], [6.0, 1.8, 6.0, 3.0]]));
+    assert_eq!(field, "doors[0].center");
+    assert!(msg.contains("no wall"), "{msg}");
+}
+
+#[test]
 fn non_finite_and_non_positive_numbers_are_rejected() {
     // JSON has no NaN; an overflowing literal is the way a non-finite number arrives.
     let text = example().replacen("\"wall_height\": 2.6", "\"wall_height\": 1e999", 1);
