@@ -132,29 +132,28 @@ fn split_of_scenes(dir: &Path, out: &Path, goals: &[Category], per_scene: usize,
         };
         let world = World::new(scene);
         let grid = NavGrid::build(&world, agent.radius, agent.height, 0.05);
-        // Why an asked goal gives no episode: absent, or not reachable from the floor the
-        // starts are drawn on (the largest navigable area).
+        let stem = file.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned());
+        let mut rng = Rng::derive(seed, &format!("{name}/{stem}"));
+        let drawn = sample_episodes(&world, &grid, goals, &rule, &sensors, per_scene, &mut rng);
+        if drawn.is_empty() {
+            eprintln!("skipped {}: no reachable goal of {} on its floor", file.display(), names(goals));
+        }
+        // Why a goal present in the scene gave no episode: not reachable from the floor the
+        // starts are drawn on (the largest navigable area), or not drawn this time.
         let (labels, sizes) = grid.components();
         let main = (1..sizes.len()).max_by_key(|&l| sizes[l]);
         for g in goals {
-            if !world.scene.objects.iter().any(|o| o.category == *g) {
+            if drawn.iter().any(|(_, c, _)| c == g) || !world.scene.objects.iter().any(|o| o.category == *g) {
                 continue;
             }
             let region = GoalRegion::new(&world, &grid, *g, &rule, sensors.camera_height);
-            let reachable = main.is_some_and(|m| region.cells.iter().any(|c| labels[grid.index(*c)] == m as u32));
-            if !reachable {
+            if !main.is_some_and(|m| region.cells.iter().any(|c| labels[grid.index(*c)] == m as u32)) {
                 eprintln!(
                     "{}: no {} episode: no {g} is reachable from the largest navigable area",
                     file.display(),
                     g.name()
                 );
             }
-        }
-        let stem = file.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned());
-        let mut rng = Rng::derive(seed, &format!("{name}/{stem}"));
-        let drawn = sample_episodes(&world, &grid, goals, &rule, &sensors, per_scene, &mut rng);
-        if drawn.is_empty() {
-            eprintln!("skipped {}: no reachable goal of {} on its floor", file.display(), names(goals));
         }
         let path = std::fs::canonicalize(file).unwrap_or_else(|_| file.clone());
         let scene_path = path.strip_prefix(&base).map(Path::to_path_buf).unwrap_or(path.clone());

@@ -148,24 +148,36 @@ pub struct PriorReasoner {
 impl PriorReasoner {
     /// The probability mass of the goal's rooms in the evidence around `p`, in [0, 1].
     pub fn likelihood_near(&self, q: &Query, p: WorldPoint) -> f64 {
+        self.likelihood_of(q.goal, q.context.now.objects.iter().map(|o| (o.category, o.centroid.distance(p))))
+    }
+
+    /// The probability mass of `goal`'s rooms in the evidence of objects `(category,
+    /// distance in metres)` around a place, in [0, 1]: each object within `evidence_radius`
+    /// (the goal's own instances aside) votes for its rooms with a Gaussian weight of its
+    /// distance, and `uncertainty` stands for "no idea".
+    pub fn likelihood_of(&self, goal: Category, objects: impl IntoIterator<Item = (Category, f64)>) -> f64 {
         if self.config.uniform {
             return UNIFORM_LIKELIHOOD;
         }
         let mut evidence = [0.0f64; ROOMS];
-        for o in q.context.now.objects {
-            let d = o.centroid.distance(p);
-            if d > self.config.evidence_radius || o.category == q.goal {
+        for (category, d) in objects {
+            if d > self.config.evidence_radius || category == goal {
                 continue;
             }
             let w = (-(d * d) / (2.0 * self.config.evidence_sigma.powi(2))).exp();
-            for (room, share) in rooms_of(o.category) {
+            for (room, share) in rooms_of(category) {
                 evidence[*room as usize] += w * share;
             }
         }
         let total: f64 = evidence.iter().sum();
-        let goal_rooms = rooms_of(q.goal);
-        let hit: f64 = goal_rooms.iter().map(|(r, share)| evidence[*r as usize] * share).sum();
+        let hit: f64 = rooms_of(goal).iter().map(|(r, share)| evidence[*r as usize] * share).sum();
         hit / (total + self.config.uncertainty)
+    }
+
+    /// α of a key area from the goal rooms' `likelihood` around it and the share of it still
+    /// open to exploration (`open`, in [0, 1]), before any distance discount.
+    pub fn alpha(likelihood: f64, open: f64) -> f64 {
+        likelihood * (0.5 + 0.5 * open) + 0.2 * open
     }
 
     /// What frontier `i` still promises, in [0, 1]: 1, or `tried_weight` when the path
@@ -194,8 +206,7 @@ impl PriorReasoner {
                 let frontier_share =
                     m.members.iter().filter_map(|k| k.frontier()).map(|i| self.openness(q, i)).sum::<f64>()
                         / m.members.len().max(1) as f64;
-                let l = self.likelihood_near(q, m.centroid);
-                let mut alpha = l * (0.5 + 0.5 * frontier_share) + 0.2 * frontier_share;
+                let mut alpha = Self::alpha(self.likelihood_near(q, m.centroid), frontier_share);
                 if self.config.distance_scale > 0.0 {
                     alpha *= (-m.centroid.distance(q.context.now.pose.position) / self.config.distance_scale).exp();
                 }

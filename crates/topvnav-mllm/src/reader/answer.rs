@@ -2,33 +2,22 @@
 //! what was read off the picture, in pixels, with distances in metres through the scale
 //! the grid (or the prompt) gives.
 //!
-//! The rules mirror the prior reasoner's, with read things in place of the layout record:
-//! a marker's key area is where its leader line ends; its evidence is the labels read within
-//! 3 m (weighted by a 1.5 m Gaussian); it is open when frontier pixels lie within 1.5 m of
-//! it, and an open part the path already passed within 1 m of counts a quarter.
+//! The rules are the prior reasoner's ([`PriorReasoner::likelihood_of`],
+//! [`PriorReasoner::alpha`] and its default settings), with read things in place of the
+//! layout record: a marker's key area is where its leader line ends; its evidence is the
+//! labels read around it; it is open when frontier pixels lie within 1.5 m of it, and an open
+//! part the path already passed within the tried radius counts the tried weight.
 
 use super::picture::Picture;
-use crate::prior::{rooms_of, Room};
+use crate::prior::PriorReasoner;
 use topvnav_core::Category;
 
 /// The scale assumed when neither grid nor prompt gives one, pixels per metre: an image
 /// spanning 20 m, a typical explored area (the reader cannot know better without a grid).
 pub const GUESSED_SPAN_M: f64 = 20.0;
 
-/// Evidence radius, Gaussian width and "no idea" mass of the object–room evidence (the
-/// prior reasoner's defaults).
-const EVIDENCE_RADIUS: f64 = 3.0;
-const EVIDENCE_SIGMA: f64 = 1.5;
-const UNCERTAINTY: f64 = 0.3;
 /// Frontier pixels this close to a key area make it open, metres.
 const OPEN_RADIUS: f64 = 1.5;
-/// A frontier the path passed this close to is tried, metres, and counts this much.
-const TRIED_RADIUS: f64 = 1.0;
-const TRIED_WEIGHT: f64 = 0.25;
-/// How far beyond a frontier the target is put, metres.
-const BEYOND: f64 = 1.0;
-/// Labels whose centres are this close crowd each other, pixels.
-const CROWD_PX: f64 = 120.0;
 
 /// What the picture means for the goal.
 pub struct Judgement<'a> {
@@ -38,6 +27,8 @@ pub struct Judgement<'a> {
     pub goal: Category,
     /// Pixels per metre.
     pub scale: f64,
+    /// The commonsense and its settings (the `prior` reasoner's defaults).
+    pub prior: PriorReasoner,
 }
 
 fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
@@ -47,27 +38,18 @@ fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
 impl Judgement<'_> {
     /// The probability mass of the goal's rooms in the labels read around pixel `p`.
     pub fn likelihood_near(&self, p: (f64, f64)) -> f64 {
-        let mut evidence = std::collections::BTreeMap::<Room, f64>::new();
-        for l in &self.picture.labels {
-            let d = dist(l.center(), p) / self.scale;
-            if d > EVIDENCE_RADIUS || l.category == self.goal {
-                continue;
-            }
-            let w = (-(d * d) / (2.0 * EVIDENCE_SIGMA * EVIDENCE_SIGMA)).exp();
-            for (room, share) in rooms_of(l.category) {
-                *evidence.entry(*room).or_default() += w * share;
-            }
-        }
-        let total: f64 = evidence.values().sum();
-        let hit: f64 = rooms_of(self.goal).iter().map(|(r, s)| evidence.get(r).copied().unwrap_or(0.0) * s).sum();
-        hit / (total + UNCERTAINTY)
+        self.prior.likelihood_of(
+            self.goal,
+            self.picture.labels.iter().map(|l| (l.category, dist(l.center(), p) / self.scale)),
+        )
     }
 
     /// What a frontier pixel still promises: 1, or a quarter where the path passed close.
     fn openness(&self, f: (f64, f64)) -> f64 {
-        let tried = self.picture.path.iter().any(|p| dist(*p, f) / self.scale <= TRIED_RADIUS);
+        let c = &self.prior.config;
+        let tried = self.picture.path.iter().any(|p| dist(*p, f) / self.scale <= c.tried_radius);
         if tried {
-            TRIED_WEIGHT
+            c.tried_weight
         } else {
             1.0
         }
@@ -88,8 +70,7 @@ impl Judgement<'_> {
     pub fn score(&self, a: (f64, f64)) -> f64 {
         let open = self.open_near(a);
         let share = if open.is_empty() { 0.0 } else { open.iter().map(|o| o.1).sum::<f64>() / open.len() as f64 };
-        let l = self.likelihood_near(a);
-        (l * (0.5 + 0.5 * share) + 0.2 * share).clamp(0.0, 1.0)
+        PriorReasoner::alpha(self.likelihood_near(a), share).clamp(0.0, 1.0)
     }
 
     /// Where the goal probably is, pixels: beyond the most open frontier of the best key
@@ -123,7 +104,7 @@ impl Judgement<'_> {
         let (dx, dy) = (f.0 - walked.0, f.1 - walked.1);
         let n = dx.hypot(dy);
         if n > 1e-6 {
-            let k = BEYOND * self.scale / n;
+            let k = self.prior.config.beyond * self.scale / n;
             ((f.0 + dx * k).clamp(0.0, f64::from(p.width)), (f.1 + dy * k).clamp(0.0, f64::from(p.height)))
         } else {
             *f
@@ -138,7 +119,8 @@ impl Judgement<'_> {
         let centre = |r: &[f64; 4]| ((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0);
         let crowd = |i: usize| {
             let c = centre(&p.blobs[i].rect);
-            p.blobs.iter().enumerate().filter(|(j, b)| *j != i && dist(centre(&b.rect), c) <= CROWD_PX).count()
+            let near = self.prior.config.crowd_px;
+            p.blobs.iter().enumerate().filter(|(j, b)| *j != i && dist(centre(&b.rect), c) <= near).count()
         };
         (0..p.blobs.len())
             .max_by(|&a, &b| crowd(a).cmp(&crowd(b)).then(p.blobs[a].pixels.cmp(&p.blobs[b].pixels)).then(b.cmp(&a)))

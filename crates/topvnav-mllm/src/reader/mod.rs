@@ -87,10 +87,12 @@ impl Reader {
         let Some(asked) = prompt::read(prompt) else {
             return "I do not understand the question.".into();
         };
-        let pic = match (img, prompt::text_map(prompt)) {
-            (Some(img), _) => self.read_picture(img, asked.markers.as_deref()),
-            (None, Some(map)) => picture_of_text(&map),
-            (None, None) => return "I see no picture and no map, so I cannot tell.".into(),
+        let pic = match img {
+            Some(img) => self.read_picture(img, asked.markers.as_deref()),
+            None => match prompt::text_map(prompt) {
+                Some(map) => picture_of_text(&map),
+                None => return "I see no picture and no map, so I cannot tell.".into(),
+            },
         };
         let (w, h) = (f64::from(pic.width), f64::from(pic.height));
         // Pixels → map metres: from the grid's labels, else from the range the prompt
@@ -111,7 +113,7 @@ impl Reader {
             (None, Some((x0, x1, _, _))) if x1 > x0 => (w / (x1 - x0), "prompt"),
             _ => (w / GUESSED_SPAN_M, "guessed"),
         };
-        let judge = Judgement { picture: &pic, goal: asked.goal, scale };
+        let judge = Judgement { picture: &pic, goal: asked.goal, scale, prior: crate::prior::PriorReasoner::default() };
         let place = |p: (f64, f64)| match metres(p) {
             Some((x, y)) => json!([round1(x), round1(y)]),
             None => json!([p.0.round(), p.1.round()]),
