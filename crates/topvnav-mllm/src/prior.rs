@@ -43,6 +43,13 @@ pub enum Room {
 const ROOMS: usize = 9;
 
 /// How strongly each category suggests each room (rows roughly sum to 1).
+///
+/// Written by hand from everyday commonsense (what a person, or a language model, would say
+/// about where things are in a home), not from any dataset, and independently of the built-in
+/// simulator's furnishing statistics (`crates/topvnav-sim/data/furnishing.toml`), which this
+/// crate cannot read. Real homes are messier than this table: the houses also have desks,
+/// tvs and stools in bedrooms and dining tables in living rooms; a test
+/// (`crates/topvnav-sim/tests/furnishing.rs`) keeps the two apart.
 pub fn rooms_of(c: Category) -> &'static [(Room, f64)] {
     use Category as C;
     use Room::*;
