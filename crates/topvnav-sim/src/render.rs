@@ -362,6 +362,7 @@ pub fn room_colour(t: RoomType) -> [f64; 3] {
         RoomType::Office => [160.0, 170.0, 150.0],
         RoomType::Laundry => [205.0, 200.0, 185.0],
         RoomType::Gym => [140.0, 140.0, 150.0],
+        RoomType::Closet => [185.0, 175.0, 160.0],
     }
 }
 

@@ -37,11 +37,13 @@ pub enum RoomType {
     Laundry,
     /// Gym equipment.
     Gym,
+    /// A small storage room off a bedroom or a corridor: clothes, shelves, clutter.
+    Closet,
 }
 
 impl RoomType {
     /// Every room type.
-    pub const ALL: [RoomType; 9] = [
+    pub const ALL: [RoomType; 10] = [
         RoomType::LivingRoom,
         RoomType::Kitchen,
         RoomType::DiningRoom,
@@ -51,6 +53,7 @@ impl RoomType {
         RoomType::Office,
         RoomType::Laundry,
         RoomType::Gym,
+        RoomType::Closet,
     ];
 
     /// The snake_case name used in files.
@@ -65,6 +68,7 @@ impl RoomType {
             RoomType::Office => "office",
             RoomType::Laundry => "laundry",
             RoomType::Gym => "gym",
+            RoomType::Closet => "closet",
         }
     }
 }
@@ -250,8 +254,21 @@ impl Scene {
         Self::from_json(&text, &file)
     }
 
-    /// Parses and validates scene JSON; `file` names the source in errors.
+    /// Parses and validates scene JSON; `file` names the source in errors. What loading had to
+    /// mend (a door clipped to its wall) is printed to stderr as `warning: FILE: …`;
+    /// [`Scene::from_json_noting`] hands it back instead.
     pub fn from_json(text: &str, file: &str) -> Result<Scene, SceneError> {
+        let mut notes = Vec::new();
+        let scene = Self::from_json_noting(text, file, &mut notes)?;
+        for n in notes {
+            eprintln!("warning: {file}: {n}");
+        }
+        Ok(scene)
+    }
+
+    /// [`Scene::from_json`], with what loading mended appended to `notes` (one line each, naming
+    /// the field) rather than printed.
+    pub fn from_json_noting(text: &str, file: &str, notes: &mut Vec<String>) -> Result<Scene, SceneError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let de = &mut serde_json::Deserializer::from_str(text);
         let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -264,6 +281,7 @@ impl Scene {
         })?;
         let mut scene = scene;
         scene.join_walls_under_doors();
+        scene.clip_overhanging_doors(notes);
         scene.validate().map_err(|(field, message)| SceneError { file: file.to_string(), field, message })?;
         Ok(scene)
     }
@@ -329,6 +347,43 @@ impl Scene {
             self.walls[used[0]].to = a + dir * hi;
             for &i in used[1..].iter().rev() {
                 self.walls.remove(i);
+            }
+        }
+    }
+
+    /// Clips a door that overhangs the end of its wall by less than half the wall's thickness
+    /// (a floor plan's rounding, or a door drawn to the outer face of a corner) to the wall,
+    /// noting it. A door that overhangs further is left for validation to reject.
+    fn clip_overhanging_doors(&mut self, notes: &mut Vec<String>) {
+        for di in 0..self.doors.len() {
+            let d = self.doors[di].clone();
+            if self.wall_of_door(&d).is_some() {
+                continue;
+            }
+            let clipped = self.walls.iter().find_map(|w| {
+                let len = w.length();
+                let half = self.thickness_of(w) / 2.0;
+                if len <= 0.0 || segment_distance(d.center, w.from, w.to) > half + 1e-3 {
+                    return None;
+                }
+                let dir = (w.to - w.from) * (1.0 / len);
+                let c = (d.center - w.from).dot(dir);
+                let (lo, hi) = (c - d.width / 2.0, c + d.width / 2.0);
+                let over = (-lo).max(hi - len);
+                if over <= 0.0 || over >= half || !(0.0..=len).contains(&c) {
+                    return None;
+                }
+                let (lo, hi) = (lo.max(0.0), hi.min(len));
+                // Back onto the centre line, as `wall_of_door` expects.
+                Some((w.from + dir * ((lo + hi) / 2.0), hi - lo, over))
+            });
+            if let Some((center, width, over)) = clipped {
+                notes.push(format!(
+                    "doors[{di}] overhangs its wall by {over:.3} m; clipped to {width:.3} m wide, centred at ({:.3}, {:.3})",
+                    center.x, center.y
+                ));
+                self.doors[di].center = center;
+                self.doors[di].width = width;
             }
         }
     }

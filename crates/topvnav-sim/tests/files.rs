@@ -183,3 +183,25 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_door_overhanging_its_wall_by_less_than_half_its_thickness_is_clipped_with_a_warning() {
+    // The east wall x = 6 runs y 0–3 and is 0.1 m thick. Its door moved to y = 0.42, 0.9 m
+    // wide, spans y −0.03 to 0.87: 0.03 m past the wall's end, less than half of 0.1 m.
+    let moved = |y: f64| edited(|v| v["doors"][0]["center"] = serde_json::json!([6.0, y]));
+    let mut notes = Vec::new();
+    let scene = Scene::from_json_noting(&moved(0.42), "house.json", &mut notes).unwrap();
+    let d = &scene.doors[0];
+    assert!((d.width - 0.87).abs() < 1e-9, "clipped to the wall: {}", d.width);
+    assert!((d.center.x - 6.0).abs() < 1e-9 && (d.center.y - 0.435).abs() < 1e-9, "{:?}", d.center);
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].starts_with("doors[0] overhangs its wall by 0.030 m; clipped to 0.870 m wide"), "{}", notes[0]);
+    // A door fully on its wall is not touched, and says nothing.
+    let mut quiet = Vec::new();
+    let scene = Scene::from_json_noting(&example(), "house.json", &mut quiet).unwrap();
+    assert!(quiet.is_empty() && (scene.doors[0].width - 0.9).abs() < 1e-12);
+    // 0.08 m over (more than half the thickness) is no rounding: rejected, naming the door.
+    let (field, msg) = scene_error(&moved(0.37));
+    assert_eq!(field, "doors[0].center");
+    assert!(msg.contains("no wall"), "{msg}");
+}

@@ -93,7 +93,8 @@ fn two_hundred_houses_hold_what_the_file_says_within_binomial_bounds() {
     assert!(checked >= 80, "{checked} items checked");
 }
 
-/// The reasoner's room for one of the simulator's room types.
+/// The reasoner's room for one of the simulator's room types (its table has no closets; their
+/// clothes and shelves are what it expects of bedrooms).
 fn reasoner_room(t: RoomType) -> topvnav_mllm::prior::Room {
     use topvnav_mllm::prior::Room;
     match t {
@@ -106,6 +107,7 @@ fn reasoner_room(t: RoomType) -> topvnav_mllm::prior::Room {
         RoomType::Office => Room::Office,
         RoomType::Laundry => Room::Laundry,
         RoomType::Gym => Room::Gym,
+        RoomType::Closet => Room::Bedroom,
     }
 }
 

@@ -4,7 +4,7 @@
 use super::furnishing::{prior_of, Item, Placement, Shape};
 use super::WALL_THICKNESS;
 use crate::geom2d::{polygon_contains, OrientedRect};
-use crate::scene::{Object, ObjectBox, Scene};
+use crate::scene::{Object, ObjectBox, RoomType, Scene};
 use topvnav_core::{Rng, WorldPoint};
 
 /// The boxes of a shape of size `(w, d, h)` whose frame has its origin at the footprint's
@@ -41,11 +41,20 @@ fn shape_boxes(shape: Shape, [w, d, h]: [f64; 3], center: WorldPoint, yaw: f64, 
     }
 }
 
+/// The least width kept clear along the wall at a door, metres (a narrow door still needs room
+/// to approach it at an angle).
+const DOOR_ZONE_WIDTH: f64 = 1.25;
+
+/// How deep the clear zone at a door reaches, both sides together, metres (room for an agent to
+/// pass through and turn).
+const DOOR_ZONE_DEPTH: f64 = 1.6;
+
 /// How many poses an object gets before its room goes without it.
 const ATTEMPTS: usize = 150;
 
 /// Furnishes every room of `scene` from its room type's furnishing.
-pub(super) fn furnish(scene: &mut Scene, rng: &mut Rng) {
+/// `passages` are further floor areas to keep clear (across open-plan openings).
+pub(super) fn furnish(scene: &mut Scene, passages: &[OrientedRect], rng: &mut Rng) {
     let wall_rects: Vec<OrientedRect> = scene
         .walls
         .iter()
@@ -58,8 +67,15 @@ pub(super) fn furnish(scene: &mut Scene, rng: &mut Rng) {
         .filter_map(|d| {
             let w = &scene.walls[scene.wall_of_door(d)?];
             let yaw = (w.to - w.from).y.atan2((w.to - w.from).x);
-            Some(OrientedRect::new(d.center, (d.width + 0.3, 2.0), yaw))
+            // A closet is looked into from its door, not turned around in.
+            let n = WorldPoint::from_heading(yaw).perp() * 0.3;
+            let closet = [d.center + n, d.center - n]
+                .iter()
+                .any(|&p| scene.room_at(p).is_some_and(|r| scene.rooms[r].room_type == RoomType::Closet));
+            let depth = if closet { 1.2 } else { DOOR_ZONE_DEPTH };
+            Some(OrientedRect::new(d.center, ((d.width + 0.3).max(DOOR_ZONE_WIDTH), depth), yaw))
         })
+        .chain(passages.iter().copied())
         .collect();
     let mut next_id = 1u32;
     for ri in 0..scene.rooms.len() {
