@@ -6,7 +6,9 @@
 //! each the height of the ray at entry decides exactly whether it hits a side, the top
 //! or the bottom. With the camera level (pitch 0, the usual case) all pixels of one image
 //! column share the same floor-plane ray, so the BVH is walked once per column rather
-//! than once per pixel; a tilted camera walks it per pixel.
+//! than once per pixel. A tilted camera's pixels each have their own floor-plane direction;
+//! the directions are binned finely ([`DirectionBins`]), the BVH is walked once per bin used,
+//! and each pixel tests, exactly, the prisms on the rays of the two bins around its direction.
 
 use crate::scene::RoomType;
 use crate::world::{Surface, World};
@@ -89,6 +91,88 @@ enum Hit3 {
 
 /// Farthest distance a ray is followed, metres (larger than any house).
 const FAR: f64 = 200.0;
+
+/// Floor-plane directions of a tilted camera's pixels, quantised into this many bins over the
+/// full circle (0.044° apart). A pixel tests the prisms the rays of the two bins around its
+/// direction cross, so what it can miss is a surface seen narrower than a bin, 8 mm at 10 m:
+/// no surface of a house (the thinnest boxes are 3 cm), and the test against the per-pixel
+/// walk finds every frame identical.
+const BINS: usize = 8192;
+
+/// The prisms on the floor-plane ray of each direction bin from one camera position, walked
+/// from the BVH when first needed, each list sorted by the prisms' distance from the camera.
+struct DirectionBins {
+    o: WorldPoint,
+    /// Horizontal distance from the camera to each prism's footprint (0 inside it).
+    near: Vec<f64>,
+    lists: Vec<Option<Vec<u32>>>,
+    scratch: Vec<Crossing>,
+}
+
+impl DirectionBins {
+    /// No bins (a level camera needs none).
+    fn empty() -> Self {
+        Self { o: WorldPoint::new(0.0, 0.0), near: Vec::new(), lists: Vec::new(), scratch: Vec::new() }
+    }
+
+    fn new(world: &World, o: WorldPoint) -> Self {
+        Self {
+            o,
+            near: world.prisms.iter().map(|p| p.rect.distance(o)).collect(),
+            lists: vec![None; BINS],
+            scratch: Vec::with_capacity(64),
+        }
+    }
+
+    /// The bin of floor-plane direction `d`.
+    fn bin(d: WorldPoint) -> usize {
+        let x = (d.y.atan2(d.x) + std::f64::consts::PI) / std::f64::consts::TAU * BINS as f64;
+        (x.floor() as usize) % BINS
+    }
+
+    /// Walks the ray of bin `k` if not yet done.
+    fn fill(&mut self, world: &World, k: usize) {
+        if self.lists[k].is_some() {
+            return;
+        }
+        let a = k as f64 / BINS as f64 * std::f64::consts::TAU - std::f64::consts::PI;
+        column_crossings(world, self.o, WorldPoint::from_heading(a), world.scene.wall_height, &mut self.scratch);
+        let mut ids: Vec<u32> = self.scratch.iter().map(|c| c.prism).collect();
+        ids.sort_unstable_by(|&x, &y| self.near[x as usize].total_cmp(&self.near[y as usize]).then(x.cmp(&y)));
+        ids.dedup();
+        self.lists[k] = Some(ids);
+    }
+
+    /// Lowers `best` to the nearest prism hit of the ray `dir` from height `h`: the prisms
+    /// of the two bins around its floor-plane direction, nearest footprint first, until a
+    /// footprint lies beyond the best hit.
+    fn trace(&mut self, world: &World, o: WorldPoint, h: f64, dir: [f64; 3], best: &mut Hit) {
+        let d2 = WorldPoint::new(dir[0], dir[1]);
+        let len = d2.norm();
+        if len < 1e-12 {
+            return; // straight up or down: floor or ceiling
+        }
+        let k = Self::bin(d2);
+        let k2 = (k + 1) % BINS;
+        self.fill(world, k);
+        self.fill(world, k2);
+        for list in [&self.lists[k], &self.lists[k2]] {
+            for &pi in list.as_deref().unwrap_or(&[]) {
+                if self.near[pi as usize] > best.s * len {
+                    break;
+                }
+                let pr = &world.prisms[pi as usize];
+                if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
+                    if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
+                        if s < best.s {
+                            *best = Hit { s, normal, what: surface_hit(pr.surface) };
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
 
 /// The nearest hit of a ray on prism `(z0, z1)` whose footprint it crosses over
 /// `[s_in, s_out]`, entering through a side with outward normal `n_in`; `h` is the camera
@@ -216,6 +300,7 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
     let col_a: Vec<f64> = (0..w).map(|u| (u as f64 + 0.5 - w as f64 / 2.0) / focal).collect();
     let row_b: Vec<f64> = (0..hgt).map(|v| (v as f64 + 0.5 - hgt as f64 / 2.0) / focal).collect();
     let mut seen = vec![false; world.scene.objects.len()];
+    let mut bins = if level { DirectionBins::empty() } else { DirectionBins::new(world, o) };
     let mut write = |u: usize, v: usize, dir: [f64; 3], hit: Hit| {
         let i = v * w + u;
         if let Hit3::Object(oi) = hit.what {
@@ -275,19 +360,7 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
                         }
                     }
                 } else {
-                    let d2 = WorldPoint::new(dir[0], dir[1]);
-                    world.ray_prisms(o, d2, best.s.min(FAR), |pi, s_max| {
-                        let pr = &world.prisms[pi];
-                        if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
-                            if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
-                                if s < best.s {
-                                    best = Hit { s, normal, what: surface_hit(pr.surface) };
-                                    return s;
-                                }
-                            }
-                        }
-                        s_max
-                    });
+                    bins.trace(world, o, h, dir, &mut best);
                 }
                 write(u, v, dir, best);
             }
@@ -391,4 +464,71 @@ fn hue_colour(i: usize) -> [u8; 3] {
     let m = v * (1.0 - s);
     let to = |c: f64| ((m + c * v * s) * 255.0) as u8;
     [to(r), to(g), to(b)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use topvnav_core::{Pose, Rng};
+
+    /// The nearest prism hit of one ray by walking the BVH for that ray alone: what a tilted
+    /// camera did per pixel before the direction bins.
+    fn walk(world: &World, o: WorldPoint, h: f64, dir: [f64; 3], best: &mut Hit) {
+        let d2 = WorldPoint::new(dir[0], dir[1]);
+        world.ray_prisms(o, d2, best.s.min(FAR), |pi, s_max| {
+            let pr = &world.prisms[pi];
+            if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
+                if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
+                    if s < best.s {
+                        *best = Hit { s, normal, what: surface_hit(pr.surface) };
+                        return s;
+                    }
+                }
+            }
+            s_max
+        });
+    }
+
+    #[test]
+    fn binned_tilted_rays_hit_exactly_what_a_walk_per_ray_hits() {
+        let sensors = SensorConfig::default();
+        let k = sensors.intrinsics();
+        let (mut rays, mut hits_objects) = (0usize, 0usize);
+        for seed in 0..6u64 {
+            let world = World::new(crate::procgen::generate_house(30_000 + seed));
+            let mut rng = Rng::derive(seed, "tilted poses");
+            for _ in 0..8 {
+                // A pose in a random room, any heading, pitch ±30° or ±60°.
+                let room = &world.scene.rooms[rng.below(world.scene.rooms.len())];
+                let c = crate::geom2d::polygon_centroid(&room.polygon);
+                let pitch = [30f64, -30.0, 60.0, -60.0][rng.below(4)].to_radians();
+                let camera = CameraPose {
+                    pose: Pose::new(c, rng.range(0.0, std::f64::consts::TAU)),
+                    height: sensors.camera_height,
+                    pitch,
+                };
+                let basis = Basis::new(&camera);
+                let mut bins = DirectionBins::new(&world, c);
+                let focal = k.focal();
+                // Every 7th pixel of every 5th row: 4,400 rays a pose.
+                for v in (0..k.height as usize).step_by(5) {
+                    for u in (0..k.width as usize).step_by(7) {
+                        let a = (u as f64 + 0.5 - k.width as f64 / 2.0) / focal;
+                        let b = (v as f64 + 0.5 - k.height as f64 / 2.0) / focal;
+                        let dir = basis.ray(a, b);
+                        let start = floor_or_ceiling(camera.height, dir[2], world.scene.wall_height);
+                        let (mut fast, mut slow) = (start, start);
+                        bins.trace(&world, c, camera.height, dir, &mut fast);
+                        walk(&world, c, camera.height, dir, &mut slow);
+                        assert_eq!(fast.s, slow.s, "seed {seed} pixel ({u}, {v}) pitch {pitch}");
+                        assert_eq!(fast.what, slow.what, "seed {seed} pixel ({u}, {v})");
+                        assert_eq!(fast.normal, slow.normal);
+                        rays += 1;
+                        hits_objects += usize::from(matches!(fast.what, Hit3::Object(_)));
+                    }
+                }
+            }
+        }
+        assert!(rays > 200_000 && hits_objects > 5_000, "{rays} rays, {hits_objects} on objects");
+    }
 }

@@ -23,7 +23,13 @@ fn the_built_in_file_loads_and_its_cited_numbers_are_its_probabilities() {
                     it.p,
                     it.mean_count()
                 );
-                assert_ne!(r.source_of(it), "estimate", "{} {}: an estimate with a cited count", r.room_type.name(), it.category);
+                assert_ne!(
+                    r.source_of(it),
+                    "estimate",
+                    "{} {}: an estimate with a cited count",
+                    r.room_type.name(),
+                    it.category
+                );
                 cited += 1;
             }
         }
@@ -38,7 +44,9 @@ fn a_broken_file_names_the_field() {
     assert!(e.contains("room[3].items[0].p"), "{e}");
     let e = Furnishing::from_toml(&good.replacen("shape = \"bed\"", "shape = \"bunk\"", 1)).unwrap_err().to_string();
     assert!(e.contains("room[3].items[0].shape"), "{e}");
-    let e = Furnishing::from_toml(&good.replacen("{ around = \"table\" }", "{ around = \"piano\" }", 1)).unwrap_err().to_string();
+    let e = Furnishing::from_toml(&good.replacen("{ around = \"table\" }", "{ around = \"piano\" }", 1))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("placement"), "{e}");
 }
 
@@ -84,7 +92,12 @@ fn two_hundred_houses_hold_what_the_file_says_within_binomial_bounds() {
             let sigma = (n * p * (1.0 - p)).sqrt();
             // Within four binomial standard deviations (plus one room for the discrete count).
             if (seen - n * p).abs() > 4.0 * sigma + 1.0 {
-                off.push(format!("{} {}: {seen} of {n} rooms, the file says {:.1} (p {p:.3})", r.room_type.name(), it.category, n * p));
+                off.push(format!(
+                    "{} {}: {seen} of {n} rooms, the file says {:.1} (p {p:.3})",
+                    r.room_type.name(),
+                    it.category,
+                    n * p
+                ));
             }
             checked += 1;
         }

@@ -100,7 +100,8 @@ fn layouts_have_real_homes_corridors_closets_open_plans_narrow_doors_and_sizes()
         .iter()
         .filter(|s| {
             s.rooms.iter().enumerate().any(|(ri, r)| {
-                r.room_type == RoomType::Hallway && s.doors.iter().filter(|d| rooms_of_door(s, d).contains(&ri)).count() >= 4
+                r.room_type == RoomType::Hallway
+                    && s.doors.iter().filter(|d| rooms_of_door(s, d).contains(&ri)).count() >= 4
             })
         })
         .count();
@@ -110,7 +111,8 @@ fn layouts_have_real_homes_corridors_closets_open_plans_narrow_doors_and_sizes()
     for s in &houses {
         for (ri, _) in s.rooms.iter().enumerate().filter(|(_, r)| r.room_type == RoomType::Closet) {
             closets += 1;
-            let doors: Vec<&topvnav_sim::scene::Door> = s.doors.iter().filter(|d| rooms_of_door(s, d).contains(&ri)).collect();
+            let doors: Vec<&topvnav_sim::scene::Door> =
+                s.doors.iter().filter(|d| rooms_of_door(s, d).contains(&ri)).collect();
             assert_eq!(doors.len(), 1, "{}: closet {ri} has {} doors", s.name, doors.len());
             assert!((0.7..=0.8 + 1e-9).contains(&doors[0].width), "{}: closet door {}", s.name, doors[0].width);
             let other = rooms_of_door(s, doors[0]).into_iter().find(|&o| o != ri).unwrap();
@@ -144,7 +146,11 @@ fn layouts_have_real_homes_corridors_closets_open_plans_narrow_doors_and_sizes()
 
 /// Whether two room outlines share an edge of at least 1 m across which, at its middle, no wall
 /// stands.
-fn shared_edge_without_wall(world: &topvnav_sim::World, a: &[topvnav_core::WorldPoint], b: &[topvnav_core::WorldPoint]) -> bool {
+fn shared_edge_without_wall(
+    world: &topvnav_sim::World,
+    a: &[topvnav_core::WorldPoint],
+    b: &[topvnav_core::WorldPoint],
+) -> bool {
     let edges = |p: &[topvnav_core::WorldPoint]| (0..p.len()).map(|i| (p[i], p[(i + 1) % p.len()])).collect::<Vec<_>>();
     edges(a).iter().any(|&(a0, a1)| {
         edges(b).iter().any(|&(b0, b1)| {

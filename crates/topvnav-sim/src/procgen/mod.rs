@@ -203,7 +203,8 @@ fn room_types(rng: &mut Rng, n: usize) -> Vec<RoomType> {
     rng.shuffle(&mut extra);
     types.extend(extra.into_iter().take(n.saturating_sub(4)));
     // Larger homes: more bedrooms and bathrooms above all, now and then a second living room.
-    const MORE: [RoomType; 10] = [Bedroom, Bedroom, Bedroom, Bathroom, Bathroom, Office, Hallway, LivingRoom, Gym, Laundry];
+    const MORE: [RoomType; 10] =
+        [Bedroom, Bedroom, Bedroom, Bathroom, Bathroom, Office, Hallway, LivingRoom, Gym, Laundry];
     while types.len() < n {
         types.push(MORE[rng.below(MORE.len())]);
     }
@@ -225,4 +226,3 @@ fn room_types(rng: &mut Rng, n: usize) -> Vec<RoomType> {
     keyed.sort_by(|a, b| b.0.total_cmp(&a.0));
     keyed.into_iter().map(|(_, t)| t).collect()
 }
-

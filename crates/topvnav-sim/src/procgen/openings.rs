@@ -105,4 +105,3 @@ fn door_on(rng: &mut Rng, wall: &Wall, (lo, hi): (f64, f64)) -> Door {
     let t = snap(t).clamp(width / 2.0 + 0.05, len - width / 2.0 - 0.05);
     Door { center: wall.from + (wall.to - wall.from) * (t / len), width, height: 2.1 }
 }
-

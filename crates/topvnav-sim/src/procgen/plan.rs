@@ -302,4 +302,3 @@ mod tests {
         assert!((signed_area2(&l) - 24.0).abs() < 1e-9);
     }
 }
-

@@ -3,15 +3,16 @@
 //!
 //! Unknown cells are traversable at a higher cost (the map grows as the agent moves),
 //! obstacles are not, and cells near obstacles cost more so paths keep off walls. The
-//! planner runs A* on a window around the explored area, so a step stays cheap on the
-//! paper's 1000 × 1000 map.
+//! planner marches (fast marching, [`marching`]) over a window around the explored area, so
+//! path costs follow straight lines in any direction and a step stays cheap on the paper's
+//! 1000 × 1000 map.
 
 use crate::action::Action;
 use crate::geometry::{wrap_angle, Pose, WorldPoint};
 use crate::map::{Cell, MapGeometry, TopViewMap};
 use serde::{Deserialize, Serialize};
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+
+mod marching;
 
 /// Settings of the local policy.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -58,7 +59,8 @@ pub struct Plan {
     pub path: Vec<WorldPoint>,
     /// The path's cost-weighted length (metres times cell costs).
     pub cost: f64,
-    /// Its geometric length, metres.
+    /// Its geometric length, metres: of the taut path through its corners (the cell centres
+    /// of `path` zigzag around it).
     pub length: f64,
 }
 
@@ -215,27 +217,21 @@ impl Planner {
         let g = map.geometry;
         let (w, cost, si) = self.prepared(map, from, &[from, goal])?;
         let disc = GoalDisc::new(g, goal, tolerance);
-        let cell_m = g.cell_size() as f32;
-        let h = |c: Cell| ((disc.distance(c) - disc.radius).max(0.0) as f32) * cell_m;
-        let (dist, parent, found) = search(&w, &cost, si, cell_m, h, |c| disc.contains(c));
+        let (t, found) = marching::march(&w, &cost, si, g.cell_size() as f32, |c| disc.contains(c));
         let end = found?;
-        let mut path = vec![g.center(w.cell(end))];
-        let mut k = end;
-        while parent[k] != u32::MAX {
-            k = parent[k] as usize;
-            path.push(g.center(w.cell(k)));
-        }
-        path.reverse();
-        let length = path.windows(2).map(|s| s[0].distance(s[1])).sum();
-        Some(Plan { path, cost: f64::from(dist[end]), length })
+        let corners = marching::pull_string(&w, &cost, &marching::descend(&w, &cost, &t, end));
+        let at = |i: usize| g.center(w.cell(i));
+        let length = corners.windows(2).map(|s| at(s[0]).distance(at(s[1]))).sum();
+        let path = marching::along(&w, &corners).into_iter().map(at).collect();
+        Some(Plan { path, cost: f64::from(t[end]), length })
     }
 
     /// The cost of the cheapest path from `from` to every cell of the planning window (one
-    /// Dijkstra search), so that many goals can be weighed by path cost at the price of one
-    /// search; `None` when `from` is off the map.
+    /// fast march, [`marching`]), so that many goals can be weighed by path cost at the price
+    /// of one march; `None` when `from` is off the map.
     pub fn costs_from(&self, map: &TopViewMap, from: WorldPoint) -> Option<CostField> {
         let (w, cost, si) = self.prepared(map, from, &[from])?;
-        let (dist, _, _) = search(&w, &cost, si, map.geometry.cell_size() as f32, |_| 0.0, |_| false);
+        let (dist, _) = marching::march(&w, &cost, si, map.geometry.cell_size() as f32, |_| false);
         Some(CostField { geometry: map.geometry, r0: w.r0, c0: w.c0, rows: w.rows, cols: w.cols, dist })
     }
 
@@ -287,65 +283,9 @@ impl GoalDisc {
         (f64::from(c.row) - self.row).powi(2) + (f64::from(c.col) - self.col).powi(2)
     }
 
-    fn distance(&self, c: Cell) -> f64 {
-        self.distance2(c).sqrt()
-    }
-
     fn contains(&self, c: Cell) -> bool {
         self.distance2(c) <= self.radius * self.radius
     }
-}
-
-/// A* from window index `si` over the cell costs `cost` (Dijkstra when `h` is 0), until a
-/// passable cell with `is_goal` is settled (never, when it is always false: every reachable
-/// cell gets its cost). Returns the path costs in metres times cell costs, the parents, and
-/// the goal cell reached.
-fn search(
-    w: &CostWindow,
-    cost: &[f32],
-    si: usize,
-    cell_m: f32,
-    h: impl Fn(Cell) -> f32,
-    is_goal: impl Fn(Cell) -> bool,
-) -> (Vec<f32>, Vec<u32>, Option<usize>) {
-    let n = cost.len();
-    let mut dist = vec![f32::INFINITY; n];
-    let mut parent = vec![u32::MAX; n];
-    let mut heap = BinaryHeap::new();
-    dist[si] = 0.0;
-    heap.push(Reverse((h(w.cell(si)).to_bits(), si as u32)));
-    while let Some(Reverse((f_bits, i))) = heap.pop() {
-        let i = i as usize;
-        let c = w.cell(i);
-        if f32::from_bits(f_bits) > dist[i] + h(c) + 1e-4 {
-            continue;
-        }
-        if is_goal(c) && cost[i].is_finite() {
-            return (dist, parent, Some(i));
-        }
-        for (dr, dc, len) in NEIGHBOURS {
-            let nc = Cell::new(c.row + dr, c.col + dc);
-            let Some(ni) = w.idx(nc) else { continue };
-            if cost[ni].is_infinite() {
-                continue;
-            }
-            // Diagonals may not squeeze between two impassable cells.
-            if dr != 0 && dc != 0 {
-                let a = w.idx(Cell::new(c.row + dr, c.col));
-                let b = w.idx(Cell::new(c.row, c.col + dc));
-                if a.is_none_or(|a| cost[a].is_infinite()) && b.is_none_or(|b| cost[b].is_infinite()) {
-                    continue;
-                }
-            }
-            let nd = dist[i] + len * cell_m * 0.5 * (cost[i] + cost[ni]);
-            if nd < dist[ni] {
-                dist[ni] = nd;
-                parent[ni] = i as u32;
-                heap.push(Reverse(((nd + h(nc)).to_bits(), ni as u32)));
-            }
-        }
-    }
-    (dist, parent, None)
 }
 
 /// The cheapest path cost from one place to every cell of a planning window

@@ -75,3 +75,51 @@ fn a_door_too_narrow_for_the_body_is_passed_with_the_squeeze_radius() {
     assert!(plan.length > 3.85 && plan.length < 4.3, "{}", plan.length);
     assert!(plan.path.iter().any(|p| (p.x - 3.0).abs() < 0.05 && (p.y - 2.0).abs() < 0.05));
 }
+
+/// A 50 m × 50 m map centred on the origin, explored, free except where `wall` says.
+fn open_floor(wall: impl Fn(WorldPoint) -> bool) -> TopViewMap {
+    use crate::map::MapConfig;
+    let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
+    map.mark_where(|p| cell_flags::EXPLORED | if wall(p) { cell_flags::OBSTACLE } else { cell_flags::FREE });
+    map
+}
+
+/// The planner with no clearance band: costs are plain metres.
+fn geometric() -> Planner {
+    Planner::new(PlannerConfig { clearance: 0.0, ..PlannerConfig::default() })
+}
+
+#[test]
+fn distances_on_open_floor_are_euclidean_within_two_percent_in_every_direction() {
+    let map = open_floor(|_| false);
+    let field = geometric().costs_from(&map, WorldPoint::new(0.0, 0.0)).unwrap();
+    // 20 m away at 0°, the 16-neighbour stencil's worst 13.3°, 26.6°, 30°, 45°, 60°, 100°, 225°:
+    // an 8-connected search is 8.2% long at 22.5°, fast marching within about 1%.
+    for deg in [0.0f64, 13.28, 22.5, 26.57, 30.0, 45.0, 60.0, 100.0, 225.0] {
+        let p = WorldPoint::from_heading(deg.to_radians()) * 20.0;
+        let c = map.geometry.cell_of(p).unwrap();
+        let exact = map.geometry.center(c).norm();
+        let got = field.at(c);
+        assert!((got / exact - 1.0).abs() <= 0.02, "{deg}°: {got:.3} m for {exact:.3} m");
+    }
+}
+
+#[test]
+fn the_distance_around_a_wall_end_is_the_two_straight_legs() {
+    // A wall x ∈ [4.9, 5.1] for y < 5 (0.2 m thick, ending at y = 5). From (2, 0) to (8, 0)
+    // the way leads over its end: the inflated wall (radius 0.18 m) leaves the corners
+    // (4.72, 5.18) and (5.28, 5.18), so by hand 2 · hypot(2.72, 5.18) + 0.56 = 12.261 m.
+    let map = open_floor(|p| (4.9..5.1).contains(&p.x) && p.y < 5.0);
+    let planner = geometric();
+    let (from, goal) = (WorldPoint::new(2.0, 0.0), WorldPoint::new(8.0, 0.0));
+    let hand = 2.0 * 2.72f64.hypot(5.18) + 0.56;
+    let field = planner.costs_from(&map, from).unwrap();
+    let got = field.at(map.geometry.cell_of(goal).unwrap());
+    assert!((got / hand - 1.0).abs() <= 0.02, "{got:.3} m around the wall, by hand {hand:.3} m");
+    // The plan agrees with the field, and its path, pulled taut, is the two legs over the
+    // end (on cell centres, so within a few centimetres).
+    let plan = planner.plan(&map, from, goal, 0.05).unwrap();
+    assert!((plan.cost - field.within(goal, 0.05)).abs() < 1e-3, "{} vs {}", plan.cost, field.within(goal, 0.05));
+    assert!(plan.path.iter().any(|p| (p.x - 5.0).abs() < 0.35 && p.y > 5.15));
+    assert!((plan.length / hand - 1.0).abs() <= 0.02, "{} m, by hand {hand:.3} m", plan.length);
+}
