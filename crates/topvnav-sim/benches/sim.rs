@@ -45,6 +45,16 @@ fn render_tilted_640x480(b: Bencher) {
     b.bench(|| render(&house.world, black_box(&cam), &sensors));
 }
 
+/// The tilted frame without the colour image (depth and semantics, what mapping and the
+/// simulated detector read).
+#[divan::bench]
+fn render_tilted_640x480_no_colour(b: Bencher) {
+    let (house, mut cam, _) = fixture();
+    cam.pitch = -30f64.to_radians();
+    let sensors = SensorConfig { colour: false, ..SensorConfig::default() };
+    b.bench(|| render(&house.world, black_box(&cam), &sensors));
+}
+
 /// Sixteen frames from sixteen headings, spread over all cores with rayon.
 #[divan::bench]
 fn render_16_frames_all_cores(b: Bencher) {

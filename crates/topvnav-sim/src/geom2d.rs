@@ -177,7 +177,13 @@ impl OrientedRect {
     /// inside, then `s_in < 0`). `None` when it misses or the rectangle lies behind.
     #[inline]
     pub fn ray_interval(&self, o: WorldPoint, d: WorldPoint) -> Option<(f64, f64, WorldPoint)> {
-        let l = self.to_local(o);
+        self.ray_interval_from(self.to_local(o), d)
+    }
+
+    /// [`OrientedRect::ray_interval`] from an origin already in the rectangle's frame,
+    /// `l = self.to_local(o)`: many rays from one origin pay for the change of frame once.
+    #[inline]
+    pub fn ray_interval_from(&self, l: WorldPoint, d: WorldPoint) -> Option<(f64, f64, WorldPoint)> {
         let v = self.axis.perp();
         let dl = WorldPoint::new(d.dot(self.axis), d.dot(v));
         let (mut s_in, mut s_out) = (f64::NEG_INFINITY, f64::INFINITY);

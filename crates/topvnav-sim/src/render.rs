@@ -6,9 +6,9 @@
 //! each the height of the ray at entry decides exactly whether it hits a side, the top
 //! or the bottom. With the camera level (pitch 0, the usual case) all pixels of one image
 //! column share the same floor-plane ray, so the BVH is walked once per column rather
-//! than once per pixel. A tilted camera's pixels each have their own floor-plane direction;
-//! the directions are binned finely ([`DirectionBins`]), the BVH is walked once per bin used,
-//! and each pixel tests, exactly, the prisms on the rays of the two bins around its direction.
+//! than once per pixel. A tilted camera's pixels each have their own floor-plane direction:
+//! the prisms are sorted once per frame into bins of direction by the arc each footprint
+//! covers ([`DirectionBins`]), and each pixel tests its bin's prisms exactly.
 
 use crate::scene::RoomType;
 use crate::world::{Surface, World};
@@ -92,85 +92,132 @@ enum Hit3 {
 /// Farthest distance a ray is followed, metres (larger than any house).
 const FAR: f64 = 200.0;
 
-/// Floor-plane directions of a tilted camera's pixels, quantised into this many bins over the
-/// full circle (0.044° apart). A pixel tests the prisms the rays of the two bins around its
-/// direction cross, so what it can miss is a surface seen narrower than a bin, 8 mm at 10 m:
-/// no surface of a house (the thinnest boxes are 3 cm), and the test against the per-pixel
-/// walk finds every frame identical.
-const BINS: usize = 8192;
+/// Floor-plane directions of a tilted camera's pixels, binned into this many equal steps of
+/// the diamond angle over the full circle (at most 0.35° wide).
+const BINS: usize = 2048;
 
-/// The prisms on the floor-plane ray of each direction bin from one camera position, walked
-/// from the BVH when first needed, each list sorted by the prisms' distance from the camera.
+/// For one camera position, the prisms whose footprint a floor-plane ray of each direction
+/// bin may cross: a footprint (a convex rectangle) seen from outside covers an arc of
+/// directions, and a ray crosses it exactly when the ray's direction lies on that arc, so a
+/// prism is listed in every bin its arc overlaps (every bin when the camera stands on its
+/// footprint). Lists hold the prisms nearest first; a pixel tests its bin's list, exactly,
+/// until a footprint lies beyond its best hit. No BVH walk, and nothing missed.
 struct DirectionBins {
-    o: WorldPoint,
     /// Horizontal distance from the camera to each prism's footprint (0 inside it).
     near: Vec<f64>,
-    lists: Vec<Option<Vec<u32>>>,
-    scratch: Vec<Crossing>,
+    /// The camera in each prism footprint's own frame.
+    local: Vec<WorldPoint>,
+    /// Bin `k`'s prisms are `items[starts[k]..starts[k + 1]]`.
+    starts: Vec<u32>,
+    items: Vec<u32>,
 }
 
 impl DirectionBins {
     /// No bins (a level camera needs none).
     fn empty() -> Self {
-        Self { o: WorldPoint::new(0.0, 0.0), near: Vec::new(), lists: Vec::new(), scratch: Vec::new() }
+        Self { near: Vec::new(), local: Vec::new(), starts: vec![0; BINS + 1], items: Vec::new() }
     }
 
     fn new(world: &World, o: WorldPoint) -> Self {
-        Self {
-            o,
-            near: world.prisms.iter().map(|p| p.rect.distance(o)).collect(),
-            lists: vec![None; BINS],
-            scratch: Vec::with_capacity(64),
+        let near: Vec<f64> = world.prisms.iter().map(|p| p.rect.distance(o)).collect();
+        let local = world.prisms.iter().map(|p| p.rect.to_local(o)).collect();
+        let mut order: Vec<u32> = (0..world.prisms.len() as u32).collect();
+        order.sort_unstable_by(|&x, &y| near[x as usize].total_cmp(&near[y as usize]).then(x.cmp(&y)));
+        // Each prism's bins, as a first bin and a count (wrapping round the circle).
+        let span = |pi: usize| -> (usize, usize) {
+            if near[pi] <= 0.0 {
+                return (0, BINS);
+            }
+            let corners = world.prisms[pi].rect.corners().map(|c| diamond(c - o));
+            // Seen from outside, a footprint covers less than half the circle (2 diamond
+            // units): unwrap the corners' diamond angles around the first one.
+            let unwrap = |t: f64| {
+                let d = t - corners[0];
+                corners[0]
+                    + if d > 2.0 {
+                        d - 4.0
+                    } else if d < -2.0 {
+                        d + 4.0
+                    } else {
+                        d
+                    }
+            };
+            let (lo, hi) = corners.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
+                let u = unwrap(t);
+                (lo.min(u), hi.max(u))
+            });
+            // Widened by a hair so that rounding never drops a bin at either end.
+            let scale = BINS as f64 / 4.0;
+            let (k0, k1) = (((lo - 1e-9) * scale).floor() as i64, ((hi + 1e-9) * scale).floor() as i64);
+            (k0.rem_euclid(BINS as i64) as usize, ((k1 - k0 + 1) as usize).min(BINS))
+        };
+        let spans: Vec<(usize, usize)> = order.iter().map(|&pi| span(pi as usize)).collect();
+        let mut counts = vec![0u32; BINS + 1];
+        for &(k0, n) in &spans {
+            for j in 0..n {
+                counts[(k0 + j) % BINS + 1] += 1;
+            }
         }
+        for k in 0..BINS {
+            counts[k + 1] += counts[k];
+        }
+        let starts = counts.clone();
+        let mut items = vec![0u32; starts[BINS] as usize];
+        for (&pi, &(k0, n)) in order.iter().zip(&spans) {
+            for j in 0..n {
+                let k = (k0 + j) % BINS;
+                items[counts[k] as usize] = pi;
+                counts[k] += 1;
+            }
+        }
+        Self { near, local, starts, items }
     }
 
-    /// The bin of floor-plane direction `d`.
+    /// The bin of floor-plane direction `d`: equal steps of the diamond angle.
+    #[inline]
     fn bin(d: WorldPoint) -> usize {
-        let x = (d.y.atan2(d.x) + std::f64::consts::PI) / std::f64::consts::TAU * BINS as f64;
-        (x.floor() as usize) % BINS
-    }
-
-    /// Walks the ray of bin `k` if not yet done.
-    fn fill(&mut self, world: &World, k: usize) {
-        if self.lists[k].is_some() {
-            return;
-        }
-        let a = k as f64 / BINS as f64 * std::f64::consts::TAU - std::f64::consts::PI;
-        column_crossings(world, self.o, WorldPoint::from_heading(a), world.scene.wall_height, &mut self.scratch);
-        let mut ids: Vec<u32> = self.scratch.iter().map(|c| c.prism).collect();
-        ids.sort_unstable_by(|&x, &y| self.near[x as usize].total_cmp(&self.near[y as usize]).then(x.cmp(&y)));
-        ids.dedup();
-        self.lists[k] = Some(ids);
+        ((diamond(d) * (BINS as f64 / 4.0)) as usize).min(BINS - 1)
     }
 
     /// Lowers `best` to the nearest prism hit of the ray `dir` from height `h`: the prisms
-    /// of the two bins around its floor-plane direction, nearest footprint first, until a
-    /// footprint lies beyond the best hit.
-    fn trace(&mut self, world: &World, o: WorldPoint, h: f64, dir: [f64; 3], best: &mut Hit) {
+    /// of its direction's bin, nearest footprint first, until a footprint lies beyond the
+    /// best hit.
+    fn trace(&self, world: &World, h: f64, dir: [f64; 3], best: &mut Hit) {
         let d2 = WorldPoint::new(dir[0], dir[1]);
         let len = d2.norm();
         if len < 1e-12 {
             return; // straight up or down: floor or ceiling
         }
         let k = Self::bin(d2);
-        let k2 = (k + 1) % BINS;
-        self.fill(world, k);
-        self.fill(world, k2);
-        for list in [&self.lists[k], &self.lists[k2]] {
-            for &pi in list.as_deref().unwrap_or(&[]) {
-                if self.near[pi as usize] > best.s * len {
-                    break;
-                }
-                let pr = &world.prisms[pi as usize];
-                if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
-                    if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
-                        if s < best.s {
-                            *best = Hit { s, normal, what: surface_hit(pr.surface) };
-                        }
+        for &pi in &self.items[self.starts[k] as usize..self.starts[k + 1] as usize] {
+            if self.near[pi as usize] > best.s * len {
+                break;
+            }
+            let pr = &world.prisms[pi as usize];
+            if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval_from(self.local[pi as usize], d2) {
+                if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
+                    if s < best.s {
+                        *best = Hit { s, normal, what: surface_hit(pr.surface) };
                     }
                 }
             }
         }
+    }
+}
+
+/// The "diamond angle" of direction `d`: 0 at +x, 1 at +y, 2 at −x, 3 at −y, 4 back at +x,
+/// growing with the angle (the position along the diamond |x| + |y| = 1).
+#[inline]
+fn diamond(d: WorldPoint) -> f64 {
+    let t = d.y / (d.x.abs() + d.y.abs());
+    if d.x >= 0.0 {
+        if d.y >= 0.0 {
+            t
+        } else {
+            4.0 + t
+        }
+    } else {
+        2.0 - t
     }
 }
 
@@ -300,7 +347,7 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
     let col_a: Vec<f64> = (0..w).map(|u| (u as f64 + 0.5 - w as f64 / 2.0) / focal).collect();
     let row_b: Vec<f64> = (0..hgt).map(|v| (v as f64 + 0.5 - hgt as f64 / 2.0) / focal).collect();
     let mut seen = vec![false; world.scene.objects.len()];
-    let mut bins = if level { DirectionBins::empty() } else { DirectionBins::new(world, o) };
+    let bins = if level { DirectionBins::empty() } else { DirectionBins::new(world, o) };
     let mut write = |u: usize, v: usize, dir: [f64; 3], hit: Hit| {
         let i = v * w + u;
         if let Hit3::Object(oi) = hit.what {
@@ -360,7 +407,7 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
                         }
                     }
                 } else {
-                    bins.trace(world, o, h, dir, &mut best);
+                    bins.trace(world, h, dir, &mut best);
                 }
                 write(u, v, dir, best);
             }
@@ -508,7 +555,7 @@ mod tests {
                     pitch,
                 };
                 let basis = Basis::new(&camera);
-                let mut bins = DirectionBins::new(&world, c);
+                let bins = DirectionBins::new(&world, c);
                 let focal = k.focal();
                 // Every 7th pixel of every 5th row: 4,400 rays a pose.
                 for v in (0..k.height as usize).step_by(5) {
@@ -518,7 +565,7 @@ mod tests {
                         let dir = basis.ray(a, b);
                         let start = floor_or_ceiling(camera.height, dir[2], world.scene.wall_height);
                         let (mut fast, mut slow) = (start, start);
-                        bins.trace(&world, c, camera.height, dir, &mut fast);
+                        bins.trace(&world, camera.height, dir, &mut fast);
                         walk(&world, c, camera.height, dir, &mut slow);
                         assert_eq!(fast.s, slow.s, "seed {seed} pixel ({u}, {v}) pitch {pitch}");
                         assert_eq!(fast.what, slow.what, "seed {seed} pixel ({u}, {v})");
