@@ -11,125 +11,132 @@
 //!
 //! so that distances follow straight lines in any direction (within about 1% of the
 //! Euclidean length on open floor) rather than the eight directions of a grid search (up to
-//! 8% longer). Cells are accepted in increasing `T` from a radix heap, which needs the keys
-//! to be monotone, as they are here: one pass over the window, no binary heap.
+//! 8% longer). Cells are accepted in increasing `T` (to a quarter of a cell) from a ring of
+//! buckets: one pass over the window, O(1) a cell, no heap.
 
 use super::CostWindow;
 use crate::map::Cell;
 
-/// A monotone priority queue of non-negative `f32` keys (compared by their bits, which order
-/// like the numbers) with `u32` items: a radix heap (Ahuja et al., J. ACM 1990).
-pub(super) struct RadixHeap {
-    last: u32,
-    len: usize,
-    buckets: [Vec<(u32, u32)>; 33],
-}
-
-impl RadixHeap {
-    /// An empty heap.
-    pub(super) fn new() -> Self {
-        Self { last: 0, len: 0, buckets: std::array::from_fn(|_| Vec::new()) }
-    }
-
-    fn bucket(x: u32) -> usize {
-        if x == 0 {
-            0
-        } else {
-            32 - x.leading_zeros() as usize
-        }
-    }
-
-    /// Adds `item` with `key` (≥ 0); a key below the last one popped (a rounding step of
-    /// the caller) is raised to it, which keeps the heap valid.
-    pub(super) fn push(&mut self, key: f32, item: u32) {
-        let k = key.max(0.0).to_bits().max(self.last);
-        self.buckets[Self::bucket(k ^ self.last)].push((k, item));
-        self.len += 1;
-    }
-
-    /// Removes an item with the smallest key.
-    pub(super) fn pop(&mut self) -> Option<(f32, u32)> {
-        if self.len == 0 {
-            return None;
-        }
-        if self.buckets[0].is_empty() {
-            let i = (1..33).find(|&i| !self.buckets[i].is_empty())?;
-            let moved = std::mem::take(&mut self.buckets[i]);
-            self.last = moved.iter().map(|&(k, _)| k).min()?;
-            for (k, item) in moved {
-                self.buckets[Self::bucket(k ^ self.last)].push((k, item));
-            }
-        }
-        let (k, item) = self.buckets[0].pop()?;
-        self.len -= 1;
-        Some((f32::from_bits(k), item))
-    }
-}
-
 /// Marches from window index `si` over the cell costs `cost` (`f32::INFINITY`: impassable),
-/// `cell_m` metres a cell, until a passable cell with `is_goal` is accepted (never, when it
-/// is always false: every reachable cell gets its cost). Returns the costs (metres times cell
+/// `cell_m` metres a cell, until one of the window cells `goals` is accepted (never, when
+/// there are none: every reachable cell gets its cost). Returns the costs (metres times cell
 /// costs; infinite where no path leads) and the goal cell reached. Accepted cells' costs are
 /// final, so stopping at a goal leaves them as a full march would.
+///
+/// Cells wait in buckets a quarter of a cell's side wide (in cost), taken in order and each
+/// first-in first-out (the "untidy" queue of Yatziv et al., J. Comput. Phys. 2006): cells of
+/// one bucket may be accepted out of order by less than its width, which keeps the error far
+/// below the scheme's own, and every step costs O(1).
 pub(super) fn march(
     w: &CostWindow,
     cost: &[f32],
     si: usize,
     cell_m: f32,
-    is_goal: impl Fn(Cell) -> bool,
+    goals: &[usize],
 ) -> (Vec<f32>, Option<usize>) {
     let (rows, cols) = (w.rows as usize, w.cols as usize);
-    let n = cost.len();
-    let mut t = vec![f32::INFINITY; n];
-    let mut known = vec![false; n];
-    let mut heap = RadixHeap::new();
-    t[si] = 0.0;
-    heap.push(0.0, si as u32);
-    while let Some((key, i)) = heap.pop() {
-        let i = i as usize;
-        if known[i] || key > t[i] {
-            continue;
-        }
-        known[i] = true;
-        if is_goal(w.cell(i)) && cost[i].is_finite() {
-            return (t, Some(i));
-        }
-        let (r, k) = (i / cols, i % cols);
-        let mut visit = |j: usize, jr: usize, jk: usize| {
-            if known[j] || cost[j].is_infinite() {
-                return;
+    // A border of impassable cells round the window: neighbours need no bounds checks. `h`
+    // holds each cell's step, its side times its cost.
+    let pw = cols + 2;
+    let pad = |i: usize| (i / cols + 1) * pw + i % cols + 1;
+    let mut h = vec![f32::INFINITY; (rows + 2) * pw];
+    let mut max_step: f32 = cell_m;
+    for r in 0..rows {
+        let row = &mut h[(r + 1) * pw + 1..(r + 1) * pw + 1 + cols];
+        for (x, &c) in row.iter_mut().zip(&cost[r * cols..(r + 1) * cols]) {
+            *x = cell_m * c;
+            if x.is_finite() {
+                max_step = max_step.max(*x);
             }
-            let kn = |m: usize| if known[m] { t[m] } else { f32::INFINITY };
-            let a = (if jk > 0 { kn(j - 1) } else { f32::INFINITY }).min(if jk + 1 < cols {
-                kn(j + 1)
-            } else {
-                f32::INFINITY
-            });
-            let b = (if jr > 0 { kn(j - cols) } else { f32::INFINITY }).min(if jr + 1 < rows {
-                kn(j + cols)
-            } else {
-                f32::INFINITY
-            });
-            let tj = solve(a, b, cell_m * cost[j]);
-            if tj < t[j] {
-                t[j] = tj;
-                heap.push(tj, j as u32);
-            }
-        };
-        if k + 1 < cols {
-            visit(i + 1, r, k + 1);
-        }
-        if k > 0 {
-            visit(i - 1, r, k - 1);
-        }
-        if r + 1 < rows {
-            visit(i + cols, r + 1, k);
-        }
-        if r > 0 {
-            visit(i - cols, r - 1, k);
         }
     }
-    (t, None)
+    // Costs so far; an accepted cell's carries the sign bit (−0.0 for the start), so one
+    // load tells both whether it is final and what it is.
+    let mut t = vec![f32::INFINITY; h.len()];
+    let final_value = |x: f32| if x.is_sign_negative() { -x } else { f32::INFINITY };
+    let mut is_goal = vec![false; if goals.is_empty() { 0 } else { h.len() }];
+    for &g in goals {
+        is_goal[pad(g)] = true;
+    }
+    let mut queue = BucketQueue::new(cell_m * 0.25, max_step);
+    let ps = pad(si);
+    t[ps] = 0.0;
+    queue.push(0.0, ps as u32);
+    let mut found = None;
+    while let Some(i) = queue.pop() {
+        let i = i as usize;
+        if t[i].is_sign_negative() {
+            continue;
+        }
+        t[i] = -t[i];
+        if !is_goal.is_empty() && is_goal[i] {
+            found = Some((i / pw - 1) * cols + (i % pw - 1));
+            break;
+        }
+        let ti = -t[i];
+        for j in [i + 1, i - 1, i + pw, i - pw] {
+            let (tj_now, hj) = (t[j], h[j]);
+            // Final, impassable, or already as low as this cell could make it.
+            if tj_now.is_sign_negative() || tj_now <= ti || hj.is_infinite() {
+                continue;
+            }
+            let a = final_value(t[j - 1]).min(final_value(t[j + 1]));
+            let b = final_value(t[j - pw]).min(final_value(t[j + pw]));
+            let tj = solve(a, b, hj);
+            if tj < tj_now {
+                t[j] = tj;
+                queue.push(tj, j as u32);
+            }
+        }
+    }
+    let mut out = vec![f32::INFINITY; rows * cols];
+    for r in 0..rows {
+        for (o, &x) in out[r * cols..(r + 1) * cols].iter_mut().zip(&t[(r + 1) * pw + 1..(r + 1) * pw + 1 + cols]) {
+            *o = x.abs();
+        }
+    }
+    (out, found)
+}
+
+/// A monotone queue of cells by cost: a ring of first-in first-out buckets `width` wide,
+/// enough of them to hold every cost within `max_step` of the smallest (no update raises a
+/// cost by more than one cell's step).
+struct BucketQueue {
+    width: f32,
+    buckets: Vec<std::collections::VecDeque<u32>>,
+    /// The bucket being emptied, counted from zero.
+    at: usize,
+    len: usize,
+}
+
+impl BucketQueue {
+    fn new(width: f32, max_step: f32) -> Self {
+        let n = ((max_step / width).ceil() as usize + 2).next_power_of_two();
+        Self { width, buckets: (0..n).map(|_| std::collections::VecDeque::new()).collect(), at: 0, len: 0 }
+    }
+
+    fn push(&mut self, key: f32, item: u32) {
+        let b = ((key / self.width) as usize).max(self.at);
+        let n = self.buckets.len();
+        self.buckets[b & (n - 1)].push_back(item);
+        self.len += 1;
+    }
+
+    /// The first cell of the lowest non-empty bucket; stale entries (a cell queued again at
+    /// a lower cost) are the caller's to skip.
+    fn pop(&mut self) -> Option<u32> {
+        if self.len == 0 {
+            return None;
+        }
+        let n = self.buckets.len();
+        loop {
+            if let Some(item) = self.buckets[self.at & (n - 1)].pop_front() {
+                self.len -= 1;
+                return Some(item);
+            }
+            self.at += 1;
+        }
+    }
 }
 
 /// The upwind update of a cell from its smaller known neighbours along x (`a`) and y (`b`),
@@ -237,20 +244,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_radix_heap_pops_in_key_order() {
-        let mut h = RadixHeap::new();
-        let keys = [3.5f32, 0.25, 7.0, 0.25, 1.0, 100.0, 2.5];
-        for (i, &k) in keys.iter().enumerate() {
-            h.push(k, i as u32);
+    fn the_bucket_queue_pops_bucket_by_bucket_first_in_first_out() {
+        let mut q = BucketQueue::new(0.25, 1.0);
+        for (k, item) in [(0.6f32, 0), (0.1, 1), (0.7, 2), (0.2, 3), (1.1, 4)] {
+            q.push(k, item);
         }
-        let mut got = Vec::new();
-        while let Some((k, _)) = h.pop() {
-            got.push(k);
-            if k == 1.0 {
-                h.push(1.5, 99); // a push between pops, above the last key
-            }
+        // Buckets [0, 0.25): 1, 3; [0.5, 0.75): 0, 2; [1.0, 1.25): 4.
+        let mut got = vec![q.pop().unwrap(), q.pop().unwrap(), q.pop().unwrap()];
+        q.push(0.9, 5); // a push between pops, above the bucket being emptied
+        while let Some(i) = q.pop() {
+            got.push(i);
         }
-        assert_eq!(got, vec![0.25, 0.25, 1.0, 1.5, 2.5, 3.5, 7.0, 100.0]);
+        assert_eq!(got, vec![1, 3, 0, 2, 5, 4]);
     }
 
     #[test]

@@ -217,7 +217,8 @@ impl Planner {
         let g = map.geometry;
         let (w, cost, si) = self.prepared(map, from, &[from, goal])?;
         let disc = GoalDisc::new(g, goal, tolerance);
-        let (t, found) = marching::march(&w, &cost, si, g.cell_size() as f32, |c| disc.contains(c));
+        let goals = disc.cells_in(&w, &cost);
+        let (t, found) = marching::march(&w, &cost, si, g.cell_size() as f32, &goals);
         let end = found?;
         let corners = marching::pull_string(&w, &cost, &marching::descend(&w, &cost, &t, end));
         let at = |i: usize| g.center(w.cell(i));
@@ -231,7 +232,7 @@ impl Planner {
     /// of one march; `None` when `from` is off the map.
     pub fn costs_from(&self, map: &TopViewMap, from: WorldPoint) -> Option<CostField> {
         let (w, cost, si) = self.prepared(map, from, &[from])?;
-        let (dist, _) = marching::march(&w, &cost, si, map.geometry.cell_size() as f32, |_| false);
+        let (dist, _) = marching::march(&w, &cost, si, map.geometry.cell_size() as f32, &[]);
         Some(CostField { geometry: map.geometry, r0: w.r0, c0: w.c0, rows: w.rows, cols: w.cols, dist })
     }
 
@@ -285,6 +286,18 @@ impl GoalDisc {
 
     fn contains(&self, c: Cell) -> bool {
         self.distance2(c) <= self.radius * self.radius
+    }
+
+    /// The cells of window `w` inside the disc that `cost` lets one pass, as window indices.
+    fn cells_in(&self, w: &CostWindow, cost: &[f32]) -> Vec<usize> {
+        let r = self.radius.ceil() as i32 + 1;
+        let (row, col) = (self.row.round() as i32, self.col.round() as i32);
+        (-r..=r)
+            .flat_map(|dr| (-r..=r).map(move |dc| Cell::new(row + dr, col + dc)))
+            .filter(|&c| self.contains(c))
+            .filter_map(|c| w.idx(c))
+            .filter(|&i| cost[i].is_finite())
+            .collect()
     }
 }
 
