@@ -17,7 +17,8 @@
 //!
 //! Shared by all: [`geometry`] (points and poses in metres), [`category`] (the object
 //! vocabulary), [`action`] (the discrete actions), [`rng`] (a bit-stable random
-//! generator), [`habitat`] (Habitat's frames and conventions). Every module is also
+//! generator), [`habitat`] (Habitat's frames and conventions), [`queue`] (the bucket queue
+//! of shortest-path searches). Every module is also
 //! reachable at the crate's root (`topvnav_core::map`), as the rest of topvnav uses them.
 
 pub mod acting;
@@ -27,6 +28,7 @@ pub mod geometry;
 pub mod habitat;
 pub mod perception;
 pub mod prompting;
+pub mod queue;
 pub mod reasoning;
 pub mod rng;
 

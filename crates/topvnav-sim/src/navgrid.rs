@@ -99,6 +99,9 @@ pub struct NavGrid {
     pub ny: u32,
     navigable: Vec<bool>,
     steps: Vec<Step>,
+    /// Per cell, bit `k` set when move `steps[k]` leads to a navigable cell through navigable
+    /// cells: the moves are checked once, when the grid is built, not at every search.
+    moves: Vec<u32>,
 }
 
 /// Geodesic distance (metres) from a set of source cells to every cell;
@@ -128,7 +131,28 @@ impl NavGrid {
                     world.room_index_at(p).is_some() && !world.disc_collides(p, radius, height);
             }
         }
-        Self { origin: b.min, resolution, nx, ny, navigable, steps: steps() }
+        let mut grid = Self { origin: b.min, resolution, nx, ny, navigable, steps: steps(), moves: Vec::new() };
+        grid.moves = (0..grid.navigable.len())
+            .map(|i| {
+                let c = GridCell { x: i as u32 % nx, y: i as u32 / nx };
+                if !grid.navigable[i] {
+                    return 0;
+                }
+                grid.steps.iter().enumerate().fold(0u32, |m, (k, st)| {
+                    let ok = grid.offset(c, st.dx, st.dy).is_some_and(|n| grid.is_navigable(n))
+                        && st
+                            .through
+                            .iter()
+                            .all(|&(tx, ty)| grid.offset(c, tx, ty).is_some_and(|t| grid.is_navigable(t)));
+                    if ok {
+                        m | (1 << k)
+                    } else {
+                        m
+                    }
+                })
+            })
+            .collect();
+        grid
     }
 
     /// Row-major index of a cell.
@@ -198,43 +222,46 @@ impl NavGrid {
     /// The neighbours of a navigable cell with the length of each move, metres.
     #[inline]
     fn for_each_move(&self, c: GridCell, mut f: impl FnMut(GridCell, f32)) {
-        'steps: for s in &self.steps {
-            let Some(n) = self.offset(c, s.dx, s.dy) else { continue };
-            if !self.is_navigable(n) {
-                continue;
-            }
-            for &(tx, ty) in &s.through {
-                match self.offset(c, tx, ty) {
-                    Some(t) if self.is_navigable(t) => {}
-                    _ => continue 'steps,
-                }
-            }
+        let mut m = self.moves[self.index(c)];
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let s = &self.steps[k];
+            // In bounds: the bit is set only for moves onto the grid.
+            let n = GridCell { x: (c.x as i32 + s.dx) as u32, y: (c.y as i32 + s.dy) as u32 };
             f(n, s.len * self.resolution as f32);
         }
     }
 
-    /// Dijkstra from all `sources` at once.
+    /// Dijkstra from all `sources` at once, over a bucket queue half a cell wide: every move
+    /// is at least a cell long, so each bucket's cells are final when it is taken, and the
+    /// distances are those of a binary-heap Dijkstra, bit for bit.
     pub fn distance_field(&self, sources: &[GridCell]) -> DistanceField {
         let mut dist = vec![f32::INFINITY; self.navigable.len()];
-        let mut heap = BinaryHeap::new();
+        let mut settled = vec![false; self.navigable.len()];
+        let res = self.resolution as f32;
+        let longest = self.steps.iter().map(|s| s.len).fold(1.0, f32::max);
+        let mut queue = topvnav_core::queue::BucketQueue::new(0.5 * res, longest * res);
         for &s in sources {
             if self.is_navigable(s) {
                 dist[self.index(s)] = 0.0;
-                heap.push(Reverse((0u32, self.index(s) as u32)));
+                queue.push(0.0, self.index(s) as u32);
             }
         }
-        while let Some(Reverse((d_bits, i))) = heap.pop() {
-            let d = f32::from_bits(d_bits);
-            if d > dist[i as usize] {
+        while let Some(i) = queue.pop() {
+            let i = i as usize;
+            if settled[i] {
                 continue;
             }
-            let c = GridCell { x: i % self.nx, y: i / self.nx };
+            settled[i] = true;
+            let d = dist[i];
+            let c = GridCell { x: i as u32 % self.nx, y: i as u32 / self.nx };
             self.for_each_move(c, |n, len| {
                 let ni = self.index(n);
                 let nd = d + len;
                 if nd < dist[ni] {
                     dist[ni] = nd;
-                    heap.push(Reverse((nd.to_bits(), ni as u32)));
+                    queue.push(nd, ni as u32);
                 }
             });
         }
@@ -326,6 +353,70 @@ impl DistanceField {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The binary-heap Dijkstra `distance_field` replaced.
+    fn heap_field(grid: &NavGrid, sources: &[GridCell]) -> Vec<f32> {
+        let mut dist = vec![f32::INFINITY; grid.navigable.len()];
+        let mut heap = BinaryHeap::new();
+        for &s in sources {
+            if grid.is_navigable(s) {
+                dist[grid.index(s)] = 0.0;
+                heap.push(Reverse((0u32, grid.index(s) as u32)));
+            }
+        }
+        while let Some(Reverse((d_bits, i))) = heap.pop() {
+            let d = f32::from_bits(d_bits);
+            if d > dist[i as usize] {
+                continue;
+            }
+            let c = GridCell { x: i % grid.nx, y: i / grid.nx };
+            grid.for_each_move(c, |n, len| {
+                let ni = grid.index(n);
+                let nd = d + len;
+                if nd < dist[ni] {
+                    dist[ni] = nd;
+                    heap.push(Reverse((nd.to_bits(), ni as u32)));
+                }
+            });
+        }
+        dist
+    }
+
+    #[test]
+    fn the_bucket_dijkstra_gives_the_heap_dijkstras_distances_bit_for_bit() {
+        for seed in 0..4u64 {
+            let world = World::new(crate::procgen::generate_house(40_000 + seed));
+            let grid = NavGrid::build(&world, 0.18, 0.88, 0.05);
+            let cells: Vec<GridCell> = grid.navigable_cells().collect();
+            // The moves checked at build time are the moves checked on the fly, in order.
+            for &c in cells.iter().step_by(7) {
+                let mut mask = Vec::new();
+                grid.for_each_move(c, |n, len| mask.push((n, len.to_bits())));
+                let mut live = Vec::new();
+                'steps: for st in &grid.steps {
+                    let Some(n) = grid.offset(c, st.dx, st.dy) else { continue };
+                    if !grid.is_navigable(n) {
+                        continue;
+                    }
+                    for &(tx, ty) in &st.through {
+                        if !grid.offset(c, tx, ty).is_some_and(|t| grid.is_navigable(t)) {
+                            continue 'steps;
+                        }
+                    }
+                    live.push((n, (st.len * grid.resolution as f32).to_bits()));
+                }
+                assert_eq!(mask, live, "seed {seed} cell {c:?}");
+            }
+            // One source, and a scattered goal region of many.
+            for sources in [vec![cells[cells.len() / 2]], cells.iter().step_by(97).copied().collect()] {
+                let fast = grid.distance_field(&sources).distances;
+                let slow = heap_field(&grid, &sources);
+                let reached = fast.iter().filter(|d| d.is_finite()).count();
+                assert!(reached > 1000, "seed {seed}: {reached} cells reached");
+                assert!(fast.iter().zip(&slow).all(|(a, b)| a.to_bits() == b.to_bits()), "seed {seed}");
+            }
+        }
+    }
 
     #[test]
     fn move_set_is_32_directions_with_conservative_corners() {

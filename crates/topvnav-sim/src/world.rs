@@ -40,6 +40,10 @@ pub struct World {
     /// Every wall piece and object box.
     pub prisms: Vec<Prism>,
     bvh: Bvh,
+    /// The walls alone (prism indices), and their own BVH: line-of-sight tests ask only
+    /// about walls.
+    walls: Vec<u32>,
+    wall_bvh: Bvh,
     /// Bounding box of all rooms.
     pub bounds: Aabb,
     room_raster: Vec<u16>,
@@ -102,11 +106,14 @@ impl World {
             }
         }
         let bvh = Bvh::build(&prisms.iter().map(|p| p.rect.aabb()).collect::<Vec<_>>());
+        let walls: Vec<u32> =
+            (0..prisms.len() as u32).filter(|&i| prisms[i as usize].surface == Surface::Wall).collect();
+        let wall_bvh = Bvh::build(&walls.iter().map(|&i| prisms[i as usize].rect.aabb()).collect::<Vec<_>>());
         let bounds = Aabb::of_points(scene.rooms.iter().flat_map(|r| r.polygon.iter().copied()));
         let nx = (bounds.size().x / ROOM_RASTER).ceil() as usize + 1;
         let ny = (bounds.size().y / ROOM_RASTER).ceil() as usize + 1;
         let room_raster = room_raster(&scene, bounds, nx, ny);
-        Self { scene, prisms, bvh, bounds, room_raster, raster_dims: (nx, ny) }
+        Self { scene, prisms, bvh, walls, wall_bvh, bounds, room_raster, raster_dims: (nx, ny) }
     }
 
     /// The index of the room under `p`, to 10 cm (a raster lookup, for shading and
@@ -174,9 +181,9 @@ impl World {
     pub fn wall_between(&self, a: WorldPoint, b: WorldPoint, height: f64) -> bool {
         let d = b - a;
         let mut blocked = false;
-        self.bvh.ray(a, d, 1.0, |i, s| {
-            let pr = &self.prisms[i];
-            if pr.surface == Surface::Wall && pr.z0 <= height && pr.z1 >= height {
+        self.wall_bvh.ray(a, d, 1.0, |j, s| {
+            let pr = &self.prisms[self.walls[j] as usize];
+            if pr.z0 <= height && pr.z1 >= height {
                 if let Some((s_in, _, _)) = pr.rect.ray_interval(a, d) {
                     if s_in <= 1.0 {
                         blocked = true;

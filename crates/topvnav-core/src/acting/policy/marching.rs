@@ -16,6 +16,7 @@
 
 use super::CostWindow;
 use crate::map::Cell;
+use crate::queue::BucketQueue;
 
 /// Marches from window index `si` over the cell costs `cost` (`f32::INFINITY`: impassable),
 /// `cell_m` metres a cell, until one of the window cells `goals` is accepted (never, when
@@ -96,47 +97,6 @@ pub(super) fn march(
         }
     }
     (out, found)
-}
-
-/// A monotone queue of cells by cost: a ring of first-in first-out buckets `width` wide,
-/// enough of them to hold every cost within `max_step` of the smallest (no update raises a
-/// cost by more than one cell's step).
-struct BucketQueue {
-    width: f32,
-    buckets: Vec<std::collections::VecDeque<u32>>,
-    /// The bucket being emptied, counted from zero.
-    at: usize,
-    len: usize,
-}
-
-impl BucketQueue {
-    fn new(width: f32, max_step: f32) -> Self {
-        let n = ((max_step / width).ceil() as usize + 2).next_power_of_two();
-        Self { width, buckets: (0..n).map(|_| std::collections::VecDeque::new()).collect(), at: 0, len: 0 }
-    }
-
-    fn push(&mut self, key: f32, item: u32) {
-        let b = ((key / self.width) as usize).max(self.at);
-        let n = self.buckets.len();
-        self.buckets[b & (n - 1)].push_back(item);
-        self.len += 1;
-    }
-
-    /// The first cell of the lowest non-empty bucket; stale entries (a cell queued again at
-    /// a lower cost) are the caller's to skip.
-    fn pop(&mut self) -> Option<u32> {
-        if self.len == 0 {
-            return None;
-        }
-        let n = self.buckets.len();
-        loop {
-            if let Some(item) = self.buckets[self.at & (n - 1)].pop_front() {
-                self.len -= 1;
-                return Some(item);
-            }
-            self.at += 1;
-        }
-    }
 }
 
 /// The upwind update of a cell from its smaller known neighbours along x (`a`) and y (`b`),
@@ -242,21 +202,6 @@ fn clear_line(w: &CostWindow, cost: &[f32], a: usize, b: usize, limit: f32) -> b
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_bucket_queue_pops_bucket_by_bucket_first_in_first_out() {
-        let mut q = BucketQueue::new(0.25, 1.0);
-        for (k, item) in [(0.6f32, 0), (0.1, 1), (0.7, 2), (0.2, 3), (1.1, 4)] {
-            q.push(k, item);
-        }
-        // Buckets [0, 0.25): 1, 3; [0.5, 0.75): 0, 2; [1.0, 1.25): 4.
-        let mut got = vec![q.pop().unwrap(), q.pop().unwrap(), q.pop().unwrap()];
-        q.push(0.9, 5); // a push between pops, above the bucket being emptied
-        while let Some(i) = q.pop() {
-            got.push(i);
-        }
-        assert_eq!(got, vec![1, 3, 0, 2, 5, 4]);
-    }
 
     #[test]
     fn the_update_is_the_eikonal_solution() {
