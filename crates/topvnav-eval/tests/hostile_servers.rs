@@ -106,6 +106,28 @@ fn all_fell_back(o: &Outcome, cause: &str) {
 
 const GOOD: &str = "{\"center\": [25.0, 25.0], \"target\": [25.0, 25.0], \"scores\": {\"1\": 0.5}}";
 
+/// A good answer to the question in `request`: the middle of the range its image covers (the
+/// prompt says "The image covers x from A to B and y from C to D") and a score for every
+/// marker number a map can show, so that it is usable wherever the episode has led the
+/// agent; `prefix` comes before it.
+fn good_for(request: &str, prefix: &str) -> String {
+    let range = request.split("The image covers x from ").nth(1).and_then(|rest| {
+        let nums: Vec<f64> = rest
+            .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+            .filter(|t| !t.is_empty() && *t != "-" && *t != ".")
+            .take(4)
+            .filter_map(|t| t.parse().ok())
+            .collect();
+        (nums.len() == 4).then(|| ((nums[0] + nums[1]) / 2.0, (nums[2] + nums[3]) / 2.0))
+    });
+    let (x, y) = range.unwrap_or((25.0, 25.0));
+    let scores: Vec<String> = (1..=40).map(|i| format!("\"{i}\": 0.5")).collect();
+    format!(
+        "{prefix}{{\"center\": [{x:.2}, {y:.2}], \"target\": [{x:.2}, {y:.2}], \"scores\": {{{}}}}}",
+        scores.join(", ")
+    )
+}
+
 #[test]
 fn a_model_server_answering_garbage_errors_or_nonsense_numbers_is_survived_and_counted() {
     for (reply, cause) in [
@@ -154,11 +176,11 @@ fn stalling_trickling_huge_and_endless_model_replies_cost_a_bounded_wait() {
 #[test]
 fn a_429_with_retry_after_is_waited_out_and_the_answer_used() {
     let mut first = true;
-    let server = Server::answering(move |_| {
+    let server = Server::answering(move |request| {
         if std::mem::take(&mut first) {
             Reply::status(429, "{}").header("Retry-After", "0.2")
         } else {
-            Reply::chat(GOOD)
+            Reply::chat(&good_for(request, ""))
         }
     });
     let o = episode(model(&server));
@@ -171,7 +193,8 @@ fn an_api_key_echoed_by_the_server_is_never_stored() {
     let key = "sk-topvnav-test-9f8e7d";
     let var = format!("TOPVNAV_HOSTILE_KEY_{}", std::process::id());
     std::env::set_var(&var, key);
-    let server = Server::repeating(Reply::chat(&format!("Your key is {key}. {GOOD}")));
+    let prefix = format!("Your key is {key}. ");
+    let server = Server::answering(move |request| Reply::chat(&good_for(request, &prefix)));
     let mut cfg = model(&server);
     cfg.reasoner.api_key_env = var;
     let o = episode(cfg);
