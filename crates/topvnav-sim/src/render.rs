@@ -113,9 +113,9 @@ struct DirectionBins {
 }
 
 impl DirectionBins {
-    /// No bins (a level camera needs none).
+    /// No bins (a level camera needs none; `trace` is never called on it).
     fn empty() -> Self {
-        Self { near: Vec::new(), local: Vec::new(), starts: vec![0; BINS + 1], items: Vec::new() }
+        Self { near: Vec::new(), local: Vec::new(), starts: Vec::new(), items: Vec::new() }
     }
 
     fn new(world: &World, o: WorldPoint) -> Self {
