@@ -10,8 +10,11 @@
 //! the prisms are sorted once per frame into bins of direction by the arc each footprint
 //! covers ([`DirectionBins`]), and each pixel tests its bin's prisms exactly.
 
+mod bins;
+
 use crate::scene::RoomType;
 use crate::world::{Surface, World};
+use bins::DirectionBins;
 use serde::{Deserialize, Serialize};
 use topvnav_core::geometry::floor;
 use topvnav_core::{CameraPose, Category, DepthImage, Intrinsics, RgbImage, SemanticImage, WorldPoint};
@@ -91,135 +94,6 @@ enum Hit3 {
 
 /// Farthest distance a ray is followed, metres (larger than any house).
 const FAR: f64 = 200.0;
-
-/// Floor-plane directions of a tilted camera's pixels, binned into this many equal steps of
-/// the diamond angle over the full circle (at most 0.35° wide).
-const BINS: usize = 2048;
-
-/// For one camera position, the prisms whose footprint a floor-plane ray of each direction
-/// bin may cross: a footprint (a convex rectangle) seen from outside covers an arc of
-/// directions, and a ray crosses it exactly when the ray's direction lies on that arc, so a
-/// prism is listed in every bin its arc overlaps (every bin when the camera stands on its
-/// footprint). Lists hold the prisms nearest first; a pixel tests its bin's list, exactly,
-/// until a footprint lies beyond its best hit. No BVH walk, and nothing missed.
-struct DirectionBins {
-    /// Horizontal distance from the camera to each prism's footprint (0 inside it).
-    near: Vec<f64>,
-    /// The camera in each prism footprint's own frame.
-    local: Vec<WorldPoint>,
-    /// Bin `k`'s prisms are `items[starts[k]..starts[k + 1]]`.
-    starts: Vec<u32>,
-    items: Vec<u32>,
-}
-
-impl DirectionBins {
-    /// No bins (a level camera needs none; `trace` is never called on it).
-    fn empty() -> Self {
-        Self { near: Vec::new(), local: Vec::new(), starts: Vec::new(), items: Vec::new() }
-    }
-
-    fn new(world: &World, o: WorldPoint) -> Self {
-        let near: Vec<f64> = world.prisms.iter().map(|p| p.rect.distance(o)).collect();
-        let local = world.prisms.iter().map(|p| p.rect.to_local(o)).collect();
-        let mut order: Vec<u32> = (0..world.prisms.len() as u32).collect();
-        order.sort_unstable_by(|&x, &y| near[x as usize].total_cmp(&near[y as usize]).then(x.cmp(&y)));
-        // Each prism's bins, as a first bin and a count (wrapping round the circle).
-        let span = |pi: usize| -> (usize, usize) {
-            if near[pi] <= 0.0 {
-                return (0, BINS);
-            }
-            let corners = world.prisms[pi].rect.corners().map(|c| diamond(c - o));
-            // Seen from outside, a footprint covers less than half the circle (2 diamond
-            // units): unwrap the corners' diamond angles around the first one.
-            let unwrap = |t: f64| {
-                let d = t - corners[0];
-                corners[0]
-                    + if d > 2.0 {
-                        d - 4.0
-                    } else if d < -2.0 {
-                        d + 4.0
-                    } else {
-                        d
-                    }
-            };
-            let (lo, hi) = corners.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
-                let u = unwrap(t);
-                (lo.min(u), hi.max(u))
-            });
-            // Widened by a hair so that rounding never drops a bin at either end.
-            let scale = BINS as f64 / 4.0;
-            let (k0, k1) = (((lo - 1e-9) * scale).floor() as i64, ((hi + 1e-9) * scale).floor() as i64);
-            (k0.rem_euclid(BINS as i64) as usize, ((k1 - k0 + 1) as usize).min(BINS))
-        };
-        let spans: Vec<(usize, usize)> = order.iter().map(|&pi| span(pi as usize)).collect();
-        let mut counts = vec![0u32; BINS + 1];
-        for &(k0, n) in &spans {
-            for j in 0..n {
-                counts[(k0 + j) % BINS + 1] += 1;
-            }
-        }
-        for k in 0..BINS {
-            counts[k + 1] += counts[k];
-        }
-        let starts = counts.clone();
-        let mut items = vec![0u32; starts[BINS] as usize];
-        for (&pi, &(k0, n)) in order.iter().zip(&spans) {
-            for j in 0..n {
-                let k = (k0 + j) % BINS;
-                items[counts[k] as usize] = pi;
-                counts[k] += 1;
-            }
-        }
-        Self { near, local, starts, items }
-    }
-
-    /// The bin of floor-plane direction `d`: equal steps of the diamond angle.
-    #[inline]
-    fn bin(d: WorldPoint) -> usize {
-        ((diamond(d) * (BINS as f64 / 4.0)) as usize).min(BINS - 1)
-    }
-
-    /// Lowers `best` to the nearest prism hit of the ray `dir` from height `h`: the prisms
-    /// of its direction's bin, nearest footprint first, until a footprint lies beyond the
-    /// best hit.
-    fn trace(&self, world: &World, h: f64, dir: [f64; 3], best: &mut Hit) {
-        let d2 = WorldPoint::new(dir[0], dir[1]);
-        let len = d2.norm();
-        if len < 1e-12 {
-            return; // straight up or down: floor or ceiling
-        }
-        let k = Self::bin(d2);
-        for &pi in &self.items[self.starts[k] as usize..self.starts[k + 1] as usize] {
-            if self.near[pi as usize] > best.s * len {
-                break;
-            }
-            let pr = &world.prisms[pi as usize];
-            if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval_from(self.local[pi as usize], d2) {
-                if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
-                    if s < best.s {
-                        *best = Hit { s, normal, what: surface_hit(pr.surface) };
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// The "diamond angle" of direction `d`: 0 at +x, 1 at +y, 2 at −x, 3 at −y, 4 back at +x,
-/// growing with the angle (the position along the diamond |x| + |y| = 1).
-#[inline]
-fn diamond(d: WorldPoint) -> f64 {
-    let t = d.y / (d.x.abs() + d.y.abs());
-    if d.x >= 0.0 {
-        if d.y >= 0.0 {
-            t
-        } else {
-            4.0 + t
-        }
-    } else {
-        2.0 - t
-    }
-}
 
 /// The nearest hit of a ray on prism `(z0, z1)` whose footprint it crosses over
 /// `[s_in, s_out]`, entering through a side with outward normal `n_in`; `h` is the camera
@@ -514,68 +388,4 @@ fn hue_colour(i: usize) -> [u8; 3] {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use topvnav_core::{Pose, Rng};
-
-    /// The nearest prism hit of one ray by walking the BVH for that ray alone: what a tilted
-    /// camera did per pixel before the direction bins.
-    fn walk(world: &World, o: WorldPoint, h: f64, dir: [f64; 3], best: &mut Hit) {
-        let d2 = WorldPoint::new(dir[0], dir[1]);
-        world.ray_prisms(o, d2, best.s.min(FAR), |pi, s_max| {
-            let pr = &world.prisms[pi];
-            if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
-                if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
-                    if s < best.s {
-                        *best = Hit { s, normal, what: surface_hit(pr.surface) };
-                        return s;
-                    }
-                }
-            }
-            s_max
-        });
-    }
-
-    #[test]
-    fn binned_tilted_rays_hit_exactly_what_a_walk_per_ray_hits() {
-        let sensors = SensorConfig::default();
-        let k = sensors.intrinsics();
-        let (mut rays, mut hits_objects) = (0usize, 0usize);
-        for seed in 0..6u64 {
-            let world = World::new(crate::procgen::generate_house(30_000 + seed));
-            let mut rng = Rng::derive(seed, "tilted poses");
-            for _ in 0..8 {
-                // A pose in a random room, any heading, pitch ±30° or ±60°.
-                let room = &world.scene.rooms[rng.below(world.scene.rooms.len())];
-                let c = crate::geom2d::polygon_centroid(&room.polygon);
-                let pitch = [30f64, -30.0, 60.0, -60.0][rng.below(4)].to_radians();
-                let camera = CameraPose {
-                    pose: Pose::new(c, rng.range(0.0, std::f64::consts::TAU)),
-                    height: sensors.camera_height,
-                    pitch,
-                };
-                let basis = Basis::new(&camera);
-                let bins = DirectionBins::new(&world, c);
-                let focal = k.focal();
-                // Every 7th pixel of every 5th row: 4,400 rays a pose.
-                for v in (0..k.height as usize).step_by(5) {
-                    for u in (0..k.width as usize).step_by(7) {
-                        let a = (u as f64 + 0.5 - k.width as f64 / 2.0) / focal;
-                        let b = (v as f64 + 0.5 - k.height as f64 / 2.0) / focal;
-                        let dir = basis.ray(a, b);
-                        let start = floor_or_ceiling(camera.height, dir[2], world.scene.wall_height);
-                        let (mut fast, mut slow) = (start, start);
-                        bins.trace(&world, camera.height, dir, &mut fast);
-                        walk(&world, c, camera.height, dir, &mut slow);
-                        assert_eq!(fast.s, slow.s, "seed {seed} pixel ({u}, {v}) pitch {pitch}");
-                        assert_eq!(fast.what, slow.what, "seed {seed} pixel ({u}, {v})");
-                        assert_eq!(fast.normal, slow.normal);
-                        rays += 1;
-                        hits_objects += usize::from(matches!(fast.what, Hit3::Object(_)));
-                    }
-                }
-            }
-        }
-        assert!(rays > 200_000 && hits_objects > 5_000, "{rays} rays, {hits_objects} on objects");
-    }
-}
+mod tests;

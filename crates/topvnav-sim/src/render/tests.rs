@@ -1,0 +1,65 @@
+//! The tilted camera's direction bins against a BVH walk per ray.
+
+use super::*;
+use topvnav_core::{Pose, Rng};
+
+/// The nearest prism hit of one ray by walking the BVH for that ray alone: what a tilted
+/// camera did per pixel before the direction bins.
+fn walk(world: &World, o: WorldPoint, h: f64, dir: [f64; 3], best: &mut Hit) {
+    let d2 = WorldPoint::new(dir[0], dir[1]);
+    world.ray_prisms(o, d2, best.s.min(FAR), |pi, s_max| {
+        let pr = &world.prisms[pi];
+        if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval(o, d2) {
+            if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
+                if s < best.s {
+                    *best = Hit { s, normal, what: surface_hit(pr.surface) };
+                    return s;
+                }
+            }
+        }
+        s_max
+    });
+}
+
+#[test]
+fn binned_tilted_rays_hit_exactly_what_a_walk_per_ray_hits() {
+    let sensors = SensorConfig::default();
+    let k = sensors.intrinsics();
+    let (mut rays, mut hits_objects) = (0usize, 0usize);
+    for seed in 0..6u64 {
+        let world = World::new(crate::procgen::generate_house(30_000 + seed));
+        let mut rng = Rng::derive(seed, "tilted poses");
+        for _ in 0..8 {
+            // A pose in a random room, any heading, pitch ±30° or ±60°.
+            let room = &world.scene.rooms[rng.below(world.scene.rooms.len())];
+            let c = crate::geom2d::polygon_centroid(&room.polygon);
+            let pitch = [30f64, -30.0, 60.0, -60.0][rng.below(4)].to_radians();
+            let camera = CameraPose {
+                pose: Pose::new(c, rng.range(0.0, std::f64::consts::TAU)),
+                height: sensors.camera_height,
+                pitch,
+            };
+            let basis = Basis::new(&camera);
+            let bins = DirectionBins::new(&world, c);
+            let focal = k.focal();
+            // Every 7th pixel of every 5th row: 4,400 rays a pose.
+            for v in (0..k.height as usize).step_by(5) {
+                for u in (0..k.width as usize).step_by(7) {
+                    let a = (u as f64 + 0.5 - k.width as f64 / 2.0) / focal;
+                    let b = (v as f64 + 0.5 - k.height as f64 / 2.0) / focal;
+                    let dir = basis.ray(a, b);
+                    let start = floor_or_ceiling(camera.height, dir[2], world.scene.wall_height);
+                    let (mut fast, mut slow) = (start, start);
+                    bins.trace(&world, camera.height, dir, &mut fast);
+                    walk(&world, c, camera.height, dir, &mut slow);
+                    assert_eq!(fast.s, slow.s, "seed {seed} pixel ({u}, {v}) pitch {pitch}");
+                    assert_eq!(fast.what, slow.what, "seed {seed} pixel ({u}, {v})");
+                    assert_eq!(fast.normal, slow.normal);
+                    rays += 1;
+                    hits_objects += usize::from(matches!(fast.what, Hit3::Object(_)));
+                }
+            }
+        }
+    }
+    assert!(rays > 200_000 && hits_objects > 5_000, "{rays} rays, {hits_objects} on objects");
+}
