@@ -76,7 +76,7 @@ pub fn generate_house(seed: u64) -> Scene {
     let mut types: Vec<RoomType> = (0..groups.len())
         .map(|gi| if Some(gi) == hall_group { RoomType::Hallway } else { typed.next().unwrap_or(RoomType::Bedroom) })
         .collect();
-    add_closets(&mut Rng::derive(seed, "closets"), &mut rects, &mut groups, &mut types);
+    let bedroom_of = add_closets(&mut Rng::derive(seed, "closets"), &mut rects, &mut groups, &mut types);
     let room_of_rect = {
         let mut m = vec![0usize; rects.len()];
         for (gi, g) in groups.iter().enumerate() {
@@ -98,7 +98,7 @@ pub fn generate_house(seed: u64) -> Scene {
         (true, true) => Joining::Never,
         (true, false) | (false, true) => {
             let (c, other) = if closet_of(a) { (a, b) } else { (b, a) };
-            if closet_owner(&groups, c) == Some(other) {
+            if bedroom_of.get(&c) == Some(&other) {
                 Joining::First
             } else {
                 Joining::Never
@@ -125,9 +125,15 @@ pub fn generate_house(seed: u64) -> Scene {
 }
 
 /// Closets carved into the corners of some bedrooms (single-rectangle ones large enough);
-/// each closet is a room of its own, listed after the others and remembered by its bedroom
-/// through [`closet_owner`].
-fn add_closets(rng: &mut Rng, rects: &mut Vec<Rect>, groups: &mut Vec<Vec<usize>>, types: &mut Vec<RoomType>) {
+/// each closet is a room of its own, listed after the others. Returns each closet's bedroom,
+/// by room index.
+fn add_closets(
+    rng: &mut Rng,
+    rects: &mut Vec<Rect>,
+    groups: &mut Vec<Vec<usize>>,
+    types: &mut Vec<RoomType>,
+) -> std::collections::BTreeMap<usize, usize> {
+    let mut bedroom_of = std::collections::BTreeMap::new();
     for gi in 0..groups.len() {
         if types[gi] != RoomType::Bedroom || groups[gi].len() != 1 || !rng.chance(CLOSET_SHARE) {
             continue;
@@ -140,15 +146,10 @@ fn add_closets(rng: &mut Rng, rects: &mut Vec<Rect>, groups: &mut Vec<Vec<usize>
             rects.push(closet);
             groups.push(vec![rects.len() - 1]);
             types.push(RoomType::Closet);
+            bedroom_of.insert(groups.len() - 1, gi);
         }
     }
-}
-
-/// The bedroom a closet was carved from: the room holding the rectangle listed just before
-/// the closet's.
-fn closet_owner(groups: &[Vec<usize>], closet: usize) -> Option<usize> {
-    let before = groups[closet].first()?.checked_sub(1)?;
-    groups.iter().position(|g| g.contains(&before))
+    bedroom_of
 }
 
 /// Rooms that share an open-plan area, and the clear passages across each opening.
