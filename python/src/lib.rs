@@ -11,11 +11,17 @@ use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArrayDyn, PyUntypedArrayM
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use topvnav_core::agent::Agent;
 use topvnav_core::habitat::{action_of_index, tilt_after, DepthEncoding, GpsCompass, HabitatPose};
 use topvnav_core::{Action, CameraPose, Category, DepthImage, Observation, RgbImage, SemanticImage};
+use topvnav_core::{Pose, Rng, WorldPoint};
 use topvnav_eval::{assemble, EpisodeRecord, EvalConfig};
-use topvnav_sim::{Env, Episode, HouseCache, Split};
+use topvnav_sim::dynamics::apply;
+use topvnav_sim::env::observe;
+use topvnav_sim::goal::ViewPoints;
+use topvnav_sim::habitat_dataset::{habitat_position, habitat_rotation, object_bounds, scene_of_id};
+use topvnav_sim::{AgentState, Env, Episode, GridCell, House, HouseCache, SimConfig, Split};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -433,6 +439,216 @@ impl NativeEnv {
     }
 }
 
+/// The built-in simulator as a habitat-lab simulator's engine (`topvnav.habitat_backend`):
+/// a house, an agent body moved by the same dynamics as `topvnav eval`, the renderer, and
+/// geodesic distances to any view points. Poses cross in Habitat's frame, converted in
+/// `topvnav_core::habitat` and `topvnav_sim::habitat_dataset` only.
+#[pyclass(unsendable)]
+struct NativeSim {
+    config: SimConfig,
+    houses: HouseCache,
+    house: Option<Arc<House>>,
+    state: AgentState,
+    collided: bool,
+    last: Option<Observation>,
+    view_points: Option<(Vec<GridCell>, ViewPoints)>,
+    rng: Rng,
+}
+
+#[pymethods]
+impl NativeSim {
+    /// `config_toml`: a topvnav configuration whose `[sim.sensors]` and `[sim.agent]` the
+    /// Python side filled in from habitat-lab's simulator config.
+    #[new]
+    #[pyo3(signature = (config_toml, source))]
+    fn new(config_toml: &str, source: &str) -> PyResult<Self> {
+        let mut config = config_of(config_toml, source, None)?.sim;
+        config.sensors.colour = true;
+        Ok(Self {
+            config,
+            houses: HouseCache::default(),
+            house: None,
+            state: AgentState { pose: Pose::new(WorldPoint::new(0.0, 0.0), 0.0), pitch: 0.0 },
+            collided: false,
+            last: None,
+            view_points: None,
+            rng: Rng::new(0),
+        })
+    }
+
+    /// Loads the house a Habitat scene id names (`topvnav/seed-N` or a scene file).
+    fn load(&mut self, scene_id: &str) -> PyResult<()> {
+        let scene = scene_of_id(scene_id).ok_or_else(|| {
+            value_error(format!(
+                "scene {scene_id:?}: TopvnavSim-v0 plays scenes named seed-N (a generated house, as \
+                 `topvnav episodes --habitat-dataset` writes them) or topvnav scene files (docs/scene-format.md); \
+                 this is neither"
+            ))
+        })?;
+        let house = self.houses.get(&scene, Path::new(""), &self.config.agent).map_err(value_error)?;
+        self.house = Some(house);
+        self.view_points = None;
+        self.last = None;
+        Ok(())
+    }
+
+    /// Places the agent at a Habitat pose (camera level); `heading`, when given, is the
+    /// exact heading of ours that the quaternion stands for (a dataset's `start_heading`).
+    #[pyo3(signature = (position, rotation, heading=None))]
+    fn set_pose(&mut self, position: [f64; 3], rotation: [f64; 4], heading: Option<f64>) -> PyResult<()> {
+        let mut pose = HabitatPose { position, yaw: HabitatPose::yaw_of_quaternion(rotation) }.to_world();
+        if let Some(h) = heading {
+            pose.heading = h;
+        }
+        self.state = AgentState { pose, pitch: 0.0 };
+        self.collided = false;
+        self.render()
+    }
+
+    /// The agent's Habitat pose: position [x, y, z] and rotation [x, y, z, w].
+    fn pose(&self) -> ([f64; 3], [f64; 4]) {
+        let p = self.state.pose;
+        (habitat_position(p.position), habitat_rotation(p.heading))
+    }
+
+    /// The camera's tilt, radians (positive up).
+    fn pitch(&self) -> f64 {
+        self.state.pitch
+    }
+
+    /// Applies an action index (0 stop, 1 move_forward, 2 turn_left, 3 turn_right, 4
+    /// look_up, 5 look_down) with `topvnav eval`'s dynamics and renders; whether a move
+    /// collided.
+    fn step(&mut self, action: i64) -> PyResult<bool> {
+        let a: Action = action_of_index(action).ok_or_else(|| value_error(format!("no action has index {action}")))?;
+        let house = self.house()?;
+        self.collided = apply(&house.world, &self.config.agent, &mut self.state, a).collided;
+        self.render()?;
+        Ok(self.collided)
+    }
+
+    /// Tilts the camera by `degrees` (positive up) as one look action of that size,
+    /// clamped at `max_tilt_deg` as `topvnav eval` clamps it, and renders.
+    fn tilt(&mut self, degrees: f64) -> PyResult<()> {
+        let action = if degrees >= 0.0 { Action::LookUp } else { Action::LookDown };
+        let a = &self.config.agent;
+        self.state.pitch = tilt_after(self.state.pitch, action, degrees.abs(), a.max_tilt_deg);
+        self.render()
+    }
+
+    /// Whether the latest move collided.
+    fn collided(&self) -> bool {
+        self.collided
+    }
+
+    /// The latest frame: rgb (H, W, 3) uint8, depth (H, W) float32 metres (clamped to the
+    /// sensor's range), semantic (H, W) uint32 instance ids.
+    #[allow(clippy::type_complexity)]
+    fn frame<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray3<u8>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<u32>>)> {
+        let obs = self.last.as_ref().ok_or_else(|| PyRuntimeError::new_err("no frame yet: set_pose() first"))?;
+        let (w, h) = (obs.depth.width as usize, obs.depth.height as usize);
+        let rgb = image_array(py, obs.rgb.clone())?;
+        let depth = Array2::from_shape_vec((h, w), obs.depth.data.clone()).map_err(value_error)?.into_pyarray(py);
+        let ids = obs.semantic.as_ref().map(|s| s.ids.clone()).unwrap_or_else(|| vec![0; w * h]);
+        let semantic = Array2::from_shape_vec((h, w), ids).map_err(value_error)?.into_pyarray(py);
+        Ok((rgb, depth, semantic))
+    }
+
+    /// Geodesic distance, metres, from the Habitat point `a` to the nearest of `targets`
+    /// (Habitat points; each is taken at its grid cell), measured as our goal regions
+    /// measure it (`ViewPoints::distance`): with a dataset's view points, exactly the
+    /// distance to the goal region of `topvnav eval`'s records. The field is kept while
+    /// the same targets are asked for. Infinite when no target is on navigable floor.
+    fn geodesic_distance(&mut self, a: [f64; 3], targets: Vec<[f64; 3]>) -> PyResult<f64> {
+        let house = self.house()?;
+        let grid = &house.grid;
+        let mut cells: Vec<GridCell> =
+            targets.iter().filter_map(|t| grid.cell_of(world_of(*t))).filter(|c| grid.is_navigable(*c)).collect();
+        cells.sort_by_key(|c| (c.y, c.x));
+        cells.dedup();
+        if cells.is_empty() {
+            return Ok(f64::INFINITY);
+        }
+        if self.view_points.as_ref().is_none_or(|(k, _)| *k != cells) {
+            let v = ViewPoints::new(grid, cells.clone());
+            self.view_points = Some((cells, v));
+        }
+        let (_, v) = self.view_points.as_ref().ok_or_else(|| PyRuntimeError::new_err("view points"))?;
+        Ok(v.distance(grid, world_of(a)))
+    }
+
+    /// Whether a Habitat point is navigable floor for the agent's body (on our grid).
+    fn is_navigable(&self, p: [f64; 3]) -> PyResult<bool> {
+        Ok(self.house()?.grid.is_navigable_at(world_of(p)))
+    }
+
+    /// A navigable Habitat point, uniformly over the navigable cells of the largest
+    /// connected floor (the seeded draws of `seed`).
+    fn sample_navigable_point(&mut self) -> PyResult<[f64; 3]> {
+        let house = self.house()?;
+        let grid = &house.grid;
+        let (labels, sizes) = grid.components();
+        let main = (1..sizes.len())
+            .max_by_key(|&l| sizes[l])
+            .ok_or_else(|| value_error("the house has no navigable floor"))?;
+        let k = self.rng.below(sizes[main]);
+        let index = labels.iter().enumerate().filter(|(_, l)| **l as usize == main).nth(k).map(|(i, _)| i);
+        let i = index.ok_or_else(|| PyRuntimeError::new_err("navigable cell"))?;
+        let c = GridCell { x: (i % grid.nx as usize) as u32, y: (i / grid.nx as usize) as u32 };
+        Ok(habitat_position(grid.center(c)))
+    }
+
+    /// Seeds `sample_navigable_point`.
+    fn seed(&mut self, seed: u64) {
+        self.rng = Rng::new(seed);
+    }
+
+    /// The house's objects: (instance id, category name, centre [x, y, z] and size
+    /// [x, y, z] of their bounding box in Habitat's frame).
+    fn objects(&self) -> PyResult<Vec<SemanticObject>> {
+        let house = self.house()?;
+        Ok(house
+            .world
+            .scene
+            .objects
+            .iter()
+            .map(|o| {
+                let (lo, hi) = object_bounds(o);
+                let c = habitat_position(WorldPoint::new((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0));
+                (
+                    o.id,
+                    o.category.name(),
+                    [c[0], (lo[2] + hi[2]) / 2.0, c[2]],
+                    [hi[0] - lo[0], hi[2] - lo[2], hi[1] - lo[1]],
+                )
+            })
+            .collect())
+    }
+}
+
+impl NativeSim {
+    fn house(&self) -> PyResult<Arc<House>> {
+        self.house.clone().ok_or_else(|| PyRuntimeError::new_err("no scene loaded: reconfigure() first"))
+    }
+
+    fn render(&mut self) -> PyResult<()> {
+        let house = self.house()?;
+        self.last = Some(observe(&house.world, &self.config.sensors, &self.state));
+        Ok(())
+    }
+}
+
+/// One object of `NativeSim::objects`: instance id, category, box centre and size.
+type SemanticObject = (u32, &'static str, [f64; 3], [f64; 3]);
+
+/// A Habitat point on our floor plane.
+fn world_of(p: [f64; 3]) -> WorldPoint {
+    HabitatPose { position: p, yaw: 0.0 }.to_world().position
+}
+
 /// Checks one episode record (JSON) against `episodes.jsonl`'s schema and returns it as
 /// the line `topvnav eval` would write.
 #[pyfunction]
@@ -505,6 +721,7 @@ fn presets() -> Vec<(&'static str, &'static str)> {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeAgent>()?;
     m.add_class::<NativeEnv>()?;
+    m.add_class::<NativeSim>()?;
     m.add_function(wrap_pyfunction!(record_line, m)?)?;
     m.add_function(wrap_pyfunction!(sim_record, m)?)?;
     m.add_function(wrap_pyfunction!(finished_ids, m)?)?;

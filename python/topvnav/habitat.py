@@ -19,9 +19,9 @@ import sys
 import time
 from typing import Any, Callable, Dict, Iterable, List, Optional, Tuple
 
-from . import Agent, _native
+from . import ACTIONS, Agent, _native
 
-__all__ = ["main", "run_episodes", "shard_of"]
+__all__ = ["habitat_episode_id", "main", "run_episodes", "shard_of"]
 
 #: Names in HM3D / MP3D semantic annotations that mean one of topvnav's categories.
 SEMANTIC_ALIASES: Dict[str, str] = {
@@ -76,18 +76,20 @@ def run_episodes(
     semantic_of: Optional[Callable[[Any], Optional[dict]]] = None,
     after_step: Optional[Callable[[Any, dict], None]] = None,
     episode_of: Optional[Callable[[Any], str]] = None,
+    after_reset: Optional[Callable[[Any, dict], None]] = None,
 ) -> dict:
     """Runs ``count`` episodes of a habitat-lab-like ``env`` (``reset``, ``step``,
     ``episode_over``, ``get_metrics``, ``current_episode``) with ``agent``, appending one
     record per episode to ``out/episodes.jsonl`` (``episode_of`` names each episode for the
     simulated detector's draws) (flushed and synced, so a killed run loses
-    only the episode it was in) and writing ``out/summary.json``; returns the summary."""
+    only the episode it was in) and its actions, by name, to ``out/actions.jsonl``, and
+    writing ``out/summary.json``; returns the summary."""
     os.makedirs(out, exist_ok=True)
     jsonl = os.path.join(out, "episodes.jsonl")
     with open(os.path.join(out, "config.toml"), "w", encoding="utf-8") as f:
         f.write(agent.config_toml())
     started = time.time()
-    with open(jsonl, "a", encoding="utf-8") as sink:
+    with open(jsonl, "a", encoding="utf-8") as sink, open(os.path.join(out, "actions.jsonl"), "a", encoding="utf-8") as acts:
         for k in range(count):
             t0 = time.time()
             obs = env.reset()
@@ -97,6 +99,8 @@ def run_episodes(
             )
             t_agent = t_sim = 0.0
             timing: Dict[str, Any] = {"actions": []}
+            if after_reset is not None:
+                after_reset(env, timing)
             while not env.episode_over:
                 t = time.time()
                 action = agent.act(obs)
@@ -109,6 +113,9 @@ def run_episodes(
                     after_step(env, timing)
             timing.update(seconds_agent=t_agent, seconds_sim=t_sim, seconds=time.time() - t0)
             record = record_of(env, agent, timing)
+            names = [ACTIONS[int(a)] for a in timing["actions"]]
+            acts.write(json.dumps({"episode_id": record["episode_id"], "actions": names}) + "\n")
+            acts.flush()
             sink.write(_native.record_line(json.dumps(record)))
             sink.flush()
             os.fsync(sink.fileno())
@@ -202,8 +209,49 @@ def _merge_config(args: argparse.Namespace, sensors: Optional[dict] = None) -> d
     return cfg
 
 
-def _habitat(args: argparse.Namespace) -> dict:  # pragma: no cover - needs habitat-sim
-    import habitat
+def _wants_backend(overrides: Optional[List[str]]) -> bool:
+    """Whether the overrides choose topvnav's habitat-lab simulator."""
+    from .habitat_backend import SIMULATOR
+
+    return any(o.replace(" ", "") == f"habitat.simulator.type={SIMULATOR}" for o in overrides or [])
+
+
+def _import_habitat(overrides: Optional[List[str]]) -> Any:
+    """Imports habitat-lab; with ``TopvnavSim-v0`` chosen and no habitat-sim installed, on
+    the import stand-ins (the one explicit opt-in, announced on stderr), and registers the
+    backend."""
+    backend = _wants_backend(overrides)
+    if backend:
+        from .habitat_backend import standins
+
+        standins.install()
+    try:
+        import habitat
+    except ImportError as e:
+        hint = (
+            "" if backend else "; without habitat-sim, run on topvnav's backend: "
+            "--override habitat.simulator.type=TopvnavSim-v0 (docs/habitat.md)"
+        )
+        raise SystemExit(f"cannot import habitat-lab: {e}{hint}")
+    if backend:
+        from .habitat_backend import register
+
+        register()
+    return habitat
+
+
+def habitat_episode_id(e: Any) -> str:
+    """The id a record names a habitat-lab episode by: ours where the dataset keeps it
+    (``info["episode_id"]``, as ``topvnav episodes --habitat-dataset`` writes), else
+    ``SCENE/ID``."""
+    info = getattr(e, "info", None) or {}
+    if "episode_id" in info:
+        return str(info["episode_id"])
+    return f"{os.path.splitext(os.path.basename(e.scene_id))[0]}/{e.episode_id}"
+
+
+def _habitat(args: argparse.Namespace) -> dict:
+    habitat = _import_habitat(args.override)
     from habitat.config import read_write
     from habitat.config.default import get_config
 
@@ -220,26 +268,32 @@ def _habitat(args: argparse.Namespace) -> dict:  # pragma: no cover - needs habi
     }
     encoding = "normalized" if depth.normalize_depth else "metres"
     agent_config = _merge_config(args, sensors)
-    use_semantic = agent_config.get("detector", {}).get("kind", "ground_truth") == "ground_truth"
-    if use_semantic and "semantic_sensor" not in sensors_cfg:
-        with read_write(config):
+    # The built-in detectors (simulated, the default, and ground_truth) read the semantic
+    # image; only the HTTP detector reads colour.
+    use_semantic = agent_config.get("detector", {}).get("kind", "simulated") != "http"
+    with read_write(config):
+        if use_semantic and "semantic_sensor" not in sensors_cfg:
             from habitat.config.default_structured_configs import HabitatSimSemanticSensorConfig
 
             sensors_cfg.semantic_sensor = HabitatSimSemanticSensorConfig(
-                width=int(depth.width), height=int(depth.height), hfov=float(depth.hfov), position=list(depth.position)
+                width=int(depth.width), height=int(depth.height), hfov=depth.hfov, position=list(depth.position)
             )
+        # Every episode exactly once, in the dataset's order: no shuffling, no forced scene
+        # switches that would skip episodes of a scene.
+        it = config.habitat.environment.iterator_options
+        it.shuffle = False
+        it.max_scene_repeat_steps = -1
+        it.max_scene_repeat_episodes = -1
     dataset = habitat.make_dataset(config.habitat.dataset.type, config=config.habitat.dataset)
     names = sorted(dataset.category_to_task_category_id, key=dataset.category_to_task_category_id.get)
-
-    def episode_id(e: Any) -> str:
-        return f"{os.path.splitext(os.path.basename(e.scene_id))[0]}/{e.episode_id}"
-
-    ids = _select([episode_id(e) for e in dataset.episodes], args.limit, shard_of(args.shard))
+    ids = _select([habitat_episode_id(e) for e in dataset.episodes], args.limit, shard_of(args.shard))
     done = set(_finished(args))
     wanted = set(ids) - done
-    dataset.episodes = [e for e in dataset.episodes if episode_id(e) in wanted]
+    if done & set(ids):
+        print(f"resuming: {len(done & set(ids))} of {len(ids)} episodes already in {args.out}", file=sys.stderr)
+    dataset.episodes = [e for e in dataset.episodes if habitat_episode_id(e) in wanted]
     agent = _agent(args, agent_config, names, encoding)
-    split = args.split or os.path.basename(args.config)
+    split = args.split or config.habitat.dataset.split
     if not dataset.episodes:
         return json.loads(_native.write_summary(os.path.join(args.out, "episodes.jsonl"), split, agent.label))
     env = habitat.Env(config=config, dataset=dataset)
@@ -253,30 +307,34 @@ def _habitat(args: argparse.Namespace) -> dict:  # pragma: no cover - needs habi
                 continue
             name = obj.category.name().lower().strip()
             name = SEMANTIC_ALIASES.get(name, name.replace(" ", "_"))
-            out[int(obj.id.split("_")[-1])] = name
+            sid = getattr(obj, "semantic_id", None)
+            out[int(sid) if sid is not None else int(obj.id.split("_")[-1])] = name
         return out
 
     def record_of(e: Any, a: Agent, timing: dict) -> dict:
         m = e.get_metrics()
         ep = e.current_episode
-        collisions = m.get("collisions") or {}
         record = {
-            "episode_id": episode_id(ep),
+            "episode_id": habitat_episode_id(ep),
             "scene": ep.scene_id,
             "goal_category": ep.object_category,
             "success": bool(m.get("success", 0.0) > 0.5),
             "spl": float(m.get("spl", 0.0)),
-            "soft_spl": float(m.get("softspl", 0.0)),
+            "soft_spl": float(m.get("soft_spl", m.get("softspl", 0.0))),
             "distance_to_goal": float(m.get("distance_to_goal", 0.0)),
             "steps": len(timing["actions"]),
             "path_length": float(timing.get("path_length", 0.0)),
-            "geodesic_distance": float((ep.info or {}).get("geodesic_distance", 0.0)),
-            "collisions": int(collisions.get("count", 0)) if isinstance(collisions, dict) else 0,
+            # habitat-lab's own start distance (what its SPL divides by).
+            "geodesic_distance": float(timing.get("start_distance", (ep.info or {}).get("geodesic_distance", 0.0))),
+            "collisions": int(timing.get("collisions", 0)),
             "end_reason": "stop" if timing["actions"] and timing["actions"][-1] == 0 else "step_limit",
             "goal_seen_step": None,
         }
         record.update(_agent_fields(a, timing))
         return record
+
+    def after_reset(e: Any, timing: dict) -> None:
+        timing["start_distance"] = float(e.get_metrics().get("distance_to_goal", 0.0))
 
     def after_step(e: Any, timing: dict) -> None:
         # Metres walked: habitat-lab has no such metric, so sum the agent's displacements.
@@ -284,6 +342,7 @@ def _habitat(args: argparse.Namespace) -> dict:  # pragma: no cover - needs habi
         prev = timing.get("position", [float(v) for v in e.current_episode.start_position])
         timing["path_length"] = timing.get("path_length", 0.0) + sum((a - b) ** 2 for a, b in zip(p, prev)) ** 0.5
         timing["position"] = p
+        timing["collisions"] = timing.get("collisions", 0) + int(bool(e.sim.previous_step_collided))
 
     return run_episodes(
         env,
@@ -294,7 +353,8 @@ def _habitat(args: argparse.Namespace) -> dict:  # pragma: no cover - needs habi
         record_of,
         semantic_of,
         after_step,
-        episode_of=lambda e: episode_id(e.current_episode),
+        episode_of=lambda e: habitat_episode_id(e.current_episode),
+        after_reset=after_reset,
     )
 
 

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use topvnav_core::category::HM3D_GOALS;
 use topvnav_core::{Category, Rng};
 use topvnav_sim::episode::sample_episodes;
+use topvnav_sim::habitat_dataset::write_habitat_dataset;
 use topvnav_sim::oracle::oracle_action;
 use topvnav_sim::{
     AgentConfig, Env, Episode, GoalRegion, House, NavGrid, Scene, SceneRef, SensorConfig, SimConfig, Split,
@@ -45,6 +46,12 @@ pub struct EpisodesArgs {
     /// Where `--oracle-walk` writes the poses, `[[x, y, heading], ...]`.
     #[arg(long)]
     poses_out: Option<PathBuf>,
+    /// Write the split as a habitat-lab ObjectNav dataset under this folder
+    /// (`DIR/SPLIT/SPLIT.json.gz` and `DIR/SPLIT/content/*.json.gz`, loadable by
+    /// habitat-lab's `ObjectNavDatasetV1`; run it with `python -m topvnav.habitat` and the
+    /// `TopvnavSim-v0` backend, see docs/habitat.md).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scenes", "oracle_walk"])]
+    habitat_dataset: Option<PathBuf>,
 }
 
 pub fn run(a: EpisodesArgs) -> Result<()> {
@@ -66,6 +73,27 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
     if let Some(out) = &a.out {
         std::fs::write(out, split.to_json()).with_context(|| format!("cannot write {}", out.display()))?;
         println!("wrote {} episodes to {}", split.episodes.len(), out.display());
+    }
+    if let Some(dir) = &a.habitat_dataset {
+        let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
+        let w = write_habitat_dataset(&split, &base, &SimConfig::default(), dir)?;
+        println!(
+            "wrote habitat-lab ObjectNav dataset {}: {} episodes in {} scenes, {} goal objects, {} view points",
+            w.split_file.display(),
+            w.episodes,
+            w.scenes,
+            w.goals,
+            w.view_points
+        );
+        println!(
+            "run it: python -m topvnav.habitat --config benchmark/nav/objectnav/objectnav_hm3d.yaml \\\n  \
+             --override habitat.simulator.type=TopvnavSim-v0 habitat.dataset.split={} \\\n  \
+             habitat.dataset.data_path={}/{{split}}/{{split}}.json.gz --out runs/{}",
+            split.name,
+            dir.display(),
+            split.name
+        );
+        return Ok(());
     }
     if let Some(id) = &a.oracle_walk {
         let Some(ep) = split.episodes.iter().find(|e| &e.id == id) else {
@@ -147,7 +175,7 @@ fn split_of_scenes(dir: &Path, out: &Path, goals: &[Category], per_scene: usize,
                 continue;
             }
             let region = GoalRegion::new(&world, &grid, *g, &rule, sensors.camera_height);
-            if !main.is_some_and(|m| region.cells.iter().any(|c| labels[grid.index(*c)] == m as u32)) {
+            if !main.is_some_and(|m| region.cells().iter().any(|c| labels[grid.index(*c)] == m as u32)) {
                 eprintln!(
                     "{}: no {} episode: no {g} is reachable from the largest navigable area",
                     file.display(),

@@ -40,6 +40,12 @@ impl HabitatPose {
         Pose::new(WorldPoint::new(x, -z), wrap_angle(self.yaw + std::f64::consts::FRAC_PI_2))
     }
 
+    /// The rotation as Habitat writes it: the quaternion `[x, y, z, w]` of the yaw about
+    /// +y, `[0, sin(yaw/2), 0, cos(yaw/2)]`.
+    pub fn rotation(&self) -> [f64; 4] {
+        [0.0, (self.yaw / 2.0).sin(), 0.0, (self.yaw / 2.0).cos()]
+    }
+
     /// The Habitat pose of a pose of ours, at height `y` (the inverse of [`Self::to_world`]).
     pub fn from_world(pose: Pose, y: f64) -> Self {
         Self {
@@ -85,15 +91,73 @@ impl EpisodeFrame {
 
 impl GpsCompass {
     /// The reading of an agent at `now` (our world frame) in an episode that started at
-    /// `start`.
+    /// `start`, computed as habitat-lab 0.3 computes it, operation for operation, so the
+    /// agent gets the same `float32` numbers from the built-in simulator as from
+    /// habitat-lab over it: the start position rounded to `float32` (habitat-lab's
+    /// `EpisodicGPSSensor` does `np.array(start_position, dtype=np.float32)`), the offset
+    /// rotated into the start's frame with numpy-quaternion's arithmetic
+    /// (`q · v · q⁻¹`), and the compass as `atan2` of the rotated heading vector
+    /// (`EpisodicCompassSensor`), which is −π, not +π, at a half turn when the rounding
+    /// says so.
     pub fn of(start: Pose, now: Pose) -> Self {
-        let e = EpisodeFrame { start }.from_world(now.position);
-        Self { gps: [e.x as f32, -e.y as f32], compass: wrap_angle(now.heading - start.heading) as f32 }
+        let s = HabitatPose::from_world(start, 0.0);
+        let n = HabitatPose::from_world(now, 0.0);
+        let q0 = Quat::from_coeffs(s.rotation());
+        // GPS: the offset from the float32 origin, rotated by the start's inverse.
+        let origin = s.position.map(|v| f64::from(v as f32));
+        let d = [n.position[0] - origin[0], n.position[1] - origin[1], n.position[2] - origin[2]];
+        let r = q0.inverse().rotate(d);
+        // Compass: the agent's rotation relative to the start, read off its heading vector.
+        let rel = Quat::from_coeffs(n.rotation()).inverse().mul(q0);
+        let h = rel.rotate([0.0, 0.0, -1.0]);
+        Self { gps: [(-r[2]) as f32, r[0] as f32], compass: h[0].atan2(-h[2]) as f32 }
     }
 
     /// The pose in the episode frame: the start at the origin facing +x, +y to its left.
     pub fn episode_pose(&self) -> Pose {
         Pose::new(WorldPoint::new(f64::from(self.gps[0]), -f64::from(self.gps[1])), f64::from(self.compass))
+    }
+}
+
+/// A quaternion `w + xi + yj + zk` with numpy-quaternion's arithmetic, operation for
+/// operation (its `quaternion_multiply` and `quaternion_inverse`), which habitat-lab's
+/// sensors use: the same inputs give the same bits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Quat {
+    w: f64,
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+impl Quat {
+    /// From habitat-lab's coefficient order `[x, y, z, w]` (`quaternion_from_coeff`).
+    fn from_coeffs([x, y, z, w]: [f64; 4]) -> Self {
+        Self { w, x, y, z }
+    }
+
+    /// The Hamilton product `self · o`.
+    fn mul(self, o: Quat) -> Quat {
+        let q = self;
+        Quat {
+            w: q.w * o.w - q.x * o.x - q.y * o.y - q.z * o.z,
+            x: q.w * o.x + q.x * o.w + q.y * o.z - q.z * o.y,
+            y: q.w * o.y - q.x * o.z + q.y * o.w + q.z * o.x,
+            z: q.w * o.z + q.x * o.y - q.y * o.x + q.z * o.w,
+        }
+    }
+
+    /// The conjugate over the squared norm.
+    fn inverse(self) -> Quat {
+        let norm = self.w * self.w + self.x * self.x + self.y * self.y + self.z * self.z;
+        Quat { w: self.w / norm, x: -self.x / norm, y: -self.y / norm, z: -self.z / norm }
+    }
+
+    /// `v` rotated as habitat-lab's `quaternion_rotate_vector` rotates it: the imaginary
+    /// part of `(q · v) · q⁻¹`.
+    fn rotate(self, v: [f64; 3]) -> [f64; 3] {
+        let r = self.mul(Quat { w: 0.0, x: v[0], y: v[1], z: v[2] }).mul(self.inverse());
+        [r.x, r.y, r.z]
     }
 }
 
@@ -178,24 +242,41 @@ mod tests {
 
     #[test]
     fn gps_and_compass_read_as_habitat_lab_computes_them() {
+        let near = |r: GpsCompass, gps: [f64; 2], compass: f64| {
+            close(f64::from(r.gps[0]), gps[0], 1e-6)
+                && close(f64::from(r.gps[1]), gps[1], 1e-6)
+                && close(f64::from(r.compass), compass, 1e-6)
+        };
         // Start at (2, 1) facing north. One metre north and two east of it, turned to face
         // west: forward 1, right 2, compass +90°.
         let start = Pose::new(WorldPoint::new(2.0, 1.0), FRAC_PI_2);
         let r = GpsCompass::of(start, Pose::new(WorldPoint::new(4.0, 2.0), PI));
-        assert_eq!(r.gps, [1.0, 2.0]);
-        assert!(close(f64::from(r.compass), FRAC_PI_2, 1e-6));
+        assert!(near(r, [1.0, 2.0], FRAC_PI_2), "{r:?}");
         let e = r.episode_pose();
         assert!(close(e.position.x, 1.0, 1e-6) && close(e.position.y, -2.0, 1e-6));
         // Start facing east, agent 3 m behind it facing south-east: forward −3, right 0, −45°.
         let start = Pose::new(WorldPoint::new(0.0, 0.0), 0.0);
         let r = GpsCompass::of(start, Pose::new(WorldPoint::new(-3.0, 0.0), -PI / 4.0));
-        assert_eq!(r.gps, [-3.0, 0.0]);
-        assert!(close(f64::from(r.compass), -PI / 4.0, 1e-6));
+        assert!(near(r, [-3.0, 0.0], -PI / 4.0), "{r:?}");
         // Compass wraps: start facing 170°, now −170° is a 20° left turn.
         let start = Pose::new(WorldPoint::new(0.0, 0.0), f64::to_radians(170.0));
         let r = GpsCompass::of(start, Pose::new(WorldPoint::new(0.0, 0.0), f64::to_radians(-170.0)));
         assert!(close(f64::from(r.compass), f64::to_radians(20.0), 1e-6), "{}", r.compass);
-        // The start reads zero and maps to the episode origin.
+        // A half turn reads ±π: habitat-lab's atan2 picks the sign from rounding, and so do we.
+        let r = GpsCompass::of(start, Pose::new(WorldPoint::new(0.0, 0.0), f64::to_radians(-10.0)));
+        assert_eq!(r.compass.abs(), std::f32::consts::PI, "{}", r.compass);
+        // At the start habitat-lab reads the float32 rounding of the start position, not 0:
+        // at (0.1, 0.2) facing east (Habitat [0.1, 0, −0.2]) the origin rounds to
+        // 0.10000000149011612 and −0.20000000298023224, so forward (east, +x) reads
+        // 0.1 − 0.10000000149… = −1.49e-9 and right (south, +z) −0.2 + 0.20000000298… = 2.98e-9.
+        let start = Pose::new(WorldPoint::new(0.1, 0.2), 0.0);
+        let r = GpsCompass::of(start, start);
+        let (fx, fz) = (0.1 - f64::from(0.1f32), -0.2 - f64::from(-0.2f32));
+        assert!(close(fx, -1.4901161e-9, 1e-15) && close(fz, 2.9802322e-9, 1e-15));
+        assert!(close(f64::from(r.gps[0]), fx, 1e-15) && close(f64::from(r.gps[1]), fz, 1e-15), "{r:?}");
+        assert_eq!(r.compass, 0.0);
+        // Where the start is exact in float32 the start reads exactly zero.
+        let start = Pose::new(WorldPoint::new(2.5, -1.25), FRAC_PI_2);
         let r = GpsCompass::of(start, start);
         assert_eq!((r.gps, r.compass), ([0.0, 0.0], 0.0));
         // The episode frame and back: start (2, 1) facing north; (4, 2) is 1 ahead, 2 right.

@@ -85,7 +85,7 @@ fn geodesic_one_episode(b: Bencher) {
 fn goal_region_with_field(b: Bencher) {
     let (house, _, goal) = fixture();
     let rule = SimConfig::default().success;
-    b.bench(|| GoalRegion::new(&house.world, &house.grid, goal, &rule, 0.88).cells.len());
+    b.bench(|| GoalRegion::new(&house.world, &house.grid, goal, &rule, 0.88).cells().len());
 }
 
 #[divan::bench]

@@ -147,7 +147,7 @@ impl Env {
         let region = GoalRegion::new(&house.world, &house.grid, episode.goal, &cfg.success, cfg.sensors.camera_height);
         // Without a region no stop can succeed and no distance to it is finite: an episode
         // on such a goal measures nothing.
-        if region.cells.is_empty() {
+        if region.cells().is_empty() {
             return Err(bad(
                 "goal",
                 format!(

@@ -267,7 +267,7 @@ pub fn sample_episodes(
             break;
         }
         let r = GoalRegion::new(world, grid, g, rule, sensors.camera_height);
-        if r.cells.iter().any(|c| labels[grid.index(*c)] == main as u32) {
+        if r.cells().iter().any(|c| labels[grid.index(*c)] == main as u32) {
             regions.push(r);
         }
     }
@@ -307,7 +307,7 @@ fn sample_start(
     for _ in 0..200 {
         let c = cells[rng.below(cells.len())];
         let p = grid.center(c);
-        let d = f64::from(region.field.at(grid, c));
+        let d = f64::from(region.view_points.field.at(grid, c));
         if !d.is_finite() || d < MIN_GEODESIC || in_sight(world, region, p, sight) {
             continue;
         }

@@ -72,10 +72,11 @@ pub struct GoalRegion {
     pub instance_ids: Vec<u32>,
     /// `mask[grid.index(c)]` is true for the region's cells.
     pub mask: Vec<bool>,
-    /// The region's cells.
-    pub cells: Vec<GridCell>,
-    /// Geodesic distance from every cell to the region.
-    pub field: DistanceField,
+    /// The region's cells and the geodesic distance to them.
+    pub view_points: ViewPoints,
+    /// `cell_objects[k]` is the index (into `objects`) of the instance that
+    /// `view_points.cells[k]` views (the first, where it views several).
+    pub cell_objects: Vec<usize>,
     /// Height of the sight lines walls may block, metres.
     pub sight_height: f64,
 }
@@ -88,8 +89,9 @@ impl GoalRegion {
             world.scene.objects.iter().enumerate().filter(|(_, o)| o.category == category).map(|(i, _)| i).collect();
         let mut mask = vec![false; grid.nx as usize * grid.ny as usize];
         let mut cells = Vec::new();
+        let mut cell_objects = Vec::new();
         let reach = rule.view_distance;
-        for &oi in &objects {
+        for (k, &oi) in objects.iter().enumerate() {
             let bb = world.scene.objects[oi]
                 .boxes
                 .iter()
@@ -110,57 +112,31 @@ impl GoalRegion {
                     if world.object_in_view(oi, p, reach, camera_height.min(world.scene.wall_height)) {
                         mask[i] = true;
                         cells.push(c);
+                        cell_objects.push(k);
                     }
                 }
             }
         }
-        let field = grid.distance_field(&cells);
+        let view_points = ViewPoints::new(grid, cells);
         let instance_ids = objects.iter().map(|&oi| world.scene.objects[oi].id).collect();
         let sight_height = camera_height.min(world.scene.wall_height);
-        Self { category, objects, instance_ids, mask, cells, field, sight_height }
+        Self { category, objects, instance_ids, mask, view_points, cell_objects, sight_height }
     }
 
-    /// Geodesic distance from `p` to the region, metres, for metrics.
-    ///
-    /// The agent's body may touch obstacles where the grid (which keeps a few millimetres
-    /// of margin) has no navigable cell; there the distance is taken through the nearest
-    /// navigable cell within 15 cm ([`GoalRegion::distance_near`]). Where there is none
-    /// (the agent is shut in a pocket the grid does not reach), the straight-line distance
-    /// to the nearest region cell stands in, so the result is finite whenever a region exists.
+    /// The region's cells.
+    pub fn cells(&self) -> &[GridCell] {
+        &self.view_points.cells
+    }
+
+    /// Geodesic distance from `p` to the region, metres, for metrics ([`ViewPoints::distance`]).
     pub fn distance(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
-        let d = self.distance_near(grid, p);
-        if d.is_finite() {
-            return d;
-        }
-        self.cells.iter().map(|c| grid.center(*c).distance(p)).fold(f64::INFINITY, f64::min)
+        self.view_points.distance(grid, p)
     }
 
     /// Geodesic distance from `p` to the region through `p`'s cell or a navigable cell
-    /// within 15 cm of it; infinite when there is none. 15 cm never reaches across a wall:
-    /// navigable cells on the two sides of a 10 cm wall are at least 0.47 m apart.
+    /// within 15 cm of it ([`ViewPoints::distance_near`]).
     pub fn distance_near(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
-        let d = f64::from(self.field.at_point(grid, p));
-        if d.is_finite() {
-            return d;
-        }
-        let Some(c) = grid.cell_of(p) else { return f64::INFINITY };
-        let r = (0.15 / grid.resolution).ceil() as i64;
-        let mut best = f64::INFINITY;
-        for dy in -r..=r {
-            for dx in -r..=r {
-                let (x, y) = (i64::from(c.x) + dx, i64::from(c.y) + dy);
-                if x < 0 || y < 0 || x >= i64::from(grid.nx) || y >= i64::from(grid.ny) {
-                    continue;
-                }
-                let n = GridCell { x: x as u32, y: y as u32 };
-                let v = f64::from(self.field.at(grid, n));
-                let off = grid.center(n).distance(p);
-                if v.is_finite() && off <= 0.15 {
-                    best = best.min(v + off);
-                }
-            }
-        }
-        best
+        self.view_points.distance_near(grid, p)
     }
 
     /// An admissible A* heuristic towards the region: straight-line distance to the nearest
@@ -208,6 +184,69 @@ impl GoalRegion {
         let near = self.is_near(world, grid, rule, p);
         let seen = !rule.require_visible || semantic.is_some_and(|s| self.visible_pixels(s) >= rule.min_visible_pixels);
         near && seen
+    }
+}
+
+/// Navigable cells from which a goal counts as reached (Habitat's "view points", on our
+/// grid) with the geodesic distance field to them: what a goal region measures distances
+/// with, and what the habitat-lab backend's `geodesic_distance` computes for any list of
+/// view points, so both give the same number.
+#[derive(Debug, Clone)]
+pub struct ViewPoints {
+    /// The cells.
+    pub cells: Vec<GridCell>,
+    /// Geodesic distance from every cell to the nearest of `cells`.
+    pub field: DistanceField,
+}
+
+impl ViewPoints {
+    /// The view points `cells` of `grid`, with their distance field.
+    pub fn new(grid: &NavGrid, cells: Vec<GridCell>) -> Self {
+        let field = grid.distance_field(&cells);
+        Self { cells, field }
+    }
+
+    /// Geodesic distance from `p` to the view points, metres, for metrics.
+    ///
+    /// The agent's body may touch obstacles where the grid (which keeps a few millimetres
+    /// of margin) has no navigable cell; there the distance is taken through the nearest
+    /// navigable cell within 15 cm ([`ViewPoints::distance_near`]). Where there is none
+    /// (the agent is shut in a pocket the grid does not reach), the straight-line distance
+    /// to the nearest view point stands in, so the result is finite whenever there is one.
+    pub fn distance(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
+        let d = self.distance_near(grid, p);
+        if d.is_finite() {
+            return d;
+        }
+        self.cells.iter().map(|c| grid.center(*c).distance(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Geodesic distance from `p` to the view points through `p`'s cell or a navigable cell
+    /// within 15 cm of it; infinite when there is none. 15 cm never reaches across a wall:
+    /// navigable cells on the two sides of a 10 cm wall are at least 0.47 m apart.
+    pub fn distance_near(&self, grid: &NavGrid, p: WorldPoint) -> f64 {
+        let d = f64::from(self.field.at_point(grid, p));
+        if d.is_finite() {
+            return d;
+        }
+        let Some(c) = grid.cell_of(p) else { return f64::INFINITY };
+        let r = (0.15 / grid.resolution).ceil() as i64;
+        let mut best = f64::INFINITY;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (i64::from(c.x) + dx, i64::from(c.y) + dy);
+                if x < 0 || y < 0 || x >= i64::from(grid.nx) || y >= i64::from(grid.ny) {
+                    continue;
+                }
+                let n = GridCell { x: x as u32, y: y as u32 };
+                let v = f64::from(self.field.at(grid, n));
+                let off = grid.center(n).distance(p);
+                if v.is_finite() && off <= 0.15 {
+                    best = best.min(v + off);
+                }
+            }
+        }
+        best
     }
 }
 

@@ -12,6 +12,7 @@ pub mod env;
 pub mod episode;
 pub mod geom2d;
 pub mod goal;
+pub mod habitat_dataset;
 pub mod metrics;
 pub mod navgrid;
 pub mod oracle;
