@@ -557,27 +557,38 @@ impl NativeSim {
         Ok((rgb, depth, semantic))
     }
 
-    /// Geodesic distance, metres, from the Habitat point `a` to the nearest of `targets`
-    /// (Habitat points; each is taken at its grid cell), measured as our goal regions
-    /// measure it (`ViewPoints::distance`): with a dataset's view points, exactly the
-    /// distance to the goal region of `topvnav eval`'s records. The field is kept while
-    /// the same targets are asked for. Infinite when no target is on navigable floor.
-    fn geodesic_distance(&mut self, a: [f64; 3], targets: Vec<[f64; 3]>) -> PyResult<f64> {
+    /// Sets the points [`Self::geodesic_distance`] measures to (Habitat points; each is
+    /// taken at its grid cell, those off navigable floor dropped) and builds their
+    /// geodesic distance field, unless they are the cells already set. Returns how many
+    /// cells they fall on.
+    fn set_targets(&mut self, targets: Vec<[f64; 3]>) -> PyResult<usize> {
         let house = self.house()?;
         let grid = &house.grid;
-        let mut cells: Vec<GridCell> =
-            targets.iter().filter_map(|t| grid.cell_of(world_of(*t))).filter(|c| grid.is_navigable(*c)).collect();
+        let mut cells: Vec<GridCell> = targets
+            .iter()
+            .filter_map(|t| grid.cell_of(world_of(*t)))
+            .filter(|c| grid.is_navigable(*c))
+            .collect();
         cells.sort_by_key(|c| (c.y, c.x));
         cells.dedup();
-        if cells.is_empty() {
-            return Ok(f64::INFINITY);
-        }
         if self.view_points.as_ref().is_none_or(|(k, _)| *k != cells) {
             let v = ViewPoints::new(grid, cells.clone());
             self.view_points = Some((cells, v));
         }
-        let (_, v) = self.view_points.as_ref().ok_or_else(|| PyRuntimeError::new_err("view points"))?;
-        Ok(v.distance(grid, world_of(a)))
+        Ok(self.view_points.as_ref().map_or(0, |(k, _)| k.len()))
+    }
+
+    /// Geodesic distance, metres, from the Habitat point `a` to the nearest target of
+    /// [`Self::set_targets`], measured as our goal regions measure it
+    /// (`ViewPoints::distance`): with a dataset's view points, exactly the distance to the
+    /// goal region in `topvnav eval`'s records. Infinite when no target is on navigable floor.
+    fn geodesic_distance(&self, a: [f64; 3]) -> PyResult<f64> {
+        let house = self.house()?;
+        match &self.view_points {
+            Some((cells, v)) if !cells.is_empty() => Ok(v.distance(&house.grid, world_of(a))),
+            Some(_) => Ok(f64::INFINITY),
+            None => Err(PyRuntimeError::new_err("no targets: set_targets() first")),
+        }
     }
 
     /// Whether a Habitat point is navigable floor for the agent's body (on our grid).

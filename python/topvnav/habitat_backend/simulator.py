@@ -280,6 +280,7 @@ class TopvnavSim(Simulator):
         self._pitch_seen = 0.0
         self._collided = False
         self._cached: Optional[tuple] = None
+        self._targets: Optional[tuple] = None
         self.reconfigure(config)
 
     # --- configuration and episodes ---------------------------------------------------
@@ -299,6 +300,7 @@ class TopvnavSim(Simulator):
         if habitat_config.scene != self._scene:
             self._native.load(str(habitat_config.scene))
             self._scene = habitat_config.scene
+            self._targets = None
         agent = get_agent_config(habitat_config)
         if agent.is_set_start_state:
             self._start = (list(agent.start_position), list(agent.start_rotation))
@@ -402,10 +404,26 @@ class TopvnavSim(Simulator):
 
     def geodesic_distance(self, position_a: Sequence[float], position_b: Any, episode: Any = None) -> float:
         """Metres from ``position_a`` to ``position_b`` (a point) or to the nearest of
-        several points, on the built-in simulator's navigation grid."""
-        b = np.asarray(position_b, dtype=np.float64)
-        targets = b.reshape(-1, 3) if b.ndim > 1 else b.reshape(1, 3)
-        return float(self._native.geodesic_distance([float(v) for v in position_a], targets.tolist()))
+        several points, on the built-in simulator's navigation grid. The distance field of
+        the latest targets is kept: habitat-lab's ``distance_to_goal`` passes the same list
+        of view points every step (recognised by identity, length and end points), so only
+        a new list costs a field."""
+        if not self._same_targets(position_b):
+            b = np.asarray(position_b, dtype=np.float64)
+            targets = b.reshape(-1, 3) if b.ndim > 1 else b.reshape(1, 3)
+            self._native.set_targets(targets.tolist())
+            self._targets = (position_b, len(position_b), self._ends(position_b))
+        return float(self._native.geodesic_distance([float(v) for v in position_a]))
+
+    @staticmethod
+    def _ends(points: Any) -> tuple:
+        if len(points) == 0 or not isinstance(points[0], (Sequence, np.ndarray)):
+            return (tuple(np.ravel(points)),)
+        return (tuple(np.ravel(points[0])), tuple(np.ravel(points[-1])))
+
+    def _same_targets(self, points: Any) -> bool:
+        t = self._targets
+        return t is not None and t[0] is points and t[1] == len(points) and t[2] == self._ends(points)
 
     def sample_navigable_point(self) -> List[float]:
         return list(self._native.sample_navigable_point())

@@ -1,0 +1,339 @@
+"""habitat-lab itself over topvnav's simulator: its dataset loader, ``habitat.Env``, ObjectNav
+task, sensors and measures, with ``TopvnavSim-v0`` underneath and habitat-sim absent (the
+import stand-ins of ``topvnav.habitat_backend.standins``).
+
+Needs habitat-lab from PyPI (crates/topvnav-cli/tests/python.rs installs it) and
+TOPVNAV_BIN (the CLI: it writes the dataset and runs ``topvnav eval`` to compare with).
+"""
+
+import gzip
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from topvnav.habitat_backend import standins
+
+standins.install(quiet=True)
+habitat = pytest.importorskip("habitat")
+
+import habitat.utils.geometry_utils  # noqa: E402
+import topvnav  # noqa: E402
+import topvnav.habitat  # noqa: E402
+import topvnav.habitat_backend  # noqa: E402
+import topvnav.sim  # noqa: E402
+
+topvnav.habitat_backend.register()
+
+BIN = os.environ.get("TOPVNAV_BIN")
+pytestmark = pytest.mark.skipif(not BIN, reason="TOPVNAV_BIN is not set")
+
+CONFIG = "benchmark/nav/objectnav/objectnav_hm3d.yaml"
+EPISODES = 10
+
+#: habitat-lab's ObjectNav success rule in topvnav's terms (stop within 0.1 m, geodesic, of
+#: a view point; no visibility check), for the `topvnav eval` runs compared with it.
+HABITAT_RULE = """[sim.success]
+view_distance = 1.0
+tolerance = 0.1
+require_visible = false
+min_visible_pixels = 1
+"""
+
+
+def overrides(data: dict, *extra: str) -> list:
+    return [
+        "habitat.simulator.type=TopvnavSim-v0",
+        f"habitat.dataset.split={data['split']}",
+        f"habitat.dataset.data_path={data['path']}",
+        *extra,
+    ]
+
+
+def records(out) -> dict:
+    return {r["episode_id"]: r for r in map(json.loads, (out / "episodes.jsonl").read_text().splitlines())}
+
+
+def cli_eval(split: str, out, *extra: str) -> dict:
+    subprocess.run([BIN, "eval", "--split", split, "--out", str(out), "--quiet", "--fresh", *extra], check=True,
+                   capture_output=True)
+    return records(out)
+
+
+def cli_actions(out, episode_id: str) -> list:
+    t = json.loads((out / "maps" / episode_id.replace("/", "_") / "trajectory.json").read_text())
+    return t["actions"]
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    """The first ten val-mini episodes as a split file and as a habitat-lab dataset."""
+    root = tmp_path_factory.mktemp("habitat")
+    full = root / "val-mini.json"
+    subprocess.run([BIN, "episodes", "--split", "val-mini", "--out", str(full)], check=True, capture_output=True)
+    split = json.loads(full.read_text())
+    split["name"] = "ten"
+    split["episodes"] = split["episodes"][:EPISODES]
+    path = root / "ten.json"
+    path.write_text(json.dumps(split))
+    written = subprocess.run([BIN, "episodes", "--split", str(path), "--habitat-dataset", str(root / "dataset")],
+                             check=True, capture_output=True, text=True)
+    assert f"{EPISODES} episodes" in written.stdout, written.stdout
+    rule = root / "habitat-rule.toml"
+    rule.write_text(HABITAT_RULE)
+    return {
+        "root": root,
+        "split_file": str(path),
+        "split": "ten",
+        "episodes": split["episodes"],
+        "path": str(root / "dataset" / "ten" / "ten.json.gz"),
+        "rule": str(rule),
+    }
+
+
+@pytest.fixture(scope="module")
+def runs(data):
+    """habitat-lab's run (the runner: habitat.Env + TopvnavSim-v0 + our agent, habitat-lab's
+    HM3D config as it ships, normalised depth included) and `topvnav eval` under habitat-lab's
+    success rule and under the paper's."""
+    root = data["root"]
+    out = root / "habitat-run"
+    cmd = [sys.executable, "-m", "topvnav.habitat", "--config", CONFIG, "--out", str(out)]
+    for o in overrides(data):
+        cmd += ["--override", o]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    actions = {a["episode_id"]: a["actions"] for a in map(json.loads, (out / "actions.jsonl").read_text().splitlines())}
+    return {
+        "habitat": records(out),
+        "habitat_actions": actions,
+        "habitat_out": out,
+        "eval": cli_eval(data["split_file"], root / "eval-habitat-rule", "--config", data["rule"]),
+        "eval_out": root / "eval-habitat-rule",
+        "paper": cli_eval(data["split_file"], root / "eval-paper-rule"),
+        "paper_out": root / "eval-paper-rule",
+    }
+
+
+def test_the_dataset_round_trips_through_habitat_labs_loader(data):
+    config = habitat.get_config(CONFIG, overrides(data))
+    dataset = habitat.make_dataset(config.habitat.dataset.type, config=config.habitat.dataset)
+    assert len(dataset.episodes) == EPISODES
+    ours = {e["id"]: e for e in data["episodes"]}
+    assert dataset.category_to_task_category_id == {n: i for i, n in enumerate(topvnav.dataset_categories("hm3d"))}
+    sim = topvnav._native.NativeSim("", "test")
+    for ep in dataset.episodes:
+        e = ours[ep.info["episode_id"]]
+        x, y = e["start"]["position"]
+        heading = e["start"]["heading"]
+        # Start position in Habitat's frame, exactly; rotation the yaw heading − 90° about +y.
+        assert ep.start_position == [x, 0.0, -y]
+        yaw = heading - math.pi / 2
+        q = [0.0, math.sin(yaw / 2), 0.0, math.cos(yaw / 2)]
+        assert max(abs(a - b) for a, b in zip(ep.start_rotation, q)) < 1e-12 or \
+            max(abs(a + b) for a, b in zip(ep.start_rotation, q)) < 1e-12
+        assert ep.info["start_heading"] == heading
+        assert ep.object_category == e["goal"]
+        assert ep.scene_id.endswith(f"topvnav/seed-{e['scene']['seed']}")
+        # One goal per instance of the category, each with view points on navigable floor,
+        # and the geodesic distance to them from the start is the split's (rounded to mm).
+        sim.load(ep.scene_id)
+        instances = [o for o in sim.objects() if o[1] == e["goal"]]
+        assert sorted(int(g.object_id) for g in ep.goals) == sorted(o[0] for o in instances)
+        views = [v.agent_state.position for g in ep.goals for v in g.view_points]
+        assert views and all(sim.is_navigable(v) for v in views)
+        assert all(g.object_category == e["goal"] for g in ep.goals)
+        sim.set_targets(views)
+        d = sim.geodesic_distance(ep.start_position)
+        assert abs(d - e["geodesic_distance"]) <= 0.0005 + 1e-9, (ep.info["episode_id"], d, e["geodesic_distance"])
+    # The view points survive the loader bit for bit: compare with the file itself.
+    content = os.path.join(os.path.dirname(data["path"]), "content")
+    raw = {}
+    for name in os.listdir(content):
+        with gzip.open(os.path.join(content, name), "rt") as f:
+            raw.update(json.load(f)["goals_by_category"])
+    for ep in dataset.episodes:
+        stored = raw[ep.goals_key]
+        assert [[v["agent_state"]["position"] for v in g["view_points"]] for g in stored] == \
+            [[list(v.agent_state.position) for v in g.view_points] for g in ep.goals]
+
+
+def test_habitat_lab_gives_the_actions_and_scores_of_topvnav_eval(runs):
+    h, c = runs["habitat"], runs["eval"]
+    assert sorted(h) == sorted(c) and len(h) == EPISODES
+    for eid, r in h.items():
+        assert runs["habitat_actions"][eid] == cli_actions(runs["eval_out"], eid), eid
+        ours = c[eid]
+        # habitat-lab's own measures (success, spl, soft_spl, distance_to_goal) against our
+        # records under the same (habitat-lab's) success rule.
+        for key in ["spl", "soft_spl", "distance_to_goal", "geodesic_distance", "path_length"]:
+            assert abs(r[key] - ours[key]) <= 1e-4, (eid, key, r[key], ours[key])
+        for key in ["success", "steps", "collisions", "end_reason"]:
+            assert r[key] == ours[key], (eid, key, r[key], ours[key])
+    # The episodes measure something: some succeed, some do not, all walk.
+    assert 0 < sum(r["success"] for r in h.values()) < EPISODES
+    assert all(r["path_length"] > 0 for r in h.values())
+    summary = json.loads((runs["habitat_out"] / "summary.json").read_text())
+    assert summary["episodes"] == EPISODES
+
+
+def test_the_papers_success_rule_differs_from_habitat_labs_only_in_its_definition(runs):
+    """The paper's rule (topvnav's default) asks for the goal within 1.0 m in a straight line
+    with a clear sight line *and* visible in the last frame; habitat-lab's ObjectNav asks
+    for a stop within 0.1 m (geodesic) of a view point (a navigable cell within 1.0 m of the
+    goal that views it). The agent never knows the rule: its actions are the same. Every
+    paper success is a habitat-lab success (the view points cover the straight-line 1 m
+    ring to within half a 5 cm cell, inside habitat-lab's 0.1 m), and the paper's distance
+    to goal is 0 wherever the agent stands in view of the goal, so it never exceeds
+    habitat-lab's."""
+    h, p = runs["habitat"], runs["paper"]
+    for eid, r in h.items():
+        ours = p[eid]
+        assert cli_actions(runs["paper_out"], eid) == runs["habitat_actions"][eid], eid
+        assert ours["steps"] == r["steps"] and abs(ours["path_length"] - r["path_length"]) <= 1e-9
+        assert abs(ours["geodesic_distance"] - r["geodesic_distance"]) <= 1e-4
+        if ours["success"]:
+            assert r["success"], eid
+        assert ours["distance_to_goal"] <= r["distance_to_goal"] + 1e-9, eid
+        if not ours["success"] and r["success"]:
+            # habitat-lab's success the paper refuses: stopped close enough, goal not seen
+            # (or seen from beyond the straight-line metre).
+            assert r["distance_to_goal"] < 0.1
+    # On these ten episodes the two rules disagree somewhere or agree everywhere; both are
+    # reported, never mixed: the records say which rule made them (config.toml).
+    assert "tolerance = 0.0" in (runs["paper_out"] / "config.toml").read_text()
+
+
+def test_a_habitat_config_with_another_resolution_and_hfov_reaches_renderer_and_agent(data, tmp_path):
+    sensors = "habitat.simulator.agents.main_agent.sim_sensors"
+    extra = [f"{sensors}.{s}_sensor.{k}={v}" for s in ("rgb", "depth") for k, v in
+             (("width", 320), ("height", 240), ("hfov", 90))]
+    config = habitat.get_config(CONFIG, overrides(data, *extra, "habitat.environment.iterator_options.shuffle=False"))
+    dataset = habitat.make_dataset(config.habitat.dataset.type, config=config.habitat.dataset)
+    env = habitat.Env(config=config, dataset=dataset)
+    try:
+        obs = env.reset()
+        assert obs["rgb"].shape == (240, 320, 3) and obs["depth"].shape == (240, 320, 1)
+        # The same picture the built-in simulator renders with those sensors at that start.
+        eid = env.current_episode.info["episode_id"]
+        cfg = {"sim": {"sensors": {"width": 320, "height": 240, "hfov_deg": 90.0}}}
+        ref = topvnav.sim.Env(data["split_file"], episode_ids=[eid], config=cfg, depth="normalized")
+        robs = ref.reset()
+        assert np.array_equal(obs["depth"], robs["depth"])
+        assert np.array_equal(obs["rgb"], robs["rgb"])
+    finally:
+        env.close()
+    # The runner hands the same sensors to the agent.
+    out = tmp_path / "small"
+    cmd = [sys.executable, "-m", "topvnav.habitat", "--config", CONFIG, "--out", str(out), "--limit", "1"]
+    for o in overrides(data, *extra):
+        cmd += ["--override", o]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    agent_config = (out / "config.toml").read_text()
+    assert "width = 320" in agent_config and "height = 240" in agent_config and "hfov_deg = 90.0" in agent_config
+
+
+class GreedyFollower(habitat.Agent):
+    """Not our agent: it walks downhill on the backend's ``geodesic_distance`` to the
+    episode's view points (ahead when a step there gets closer, else it turns towards the
+    30° heading whose step gets closest) and stops within 0.1 m. It reads the simulator,
+    as habitat-lab's own ShortestPathFollower does (which needs habitat-sim's pathfinder,
+    so cannot run here)."""
+
+    def __init__(self, env):
+        self.env = env
+
+    def reset(self):
+        self._views = None
+        self._blocked = False
+
+    def _after_step(self, sim, state, views, turns):
+        yaw = math.radians(30.0 * turns)
+        turn = habitat.utils.geometry_utils.quaternion_from_coeff([0.0, math.sin(yaw / 2), 0.0, math.cos(yaw / 2)])
+        heading = habitat.utils.geometry_utils.quaternion_rotate_vector(state.rotation * turn, np.array([0.0, 0.0, -1.0]))
+        ahead = np.asarray(state.position) + 0.25 * heading
+        return sim.geodesic_distance(ahead, views) if sim.is_navigable(ahead) else math.inf
+
+    def act(self, observations):
+        sim, ep = self.env.sim, self.env.current_episode
+        if self._views is None:
+            self._views = [v.agent_state.position for g in ep.goals for v in g.view_points]
+        views = self._views
+        state = sim.get_agent_state()
+        here = sim.geodesic_distance(state.position, views)
+        if here < 0.1:
+            return {"action": "stop"}
+        after = [self._after_step(sim, state, views, k) for k in range(12)]
+        if sim.previous_step_collided:
+            after[0] = math.inf  # the body does not fit where the grid said it would
+        if after[0] < here - 0.01:
+            return {"action": "move_forward"}
+        best = min(range(1, 12), key=lambda k: after[k])
+        return {"action": "turn_left" if best <= 6 else "turn_right"}
+
+
+def test_habitat_labs_benchmark_evaluates_an_agent_that_is_not_ours(data, tmp_path):
+    config = tmp_path / "objectnav_topvnav.yaml"
+    config.write_text(
+        "# @package _global_\n"
+        "defaults:\n"
+        "  - /benchmark/nav/objectnav: objectnav_hm3d\n"
+        "  - _self_\n"
+        "habitat:\n"
+        "  simulator:\n"
+        "    type: TopvnavSim-v0\n"
+        "  dataset:\n"
+        f"    split: {data['split']}\n"
+        f"    data_path: {data['path']}\n"
+    )
+    bench = habitat.Benchmark(str(config))
+    metrics = bench.evaluate(GreedyFollower(bench._env), num_episodes=EPISODES)
+    for key in ["distance_to_goal", "success", "spl", "soft_spl"]:
+        assert key in metrics, metrics
+    # Walking the geodesic gradient reaches every goal (10 of 10 when measured), on paths
+    # about 1.5 times the shortest (30° turns cost steps, not metres; SPL 0.67 measured).
+    assert metrics["success"] >= 0.9, metrics
+    assert metrics["spl"] >= 0.5, metrics
+    assert metrics["distance_to_goal"] < 0.2, metrics
+
+
+def test_the_standins_never_shadow_a_real_habitat_sim(tmp_path):
+    fake = tmp_path / "site" / "habitat_sim"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("REAL = True\n")
+    code = (
+        "from topvnav.habitat_backend import standins\n"
+        "print(standins.install())\n"
+        "import habitat_sim\n"
+        "print(getattr(habitat_sim, 'REAL', False))\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(tmp_path / "site"))
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True"]
+    assert "habitat-sim is installed" in done.stderr
+    # Without one, they go in, and only before habitat-lab is imported.
+    code = (
+        "from topvnav.habitat_backend import standins\n"
+        "import sys\n"
+        "sys.modules['habitat'] = object()\n"
+        "try:\n"
+        "    standins.install(quiet=True)\n"
+        "except RuntimeError as e:\n"
+        "    print('refused:', e)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert "refused: install the habitat-sim stand-ins before habitat-lab is imported" in done.stdout, done
+
+
+def test_a_scene_the_backend_cannot_play_is_named_in_the_error():
+    sim = topvnav._native.NativeSim("", "test")
+    with pytest.raises(ValueError, match="TEEsavR23oF.basis.glb.*neither"):
+        sim.load("data/scene_datasets/hm3d/val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb")
+    with pytest.raises(RuntimeError, match="no scene loaded"):
+        sim.geodesic_distance([0.0, 0.0, 0.0])
