@@ -129,13 +129,14 @@ impl NativeAgent {
         })
     }
 
-    /// One step: `rgb` (H, W, 3) uint8, `depth` (H, W[, 1]) float32, `gps` [forward, right],
-    /// `compass` radians, optional `semantic` (H, W[, 1]) uint32 instance ids. Returns the
-    /// action index (0 stop … 5 look_down).
+    /// One step: `rgb` (H, W, 3) uint8 (None where nothing reads colour: the built-in
+    /// detectors read depth and semantics), `depth` (H, W[, 1]) float32, `gps` [forward,
+    /// right], `compass` radians, optional `semantic` (H, W[, 1]) uint32 instance ids.
+    /// Returns the action index (0 stop … 5 look_down).
     #[pyo3(signature = (rgb, depth, gps, compass, semantic=None))]
     fn act(
         &mut self,
-        rgb: PyReadonlyArrayDyn<'_, u8>,
+        rgb: Option<PyReadonlyArrayDyn<'_, u8>>,
         depth: PyReadonlyArrayDyn<'_, f32>,
         gps: [f32; 2],
         compass: f32,
@@ -146,16 +147,25 @@ impl NativeAgent {
                 "gps and compass must be finite numbers, got gps {gps:?}, compass {compass}"
             )));
         }
-        let (h, w, _) = hwc(rgb.shape(), "rgb", &[3])?;
+        let (h, w, _) = hwc(depth.shape(), "depth", &[1])?;
         if h > 4096 || w > 4096 || h < 16 || w < 16 {
-            return Err(value_error(format!("rgb is {h}×{w}; images from 16 to 4096 pixels a side are accepted")));
+            return Err(value_error(format!("depth is {h}×{w}; images from 16 to 4096 pixels a side are accepted")));
         }
-        let (dh, dw, _) = hwc(depth.shape(), "depth", &[1])?;
-        if (dh, dw) != (h, w) {
-            return Err(value_error(format!("depth is {dh}×{dw} but rgb is {h}×{w}")));
-        }
+        let rgb_data = match &rgb {
+            Some(rgb) => {
+                let (rh, rw, _) = hwc(rgb.shape(), "rgb", &[3])?;
+                if (rh, rw) != (h, w) {
+                    return Err(value_error(format!("depth is {h}×{w} but rgb is {rh}×{rw}")));
+                }
+                rgb.as_slice().map_err(|_| value_error("rgb must be C-contiguous"))?.to_vec()
+            }
+            None if self.config.detector.kind == topvnav_eval::DetectorKind::Http => {
+                return Err(value_error("the HTTP detector reads colour: observations need 'rgb'"));
+            }
+            None => Vec::new(),
+        };
+        let (cw, ch) = if rgb.is_some() { (w as u32, h as u32) } else { (0, 0) };
         let s = self.config.sim.sensors;
-        let rgb_data = rgb.as_slice().map_err(|_| value_error("rgb must be C-contiguous"))?.to_vec();
         let depth_data: Vec<f32> = depth
             .as_slice()
             .map_err(|_| value_error("depth must be C-contiguous"))?
@@ -167,7 +177,7 @@ impl NativeAgent {
             Some(a) => {
                 let (sh, sw, _) = hwc(a.shape(), "semantic", &[1])?;
                 if (sh, sw) != (h, w) {
-                    return Err(value_error(format!("semantic is {sh}×{sw} but rgb is {h}×{w}")));
+                    return Err(value_error(format!("semantic is {sh}×{sw} but depth is {h}×{w}")));
                 }
                 if self.semantic_categories.is_empty()
                     && matches!(
@@ -195,7 +205,7 @@ impl NativeAgent {
         intrinsics.width = w as u32;
         intrinsics.height = h as u32;
         let obs = Observation {
-            rgb: RgbImage { width: w as u32, height: h as u32, data: rgb_data },
+            rgb: RgbImage { width: cw, height: ch, data: rgb_data },
             depth: DepthImage {
                 width: w as u32,
                 height: h as u32,
@@ -446,6 +456,7 @@ impl NativeEnv {
 #[pyclass(unsendable)]
 struct NativeSim {
     config: SimConfig,
+    depth: DepthEncoding,
     houses: HouseCache,
     house: Option<Arc<House>>,
     state: AgentState,
@@ -458,13 +469,16 @@ struct NativeSim {
 #[pymethods]
 impl NativeSim {
     /// `config_toml`: a topvnav configuration whose `[sim.sensors]` and `[sim.agent]` the
-    /// Python side filled in from habitat-lab's simulator config.
+    /// Python side filled in from habitat-lab's simulator config; `colour`: whether an RGB
+    /// sensor reads colour (without one the renderer skips shading, as `topvnav eval`
+    /// does); `depth`: "metres" or "normalized", the depth sensor's encoding.
     #[new]
-    #[pyo3(signature = (config_toml, source))]
-    fn new(config_toml: &str, source: &str) -> PyResult<Self> {
+    #[pyo3(signature = (config_toml, source, colour=true, depth="metres"))]
+    fn new(config_toml: &str, source: &str, colour: bool, depth: &str) -> PyResult<Self> {
         let mut config = config_of(config_toml, source, None)?.sim;
-        config.sensors.colour = true;
+        config.sensors.colour = colour;
         Ok(Self {
+            depth: depth_encoding(depth)?,
             config,
             houses: HouseCache::default(),
             house: None,
@@ -511,9 +525,17 @@ impl NativeSim {
         (habitat_position(p.position), habitat_rotation(p.heading))
     }
 
-    /// The camera's tilt, radians (positive up).
-    fn pitch(&self) -> f64 {
-        self.state.pitch
+    /// The agent's exact state in our frame, to put back with [`Self::set_world_state`]:
+    /// (x, y, heading, pitch).
+    fn world_state(&self) -> (f64, f64, f64, f64) {
+        let s = self.state;
+        (s.pose.position.x, s.pose.position.y, s.pose.heading, s.pitch)
+    }
+
+    /// Puts back a state of [`Self::world_state`] and renders.
+    fn set_world_state(&mut self, x: f64, y: f64, heading: f64, pitch: f64) -> PyResult<()> {
+        self.state = AgentState { pose: Pose::new(WorldPoint::new(x, y), heading), pitch };
+        self.render()
     }
 
     /// Applies an action index (0 stop, 1 move_forward, 2 turn_left, 3 turn_right, 4
@@ -541,19 +563,31 @@ impl NativeSim {
         self.collided
     }
 
-    /// The latest frame: rgb (H, W, 3) uint8, depth (H, W) float32 metres (clamped to the
-    /// sensor's range), semantic (H, W) uint32 instance ids.
+    /// The latest frame, handed over (each frame can be taken once): rgb (H, W, 3) uint8
+    /// (None without colour), depth (H, W, 1) float32 in the sensor's encoding (metres
+    /// within the range, or habitat-lab's normalisation `(d − min) / (max − min)`, the same
+    /// float32 operations as its `HabitatSimDepthSensor`), semantic (H, W, 1) int32
+    /// instance ids (habitat-lab's semantic sensor type).
     #[allow(clippy::type_complexity)]
-    fn frame<'py>(
-        &self,
+    fn take_frame<'py>(
+        &mut self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray3<u8>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<u32>>)> {
-        let obs = self.last.as_ref().ok_or_else(|| PyRuntimeError::new_err("no frame yet: set_pose() first"))?;
+    ) -> PyResult<(Option<Bound<'py, PyArray3<u8>>>, Bound<'py, PyArray3<f32>>, Bound<'py, PyArray3<i32>>)> {
+        let obs =
+            self.last.take().ok_or_else(|| PyRuntimeError::new_err("no new frame: set_pose() or step() first"))?;
         let (w, h) = (obs.depth.width as usize, obs.depth.height as usize);
-        let rgb = image_array(py, obs.rgb.clone())?;
-        let depth = Array2::from_shape_vec((h, w), obs.depth.data.clone()).map_err(value_error)?.into_pyarray(py);
-        let ids = obs.semantic.as_ref().map(|s| s.ids.clone()).unwrap_or_else(|| vec![0; w * h]);
-        let semantic = Array2::from_shape_vec((h, w), ids).map_err(value_error)?.into_pyarray(py);
+        let rgb = if obs.rgb.data.is_empty() { None } else { Some(image_array(py, obs.rgb)?) };
+        let (lo, hi) = (obs.depth.min, obs.depth.max);
+        let mut d = obs.depth.data;
+        if self.depth == DepthEncoding::Normalized {
+            d.iter_mut().for_each(|v| *v = self.depth.encode(v.clamp(lo, hi), lo, hi));
+        }
+        let depth = Array3::from_shape_vec((h, w, 1), d).map_err(value_error)?.into_pyarray(py);
+        let ids: Vec<i32> = match obs.semantic {
+            Some(s) => s.ids.into_iter().map(|i| i as i32).collect(),
+            None => vec![0; w * h],
+        };
+        let semantic = Array3::from_shape_vec((h, w, 1), ids).map_err(value_error)?.into_pyarray(py);
         Ok((rgb, depth, semantic))
     }
 
@@ -564,11 +598,8 @@ impl NativeSim {
     fn set_targets(&mut self, targets: Vec<[f64; 3]>) -> PyResult<usize> {
         let house = self.house()?;
         let grid = &house.grid;
-        let mut cells: Vec<GridCell> = targets
-            .iter()
-            .filter_map(|t| grid.cell_of(world_of(*t)))
-            .filter(|c| grid.is_navigable(*c))
-            .collect();
+        let mut cells: Vec<GridCell> =
+            targets.iter().filter_map(|t| grid.cell_of(world_of(*t))).filter(|c| grid.is_navigable(*c)).collect();
         cells.sort_by_key(|c| (c.y, c.x));
         cells.dedup();
         if self.view_points.as_ref().is_none_or(|(k, _)| *k != cells) {

@@ -79,7 +79,9 @@ def test_a_goalless_reset_reads_the_goal_from_objectgoal():
 def test_gps_and_compass_follow_the_moves_computed_by_hand():
     env = topvnav.sim.Env("val-mini", episode_ids=["val-mini/000-0"], depth="metres")
     obs = env.reset()
-    assert obs["gps"].tolist() == [0.0, 0.0] and obs["compass"].tolist() == [0.0]
+    # At the start habitat-lab's GPS reads the float32 rounding of the start position (its
+    # EpisodicGPSSensor rounds the origin to float32), so nearly but not exactly zero.
+    assert np.abs(obs["gps"]).max() < 1e-6 and obs["compass"].tolist() == [0.0]
     assert obs["gps"].dtype == np.float32 and obs["compass"].dtype == np.float32
     assert obs["depth"].shape == (480, 640, 1) and obs["rgb"].shape == (480, 640, 3)
     # Turn left three times (90°), step forward: the agent moved to its start's left.
@@ -104,7 +106,7 @@ def test_gps_and_compass_follow_the_moves_computed_by_hand():
     if step > 0.01:
         assert math.isclose(float(obs["gps"][0] - g0[0]), step * math.cos(math.pi / 6), abs_tol=1e-5)
         assert math.isclose(float(obs["gps"][1] - g0[1]), -step * math.sin(math.pi / 6), abs_tol=1e-5)
-    # Compass wraps into (−π, π]: seven more left turns from +30° is 240° ≡ −120°.
+    # Compass wraps into [−π, π]: seven more left turns from +30° is 240° ≡ −120°.
     for _ in range(7):
         obs = env.step(2)
     assert math.isclose(float(obs["compass"][0]), -2 * math.pi / 3, abs_tol=1e-6)

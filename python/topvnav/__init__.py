@@ -188,20 +188,24 @@ class Agent:
         return self._native.category_of_index(int(_scalar(goal, "objectgoal")))
 
     def act(self, observations: Mapping[str, Any]) -> int:
-        """The next action index for habitat-lab's observation dictionary."""
+        """The next action index for habitat-lab's observation dictionary (``rgb`` may be
+        absent unless the detector is the HTTP one: the built-in detectors read depth and
+        semantics)."""
         if not self._started:
             if "objectgoal" not in observations:
                 raise ValueError("no goal: call reset(goal) or give observations['objectgoal']")
             self._goal = self._goal_name(observations["objectgoal"])
             self._native.reset(self._goal, self._semantic, self._episode)
             self._started = True
-        for key in ("rgb", "depth", "gps", "compass"):
+        for key in ("depth", "gps", "compass"):
             if key not in observations:
                 raise ValueError(f"observations lack {key!r} (have {sorted(observations)})")
-        rgb = np.asarray(observations["rgb"])
-        if rgb.ndim == 3 and rgb.shape[-1] == 4:
-            rgb = rgb[..., :3]
-        rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
+        rgb = observations.get("rgb")
+        if rgb is not None:
+            rgb = np.asarray(rgb)
+            if rgb.ndim == 3 and rgb.shape[-1] == 4:
+                rgb = rgb[..., :3]
+            rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
         depth = np.ascontiguousarray(observations["depth"], dtype=np.float32)
         gps = np.asarray(observations["gps"], dtype=np.float32).reshape(-1)
         if gps.size != 2:
@@ -209,7 +213,13 @@ class Agent:
         compass = _scalar(np.asarray(observations["compass"], dtype=np.float32), "compass")
         semantic = observations.get("semantic")
         if semantic is not None:
-            semantic = np.ascontiguousarray(semantic, dtype=np.uint32)
+            semantic = np.asarray(semantic)
+            if semantic.dtype == np.int32 and semantic.flags.c_contiguous:
+                # habitat-lab's int32 ids, read in place (ids are never negative; one that
+                # were would read as an id no category has)
+                semantic = semantic.view(np.uint32)
+            else:
+                semantic = np.ascontiguousarray(semantic, dtype=np.uint32)
         return self._native.act(rgb, depth, (float(gps[0]), float(gps[1])), compass, semantic)
 
     def last_decision(self) -> Optional[dict]:

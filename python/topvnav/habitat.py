@@ -272,6 +272,9 @@ def _habitat(args: argparse.Namespace) -> dict:
     # image; only the HTTP detector reads colour.
     use_semantic = agent_config.get("detector", {}).get("kind", "simulated") != "http"
     with read_write(config):
+        if use_semantic and "rgb_sensor" in sensors_cfg:
+            # Nothing reads colour (as `topvnav eval` then skips shading): no RGB sensor.
+            del sensors_cfg["rgb_sensor"]
         if use_semantic and "semantic_sensor" not in sensors_cfg:
             from habitat.config.default_structured_configs import HabitatSimSemanticSensorConfig
 

@@ -2,12 +2,18 @@
 //! virtual environment (target/python-venv), then `pytest python/tests` against this
 //! build's `topvnav` binary (the tests compare the two, episode by episode).
 //!
-//! Needs python3 and the PyPI registry (maturin, numpy, pytest). Where either is missing
+//! Needs python3 and the PyPI registry (maturin, numpy, pytest, and habitat-lab, whose own
+//! loader, `habitat.Env`, measures and `Benchmark` run over topvnav's simulator in
+//! python/tests/test_habitat_lab.py). Where either is missing
 //! the test says so and passes, unless TOPVNAV_REQUIRE_PYTHON=1 (as `.ci/run` sets it
 //! whenever python3 exists), which turns any missing piece into a failure.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// The habitat-lab release the backend is tested against (PyPI; it installs without
+/// habitat-sim, which has no wheel).
+const HABITAT_LAB: &str = "habitat-lab==0.3.320260507";
 
 fn required() -> bool {
     std::env::var("TOPVNAV_REQUIRE_PYTHON").is_ok_and(|v| v == "1")
@@ -45,10 +51,12 @@ fn the_python_package_builds_and_its_tests_pass() {
             return unavailable(&e);
         }
     }
-    if !(bin.join("maturin").exists() && bin.join("pytest").exists()) {
+    let has_habitat_lab =
+        Command::new(&py).args(["-m", "pip", "show", "-q", "habitat-lab"]).output().is_ok_and(|o| o.status.success());
+    if !(bin.join("maturin").exists() && bin.join("pytest").exists() && has_habitat_lab) {
         let pip = run(
-            Command::new(&py).args(["-m", "pip", "install", "-q", "maturin>=1.5,<2", "numpy", "pytest"]),
-            "pip install maturin numpy pytest",
+            Command::new(&py).args(["-m", "pip", "install", "-q", "maturin>=1.5,<2", "numpy", "pytest", HABITAT_LAB]),
+            &format!("pip install maturin numpy pytest {HABITAT_LAB}"),
         );
         if let Err(e) = pip {
             return unavailable(&e);

@@ -143,7 +143,10 @@ class _RGB(_Camera, RGBSensor):
         return spaces.Box(low=0, high=255, shape=(self.config.height, self.config.width, 3), dtype=np.uint8)
 
     def get_observation(self, *args: Any, **kwargs: Any) -> np.ndarray:
-        return self._sim._frame()[0]
+        rgb = self._sim._frame()[0]
+        if rgb is None:  # pragma: no cover - the suite has an RGB sensor whenever this runs
+            raise RuntimeError(f"{SIMULATOR}: no colour was rendered")
+        return rgb
 
 
 class _Depth(_Camera, DepthSensor):
@@ -160,13 +163,10 @@ class _Depth(_Camera, DepthSensor):
         return spaces.Box(low=self.min_depth_value, high=self.max_depth_value, shape=shape, dtype=np.float32)
 
     def get_observation(self, *args: Any, **kwargs: Any) -> np.ndarray:
-        # As habitat-lab's HabitatSimDepthSensor: clip to the range, add the channel, and
-        # normalise to [0, 1] when asked.
-        obs = np.clip(self._sim._frame()[1], self.min_depth_value, self.max_depth_value)
-        obs = np.expand_dims(obs, axis=2)
-        if self.normalize_depth:
-            obs = (obs - self.min_depth_value) / (self.max_depth_value - self.min_depth_value)
-        return obs
+        # As habitat-lab's HabitatSimDepthSensor makes it (clipped to the range, a channel
+        # added, normalised to [0, 1] when asked): the Rust side does the same float32
+        # operations in one pass.
+        return self._sim._frame()[1]
 
 
 class _Semantic(_Camera, SemanticSensor):
@@ -179,7 +179,7 @@ class _Semantic(_Camera, SemanticSensor):
         )
 
     def get_observation(self, *args: Any, **kwargs: Any) -> np.ndarray:
-        return self._sim._frame()[2][..., None].astype(np.int32)
+        return self._sim._frame()[2]
 
 
 #: habitat-lab's sensor config types and the cameras that play them.
@@ -266,7 +266,10 @@ class TopvnavSim(Simulator):
                     f"{', '.join(_CAMERAS)}"
                 )
             specs[key] = spec
-        self._native = _native.NativeSim(_sim_toml(config, specs), "habitat-lab simulator config")
+        depth = next((c for c in specs.values() if c.type == "HabitatSimDepthSensor"), None)
+        colour = any(c.type == "HabitatSimRGBSensor" for c in specs.values())
+        encoding = "normalized" if depth is not None and depth.normalize_depth else "metres"
+        self._native = _native.NativeSim(_sim_toml(config, specs), "habitat-lab simulator config", colour, encoding)
         cams = []
         for key, spec in specs.items():
             uuid = spec.uuid if "uuid" in spec and spec.uuid else key.replace("_sensor", "")
@@ -320,6 +323,7 @@ class TopvnavSim(Simulator):
             self._start = (self.sample_navigable_point(), [0.0, 0.0, 0.0, 1.0])
         position, rotation = self._start
         self._native.set_pose([float(v) for v in position], _coeffs(rotation), self._heading)
+        self._cached = None
         self.agents[0].level()
         self._pitch_seen = 0.0
         self._collided = False
@@ -351,9 +355,9 @@ class TopvnavSim(Simulator):
         self._native.seed(int(seed) & 0xFFFFFFFFFFFFFFFF)
 
     def close(self, destroy: bool = True) -> None:
-        self._cached = None
+        """Nothing to release: houses are cached and freed with the simulator."""
 
-    def render(self, mode: str = "rgb") -> np.ndarray:
+    def render(self, mode: str = "rgb") -> Optional[np.ndarray]:
         return self._frame()[0]
 
     # --- state ------------------------------------------------------------------------
@@ -381,7 +385,7 @@ class TopvnavSim(Simulator):
         if position is None and rotation is None:
             return self._observations()
         here = self._native.pose()
-        pitch = self._native.pitch()
+        saved = self._native.world_state()
         self._native.set_pose(
             [float(v) for v in (position if position is not None else here[0])],
             _coeffs(rotation if rotation is not None else here[1]),
@@ -390,9 +394,7 @@ class TopvnavSim(Simulator):
         self._cached = None
         obs = self._observations()
         if not keep_agent_at_new_pose:
-            self._native.set_pose(list(here[0]), list(here[1]), None)
-            if pitch:
-                self._native.tilt(math.degrees(pitch))
+            self._native.set_world_state(*saved)
             self._cached = None
         return obs
 
@@ -446,11 +448,12 @@ class TopvnavSim(Simulator):
 
     def _frame(self) -> tuple:
         if self._cached is None:
-            self._cached = self._native.frame()
+            self._cached = self._native.take_frame()
         return self._cached
 
     def _observations(self) -> Any:
-        self._cached = None
+        """The sensors' readings of the latest frame (rendered by whatever moved the agent
+        or its camera last; a stop renders nothing and reads the same frame)."""
         return self._sensor_suite.get_observations()
 
 
