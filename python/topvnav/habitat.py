@@ -1,11 +1,17 @@
-"""Evaluate topvnav on habitat-lab's ObjectNav (HM3D, MP3D), writing the same
-``episodes.jsonl`` and ``summary.json`` as ``topvnav eval``, so ``topvnav report`` reads both.
+"""Evaluate topvnav on habitat-lab's ObjectNav (HM3D, MP3D, or the built-in houses through
+habitat-lab), writing the same ``episodes.jsonl`` and ``summary.json`` as ``topvnav eval``, so
+``topvnav report`` reads both.
 
+    python -m topvnav.habitat --config benchmark/nav/objectnav/objectnav_hm3d.yaml \
+        --override habitat.simulator.type=TopvnavSim-v0 --override habitat.dataset.split=val-mini \
+        --override habitat.dataset.data_path=data/topvnav/val-mini/val-mini.json.gz --out runs/hm
     python -m topvnav.habitat --config benchmark/nav/objectnav/objectnav_hm3d.yaml --out runs/hm3d
     python -m topvnav.habitat --simulator topvnav-sim --split val-mini --out runs/sim
 
-Targets habitat-lab 0.3.1 with habitat-sim 0.3.1 (conda: ``conda install habitat-sim=0.3.1
-withbullet headless -c conda-forge -c aihabitat``; ``pip install habitat-lab==0.3.1``).
+The first runs habitat-lab's own Env, task and measures over the built-in simulator
+(``TopvnavSim-v0``, :mod:`topvnav.habitat_backend`; the dataset comes from ``topvnav
+episodes --habitat-dataset``); the second needs habitat-sim for HM3D's scenes; the third
+needs no habitat-lab. Tested with habitat-lab 0.3.320260507 (PyPI); see docs/habitat.md.
 Interrupted runs resume: finished episodes are skipped and never run twice. ``--shard I/N``
 runs every N-th episode for a batch array job; ``topvnav merge`` joins the shards.
 """
@@ -365,10 +371,14 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m topvnav.habitat",
         description="Run topvnav on habitat-lab ObjectNav (or on the built-in simulator) and write "
-        "episodes.jsonl and summary.json as `topvnav eval` does.",
+        "episodes.jsonl and summary.json as `topvnav eval` does. Without habitat-sim, choose the "
+        "built-in simulator as habitat-lab's: --override habitat.simulator.type=TopvnavSim-v0 with a "
+        "dataset from `topvnav episodes --habitat-dataset DIR` (docs/habitat.md).",
     )
     p.add_argument("--config", help="habitat-lab task config, e.g. benchmark/nav/objectnav/objectnav_hm3d.yaml")
-    p.add_argument("--override", action="append", help="a habitat config override, e.g. habitat.dataset.split=val")
+    p.add_argument("--override", action="append",
+                   help="a habitat config override, e.g. habitat.dataset.split=val or "
+                   "habitat.simulator.type=TopvnavSim-v0 (repeat for several)")
     p.add_argument("--simulator", choices=["habitat", "topvnav-sim"], default="habitat")
     p.add_argument("--split", default=None, help="with --simulator topvnav-sim: val-mini, val, val-mp3d or a split file")
     p.add_argument("--out", required=True, help="output folder (resumed if it holds results)")

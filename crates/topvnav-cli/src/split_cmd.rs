@@ -87,10 +87,10 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
         );
         println!(
             "run it: python -m topvnav.habitat --config benchmark/nav/objectnav/objectnav_hm3d.yaml \\\n  \
-             --override habitat.simulator.type=TopvnavSim-v0 habitat.dataset.split={} \\\n  \
-             habitat.dataset.data_path={}/{{split}}/{{split}}.json.gz --out runs/{}",
+             --override habitat.simulator.type=TopvnavSim-v0 --override habitat.dataset.split={} \\\n  \
+             --override habitat.dataset.data_path={} --out runs/{}",
             split.name,
-            dir.display(),
+            w.split_file.display(),
             split.name
         );
         return Ok(());
