@@ -71,15 +71,6 @@ pub struct KeyAreas {
     pub fallback: bool,
 }
 
-/// DBSCAN (Eq. 1: N_ε(p_i), the point itself included; a core point has at least
-/// `min_pts` neighbours) in time linear in the number of points for bounded density: points
-/// are bucketed in square cells of side ε/√2, so that all points of one cell are neighbours
-/// (a cell holding `min_pts` points holds only core points), and only the 5 × 5 cells
-/// around a cell can hold neighbours. Clusters are the connected core points (two core
-/// cells join when any pair of their core points is within ε); a border point joins the
-/// first cluster that has a core point within ε of it. Clusters come in the order of their
-/// smallest core point, each sorted: exactly [`dbscan`]'s result, which visits points in
-/// index order.
 /// A cheap hasher for cell keys (pairs of small integers): a multiply–xorshift per word,
 /// several times faster than the default SipHash, which guards against attacks that cell
 /// coordinates cannot mount.
@@ -106,6 +97,19 @@ impl std::hash::Hasher for CellHasher {
 
 type CellMap<V> = HashMap<(i64, i64), V, std::hash::BuildHasherDefault<CellHasher>>;
 
+/// DBSCAN (Eq. 1: N_ε(p_i), the point itself included; a core point has at least
+/// `min_pts` neighbours) in time linear in the number of points for bounded density: points
+/// are bucketed in square cells of side ε/√2, so that all points of one cell are neighbours
+/// (a cell holding `min_pts` points holds only core points), and only the 5 × 5 cells
+/// around a cell can hold neighbours. Clusters are the connected core points (two core
+/// cells join when any pair of their core points is within ε); a border point joins the
+/// first cluster that has a core point within ε of it. Clusters come in the order of their
+/// smallest core point, each sorted: exactly [`dbscan`]'s result, which visits points in
+/// index order.
+///
+/// The cells live in flat arrays (points grouped by cell, each cell's neighbour cells in
+/// one list), found through a dense index over the points' bounding box where that is
+/// small, else a hash map: no allocation per cell.
 fn dbscan_grid(points: &[WorldPoint], eps: f64, min_pts: usize) -> Vec<Vec<usize>> {
     let n = points.len();
     if n == 0 || eps.is_nan() || eps <= 0.0 {
@@ -113,48 +117,55 @@ fn dbscan_grid(points: &[WorldPoint], eps: f64, min_pts: usize) -> Vec<Vec<usize
     }
     let side = eps / std::f64::consts::SQRT_2;
     let key = |p: WorldPoint| ((p.x / side).floor() as i64, (p.y / side).floor() as i64);
-    // Occupied cells, numbered in order of first point; each point's cell.
-    let mut id_of: CellMap<usize> = CellMap::default();
-    let mut members: Vec<Vec<usize>> = Vec::new();
-    let mut keys: Vec<(i64, i64)> = Vec::new();
-    let cell: Vec<usize> = points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let k = key(*p);
-            let c = *id_of.entry(k).or_insert_with(|| {
-                keys.push(k);
-                members.push(Vec::new());
-                keys.len() - 1
-            });
-            members[c].push(i);
-            c
-        })
-        .collect();
+    let keys_of: Vec<(i64, i64)> = points.iter().map(|p| key(*p)).collect();
+    let cells = CellIndex::new(&keys_of);
+    let m = cells.keys.len();
+    // Points grouped by cell (counting sort; index order within a cell).
+    let mut start = vec![0usize; m + 1];
+    for &c in &cells.cell {
+        start[c + 1] += 1;
+    }
+    for c in 0..m {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut order = vec![0usize; n];
+    for (i, &c) in cells.cell.iter().enumerate() {
+        order[fill[c]] = i;
+        fill[c] += 1;
+    }
+    let members = |c: usize| &order[start[c]..start[c + 1]];
     // The occupied cells of each cell's 5 × 5 block without its corners (which lie farther
     // than ε from every point of the centre cell), itself included.
-    let block: Vec<Vec<usize>> = keys
-        .iter()
-        .map(|&(kx, ky)| {
-            (-2..=2i64)
-                .flat_map(|dx| (-2..=2i64).map(move |dy| (dx, dy)))
-                .filter(|(dx, dy)| dx.abs() + dy.abs() < 4)
-                .filter_map(|(dx, dy)| id_of.get(&(kx + dx, ky + dy)).copied())
-                .collect()
-        })
-        .collect();
+    let mut block_start = Vec::with_capacity(m + 1);
+    let mut block = Vec::with_capacity(m * 9);
+    block_start.push(0);
+    for &(kx, ky) in &cells.keys {
+        for dx in -2..=2i64 {
+            for dy in -2..=2i64 {
+                if dx.abs() + dy.abs() < 4 {
+                    if let Some(d) = cells.get((kx + dx, ky + dy)) {
+                        block.push(d);
+                    }
+                }
+            }
+        }
+        block_start.push(block.len());
+    }
+    let near = |c: usize| &block[block_start[c]..block_start[c + 1]];
     let within = |i: usize, j: usize| points[i].distance(points[j]) <= eps;
     // Core points: in a full cell, or with enough neighbours counted across the block.
     let mut core = vec![false; n];
-    for (c, m) in members.iter().enumerate() {
-        if m.len() >= min_pts {
-            m.iter().for_each(|&i| core[i] = true);
+    for c in 0..m {
+        let here = members(c);
+        if here.len() >= min_pts {
+            here.iter().for_each(|&i| core[i] = true);
             continue;
         }
-        for &i in m {
+        for &i in here {
             let mut count = 0;
-            'count: for &d in &block[c] {
-                for &j in &members[d] {
+            'count: for &d in near(c) {
+                for &j in members(d) {
                     count += usize::from(within(i, j));
                     if count >= min_pts {
                         break 'count;
@@ -164,9 +175,17 @@ fn dbscan_grid(points: &[WorldPoint], eps: f64, min_pts: usize) -> Vec<Vec<usize
             core[i] = count >= min_pts;
         }
     }
+    // Each cell's core points, grouped the same way.
+    let mut core_start = Vec::with_capacity(m + 1);
+    let mut cores = Vec::with_capacity(n);
+    core_start.push(0);
+    for c in 0..m {
+        cores.extend(members(c).iter().copied().filter(|&i| core[i]));
+        core_start.push(cores.len());
+    }
+    let cores_of = |c: usize| &cores[core_start[c]..core_start[c + 1]];
     // Core cells joined by a close pair of core points (union–find over cells).
-    let cores: Vec<Vec<usize>> = members.iter().map(|m| m.iter().copied().filter(|&i| core[i]).collect()).collect();
-    let mut parent: Vec<usize> = (0..keys.len()).collect();
+    let mut parent: Vec<usize> = (0..m).collect();
     fn find(parent: &mut [usize], mut a: usize) -> usize {
         while parent[a] != a {
             parent[a] = parent[parent[a]];
@@ -174,26 +193,26 @@ fn dbscan_grid(points: &[WorldPoint], eps: f64, min_pts: usize) -> Vec<Vec<usize
         }
         a
     }
-    for a in 0..keys.len() {
-        if cores[a].is_empty() {
+    for a in 0..m {
+        if cores_of(a).is_empty() {
             continue;
         }
-        for &b in &block[a] {
-            if b <= a || cores[b].is_empty() || find(&mut parent, a) == find(&mut parent, b) {
+        for &b in near(a) {
+            if b <= a || cores_of(b).is_empty() || find(&mut parent, a) == find(&mut parent, b) {
                 continue;
             }
-            if cores[b].iter().any(|&j| cores[a].iter().any(|&i| within(i, j))) {
+            if cores_of(b).iter().any(|&j| cores_of(a).iter().any(|&i| within(i, j))) {
                 let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
                 parent[ra.max(rb)] = ra.min(rb);
             }
         }
     }
     // Clusters in the order of their smallest core point.
-    let mut cluster_of_root: Vec<Option<usize>> = vec![None; keys.len()];
+    let mut cluster_of_root: Vec<Option<usize>> = vec![None; m];
     let mut label: Vec<Option<usize>> = vec![None; n];
     let mut clusters: Vec<Vec<usize>> = Vec::new();
     for i in (0..n).filter(|&i| core[i]) {
-        let root = find(&mut parent, cell[i]);
+        let root = find(&mut parent, cells.cell[i]);
         let c = *cluster_of_root[root].get_or_insert_with(|| {
             clusters.push(Vec::new());
             clusters.len() - 1
@@ -203,8 +222,12 @@ fn dbscan_grid(points: &[WorldPoint], eps: f64, min_pts: usize) -> Vec<Vec<usize
     }
     // Border points: the earliest cluster with a core point within ε.
     for i in (0..n).filter(|&i| !core[i]) {
-        let best =
-            block[cell[i]].iter().flat_map(|&d| &cores[d]).filter(|&&j| within(i, j)).filter_map(|&j| label[j]).min();
+        let best = near(cells.cell[i])
+            .iter()
+            .flat_map(|&d| cores_of(d))
+            .filter(|&&j| within(i, j))
+            .filter_map(|&j| label[j])
+            .min();
         if let Some(c) = best {
             clusters[c].push(i);
         }
@@ -213,6 +236,73 @@ fn dbscan_grid(points: &[WorldPoint], eps: f64, min_pts: usize) -> Vec<Vec<usize
         c.sort_unstable();
     }
     clusters
+}
+
+/// The occupied cells of a set of cell keys: each key's cell number and a lookup, through a
+/// dense array over the keys' bounding box when it has at most 16 slots per key (plus 1,024),
+/// else a hash map.
+struct CellIndex {
+    /// The occupied cells' keys, numbered in order of first point.
+    keys: Vec<(i64, i64)>,
+    /// Each point's cell.
+    cell: Vec<usize>,
+    lookup: Lookup,
+}
+
+enum Lookup {
+    Dense { x0: i64, y0: i64, w: i64, h: i64, slots: Vec<u32> },
+    Sparse(CellMap<usize>),
+}
+
+impl CellIndex {
+    fn new(keys_of: &[(i64, i64)]) -> Self {
+        let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
+        for &(x, y) in keys_of {
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+        }
+        let (w, h) = (x1.saturating_sub(x0).saturating_add(1), y1.saturating_sub(y0).saturating_add(1));
+        let budget = 16 * keys_of.len() as i64 + 1024;
+        let mut keys = Vec::new();
+        let mut cell = Vec::with_capacity(keys_of.len());
+        let lookup = if w > 0 && h > 0 && w <= budget && h <= budget && w * h <= budget {
+            let mut slots = vec![u32::MAX; (w * h) as usize];
+            for &(x, y) in keys_of {
+                let s = &mut slots[((y - y0) * w + (x - x0)) as usize];
+                if *s == u32::MAX {
+                    *s = keys.len() as u32;
+                    keys.push((x, y));
+                }
+                cell.push(*s as usize);
+            }
+            Lookup::Dense { x0, y0, w, h, slots }
+        } else {
+            let mut map = CellMap::default();
+            for &k in keys_of {
+                let c = *map.entry(k).or_insert_with(|| {
+                    keys.push(k);
+                    keys.len() - 1
+                });
+                cell.push(c);
+            }
+            Lookup::Sparse(map)
+        };
+        Self { keys, cell, lookup }
+    }
+
+    /// The cell number of key `k`, if a point lies in it.
+    fn get(&self, (x, y): (i64, i64)) -> Option<usize> {
+        match &self.lookup {
+            Lookup::Dense { x0, y0, w, h, slots } => {
+                let (dx, dy) = (x - x0, y - y0);
+                if dx < 0 || dy < 0 || dx >= *w || dy >= *h {
+                    return None;
+                }
+                let s = slots[(dy * w + dx) as usize];
+                (s != u32::MAX).then_some(s as usize)
+            }
+            Lookup::Sparse(map) => map.get(&(x, y)).copied(),
+        }
+    }
 }
 
 /// The neighbour lists N_ε(p_i) (Eq. 1), the point itself included, by brute force: the
