@@ -153,7 +153,14 @@ fn dbscan_grid(points: &[WorldPoint], eps: f64, min_pts: usize) -> Vec<Vec<usize
         block_start.push(block.len());
     }
     let near = |c: usize| &block[block_start[c]..block_start[c + 1]];
-    let within = |i: usize, j: usize| points[i].distance(points[j]) <= eps;
+    // `distance ≤ ε`, decided on the squared distance where it is far from ε² (no square
+    // root) and exactly as the reference decides it (with one) where it is near.
+    let (lo, hi) = (eps * eps * (1.0 - 1e-9), eps * eps * (1.0 + 1e-9));
+    let within = |i: usize, j: usize| {
+        let d = points[i] - points[j];
+        let d2 = d.x * d.x + d.y * d.y;
+        d2 < lo || (d2 <= hi && d2.sqrt() <= eps)
+    };
     // Core points: in a full cell, or with enough neighbours counted across the block.
     let mut core = vec![false; n];
     for c in 0..m {
@@ -351,8 +358,10 @@ fn centroid(points: &[WorldPoint], members: &[usize]) -> WorldPoint {
 /// Merges areas whose centroids lie within `eps` of each other, closest pair first,
 /// until no pair is that close.
 fn merge(points: &[WorldPoint], mut areas: Vec<Vec<usize>>, eps: f64) -> Vec<Vec<usize>> {
+    // Centroids are kept, and only the merged area's recomputed (from its sorted members,
+    // as a recomputation of all would give it).
+    let mut cents: Vec<WorldPoint> = areas.iter().map(|a| centroid(points, a)).collect();
     loop {
-        let cents: Vec<WorldPoint> = areas.iter().map(|a| centroid(points, a)).collect();
         let mut best: Option<(f64, usize, usize)> = None;
         for i in 0..areas.len() {
             for j in i + 1..areas.len() {
@@ -364,8 +373,10 @@ fn merge(points: &[WorldPoint], mut areas: Vec<Vec<usize>>, eps: f64) -> Vec<Vec
         }
         let Some((_, i, j)) = best else { return areas };
         let taken = areas.remove(j);
+        cents.remove(j);
         areas[i].extend(taken);
         areas[i].sort_unstable();
+        cents[i] = centroid(points, &areas[i]);
     }
 }
 
