@@ -4,17 +4,24 @@
 //! order settles each node at its exact cost (the planner's fast march uses a quarter-cell
 //! width; the simulator's grid Dijkstra half a cell).
 
-use std::collections::VecDeque;
-
 /// A monotone queue of items by cost: a ring of first-in first-out buckets `width` wide,
 /// enough of them to hold every cost within `max_step` of the smallest (no update raises a
 /// cost by more than one cell's step).
 pub struct BucketQueue {
     width: f32,
-    buckets: Vec<VecDeque<u32>>,
+    buckets: Vec<Bucket>,
     /// The bucket being emptied, counted from zero.
     at: usize,
     len: usize,
+}
+
+/// One bucket: its items in the order pushed and how many have been popped. A bucket is
+/// emptied before the next is taken (pushes may still join it meanwhile), so a plain vector
+/// with a read position serves as its first-in first-out queue, cleared once empty.
+#[derive(Default)]
+struct Bucket {
+    items: Vec<u32>,
+    taken: usize,
 }
 
 impl BucketQueue {
@@ -22,7 +29,7 @@ impl BucketQueue {
     /// `max_step`.
     pub fn new(width: f32, max_step: f32) -> Self {
         let n = ((max_step / width).ceil() as usize + 2).next_power_of_two();
-        Self { width, buckets: (0..n).map(|_| VecDeque::new()).collect(), at: 0, len: 0 }
+        Self { width, buckets: (0..n).map(|_| Bucket::default()).collect(), at: 0, len: 0 }
     }
 
     /// The bucket (counted from zero, not wrapped) an item pushed now at cost `key` would
@@ -38,7 +45,7 @@ impl BucketQueue {
     pub fn push(&mut self, key: f32, item: u32) {
         let b = self.bucket_of(key);
         let n = self.buckets.len();
-        self.buckets[b & (n - 1)].push_back(item);
+        self.buckets[b & (n - 1)].items.push(item);
         self.len += 1;
     }
 
@@ -50,10 +57,14 @@ impl BucketQueue {
         }
         let n = self.buckets.len();
         loop {
-            if let Some(item) = self.buckets[self.at & (n - 1)].pop_front() {
+            let bucket = &mut self.buckets[self.at & (n - 1)];
+            if let Some(&item) = bucket.items.get(bucket.taken) {
+                bucket.taken += 1;
                 self.len -= 1;
                 return Some(item);
             }
+            bucket.items.clear();
+            bucket.taken = 0;
             self.at += 1;
         }
     }
@@ -76,5 +87,41 @@ mod tests {
             got.push(i);
         }
         assert_eq!(got, vec![1, 3, 0, 2, 5, 4]);
+    }
+
+    #[test]
+    fn the_bucket_queue_pops_by_bucket_then_push_order_over_many_turns_of_its_ring() {
+        // A search's use: after each pop, pushes at most `max_step` above the cost popped
+        // (into the bucket being emptied, too). The order must be by bucket (never below the
+        // one being emptied), then by push, as a sorted list of (bucket, push number) gives.
+        let (width, max_step) = (0.25f32, 1.0f32);
+        let mut q = BucketQueue::new(width, max_step);
+        let mut model: Vec<(usize, usize, u32)> = Vec::new();
+        let (mut at, mut pushed, mut state) = (0usize, 0usize, 7u64);
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let mut keys = vec![0.0f32];
+        q.push(0.0, 0);
+        model.push((0, 0, 0));
+        while let Some(item) = q.pop() {
+            let k = model.iter().enumerate().min_by_key(|(_, &(b, n, _))| (b, n)).map(|(k, _)| k);
+            let (b, _, want) = model.swap_remove(k.expect("the model holds what the queue holds"));
+            assert_eq!(item, want);
+            at = at.max(b);
+            let base = keys[item as usize];
+            let children = if pushed < 3000 { 1 + next() % 2 } else { 0 };
+            for _ in 0..children {
+                let key = base + (next() % 1000) as f32 / 1000.0 * max_step;
+                let id = keys.len() as u32;
+                keys.push(key);
+                q.push(key, id);
+                pushed += 1;
+                model.push((((key / width) as usize).max(at), pushed, id));
+            }
+        }
+        assert!(model.is_empty() && q.pop().is_none(), "{} left in the model", model.len());
+        assert!(at > 24, "the ring of {} buckets turned only to bucket {at}", q.buckets.len());
     }
 }
