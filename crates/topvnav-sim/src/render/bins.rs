@@ -26,11 +26,8 @@ pub(super) struct DirectionBins {
 }
 
 impl DirectionBins {
-    /// No bins (a level camera needs none; `trace` is never called on it).
-    pub(super) fn empty() -> Self {
-        Self { near: Vec::new(), local: Vec::new(), starts: Vec::new(), items: Vec::new() }
-    }
-
+    /// The prisms binned by the arc of directions their footprints cover, seen from the
+    /// camera's floor position `o`, nearest footprint first within each bin.
     pub(super) fn new(world: &World, o: WorldPoint) -> Self {
         let near: Vec<f64> = world.prisms.iter().map(|p| p.rect.distance(o)).collect();
         let local = world.prisms.iter().map(|p| p.rect.to_local(o)).collect();
@@ -92,25 +89,45 @@ impl DirectionBins {
         ((diamond(d) * (BINS as f64 / 4.0)) as usize).min(BINS - 1)
     }
 
-    /// Lowers `best` to the nearest prism hit of the ray `dir` from height `h`: the prisms
-    /// of its direction's bin, nearest footprint first, until a footprint lies beyond the
-    /// best hit.
+    /// [`DirectionBins::trace_all`] for the one ray `dir`.
+    #[cfg(test)]
     pub(super) fn trace(&self, world: &World, h: f64, dir: [f64; 3], best: &mut Hit) {
-        let d2 = WorldPoint::new(dir[0], dir[1]);
-        let len = d2.norm();
-        if len < 1e-12 {
-            return; // straight up or down: floor or ceiling
-        }
-        let k = Self::bin(d2);
-        for &pi in &self.items[self.starts[k] as usize..self.starts[k + 1] as usize] {
-            if self.near[pi as usize] > best.s * len {
-                break;
+        self.trace_all(world, h, &[dir], std::slice::from_mut(best));
+    }
+
+    /// Lowers each `best[i]` to the nearest prism hit of the ray `dirs[i]` from height `h`:
+    /// the prisms of its direction's bin, nearest footprint first, until a footprint lies
+    /// beyond the best hit. Rays go in runs: each ray's length bound and bin first, for the
+    /// whole run (independent arithmetic, no branch on the scene), then each ray's walk down
+    /// its bin.
+    pub(super) fn trace_all(&self, world: &World, h: f64, dirs: &[[f64; 3]], best: &mut [Hit]) {
+        const RUN: usize = 32;
+        for (dirs, best) in dirs.chunks(RUN).zip(best.chunks_mut(RUN)) {
+            let mut reach = [(0.0f64, 0usize); RUN];
+            for (r, dir) in reach.iter_mut().zip(dirs) {
+                let (ax, ay) = (dir[0].abs(), dir[1].abs());
+                // An upper bound of the direction's length (the regular octagon's norm, at
+                // most 8.3% above it, exact along the axes): no footprint within the best
+                // hit's reach is ever skipped, and a ray needs no square root.
+                let len = ax.max(ay) + (std::f64::consts::SQRT_2 - 1.0) * ax.min(ay);
+                *r = (len, Self::bin(WorldPoint::new(dir[0], dir[1])));
             }
-            let pr = &world.prisms[pi as usize];
-            if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval_from(self.local[pi as usize], d2) {
-                if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
-                    if s < best.s {
-                        *best = Hit { s, normal, what: surface_hit(pr.surface) };
+            for ((&(len, k), dir), best) in reach.iter().zip(dirs).zip(best.iter_mut()) {
+                if len < 1e-12 {
+                    continue; // straight up or down: floor or ceiling
+                }
+                let d2 = WorldPoint::new(dir[0], dir[1]);
+                for &pi in &self.items[self.starts[k] as usize..self.starts[k + 1] as usize] {
+                    if self.near[pi as usize] > best.s * len {
+                        break;
+                    }
+                    let pr = &world.prisms[pi as usize];
+                    if let Some((s_in, s_out, n_in)) = pr.rect.ray_interval_from(self.local[pi as usize], d2) {
+                        if let Some((s, normal)) = hit_prism(pr.z0, pr.z1, s_in, s_out, n_in, h, dir[2]) {
+                            if s < best.s {
+                                *best = Hit { s, normal, what: surface_hit(pr.surface) };
+                            }
+                        }
                     }
                 }
             }

@@ -183,6 +183,9 @@ impl Basis {
 /// Columns per tile of the render loop.
 const TILE: usize = 16;
 
+/// A placeholder hit, overwritten before it is read.
+const NO_HIT: Hit = Hit { s: 0.0, normal: [0.0; 3], what: Hit3::Floor };
+
 /// The prism crossings of the floor-plane ray `o + s·d`, sorted by entry, up to the first
 /// floor-to-ceiling wall (which hides everything behind it).
 fn column_crossings(world: &World, o: WorldPoint, d: WorldPoint, ceiling: f64, out: &mut Vec<Crossing>) {
@@ -204,71 +207,100 @@ fn column_crossings(world: &World, o: WorldPoint, d: WorldPoint, ceiling: f64, o
     out.sort_unstable_by(|x, y| x.s_in.total_cmp(&y.s_in));
 }
 
-/// Renders the RGB, depth and semantic images seen from `camera`.
-pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Frame {
-    let k = sensors.intrinsics();
-    let (w, hgt) = (k.width as usize, k.height as usize);
-    let colour = sensors.colour;
-    let mut rgb = vec![0u8; if colour { w * hgt * 3 } else { 0 }];
-    let mut depth = vec![0f32; w * hgt];
-    let mut ids = vec![0u32; w * hgt];
-    let o = camera.pose.position;
-    let h = camera.height;
-    let ceiling = world.scene.wall_height;
-    let level = camera.pitch.abs() < 1e-9;
-    let basis = Basis::new(camera);
-    let focal = k.focal();
-    let col_a: Vec<f64> = (0..w).map(|u| (u as f64 + 0.5 - w as f64 / 2.0) / focal).collect();
-    let row_b: Vec<f64> = (0..hgt).map(|v| (v as f64 + 0.5 - hgt as f64 / 2.0) / focal).collect();
-    let mut seen = vec![false; world.scene.objects.len()];
-    let bins = if level { DirectionBins::empty() } else { DirectionBins::new(world, o) };
-    let mut write = |u: usize, v: usize, dir: [f64; 3], hit: Hit| {
-        let i = v * w + u;
+/// The three output images of a frame being written, and which objects they show.
+struct Canvas<'a> {
+    world: &'a World,
+    /// Whether `rgb` is written, and the depth sensor's range.
+    colour: bool,
+    min_depth: f32,
+    max_depth: f32,
+    /// The camera's floor position and height.
+    o: WorldPoint,
+    h: f64,
+    rgb: Vec<u8>,
+    depth: Vec<f32>,
+    ids: Vec<u32>,
+    /// Which of the scene's objects some pixel shows.
+    seen: Vec<bool>,
+}
+
+impl Canvas<'_> {
+    /// Writes pixel `i` from its ray `dir` and the nearest hit along it (inlined into each
+    /// render loop: it runs once per pixel).
+    #[inline(always)]
+    fn write(&mut self, i: usize, dir: [f64; 3], hit: Hit) {
+        let world = self.world;
         if let Hit3::Object(oi) = hit.what {
-            seen[oi] = true;
+            self.seen[oi] = true;
         }
-        let p = WorldPoint::new(o.x + hit.s * dir[0], o.y + hit.s * dir[1]);
+        let p = WorldPoint::new(self.o.x + hit.s * dir[0], self.o.y + hit.s * dir[1]);
         // Floor and ceiling exist only over the rooms: beyond the house (through a window
         // or an open outer doorway) there is nothing, and the depth sensor has no return.
         let mut room = None;
         if matches!(hit.what, Hit3::Floor | Hit3::Ceiling) {
             room = world.room_index_at(p);
             if room.is_none() && !world.is_indoors(p) {
-                depth[i] = sensors.max_depth;
-                if colour {
-                    rgb[i * 3..i * 3 + 3].copy_from_slice(&EXTERIOR);
+                self.depth[i] = self.max_depth;
+                if self.colour {
+                    self.rgb[i * 3..i * 3 + 3].copy_from_slice(&EXTERIOR);
                 }
-                ids[i] = 0;
+                self.ids[i] = 0;
                 return;
             }
         }
-        depth[i] = (hit.s as f32).clamp(sensors.min_depth, sensors.max_depth);
-        ids[i] = match hit.what {
+        self.depth[i] = (hit.s as f32).clamp(self.min_depth, self.max_depth);
+        self.ids[i] = match hit.what {
             Hit3::Object(oi) => world.scene.objects[oi].id,
             _ => 0,
         };
-        if colour {
+        if self.colour {
             let room_type = room.map(|r| world.scene.rooms[r].room_type);
-            rgb[i * 3..i * 3 + 3].copy_from_slice(&shade(world, &hit, p, h + hit.s * dir[2], room_type));
+            let z = self.h + hit.s * dir[2];
+            self.rgb[i * 3..i * 3 + 3].copy_from_slice(&shade(world, &hit, p, z, room_type));
         }
+    }
+}
+
+/// Renders the RGB, depth and semantic images seen from `camera`.
+pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Frame {
+    let k = sensors.intrinsics();
+    let (w, hgt) = (k.width as usize, k.height as usize);
+    let o = camera.pose.position;
+    let h = camera.height;
+    let mut canvas = Canvas {
+        world,
+        colour: sensors.colour,
+        min_depth: sensors.min_depth,
+        max_depth: sensors.max_depth,
+        o,
+        h,
+        rgb: vec![0u8; if sensors.colour { w * hgt * 3 } else { 0 }],
+        depth: vec![0f32; w * hgt],
+        ids: vec![0u32; w * hgt],
+        seen: vec![false; world.scene.objects.len()],
     };
-    // Columns are processed in tiles, rows outer within a tile, so the three output images
-    // are written a cache line at a time rather than one column (480 lines) at a time.
-    let mut tile_crossings: Vec<Vec<Crossing>> = (0..TILE).map(|_| Vec::with_capacity(64)).collect();
-    for tile in (0..w).step_by(TILE) {
-        let cols = tile..(tile + TILE).min(w);
-        if level {
-            // One floor-plane ray for each whole column.
+    let ceiling = world.scene.wall_height;
+    let level = camera.pitch.abs() < 1e-9;
+    let basis = Basis::new(camera);
+    let focal = k.focal();
+    let col_a: Vec<f64> = (0..w).map(|u| (u as f64 + 0.5 - w as f64 / 2.0) / focal).collect();
+    let row_b: Vec<f64> = (0..hgt).map(|v| (v as f64 + 0.5 - hgt as f64 / 2.0) / focal).collect();
+    if level {
+        // Columns are processed in tiles, rows outer within a tile, so the three output
+        // images are written a cache line at a time rather than one column (480 lines) at a
+        // time. A level camera's rays of one column share their floor-plane direction, so
+        // the column's prism crossings are found once and serve all its rows.
+        let mut tile_crossings: Vec<Vec<Crossing>> = (0..TILE).map(|_| Vec::with_capacity(64)).collect();
+        for tile in (0..w).step_by(TILE) {
+            let cols = tile..(tile + TILE).min(w);
             for (u, crossings) in cols.clone().zip(tile_crossings.iter_mut()) {
                 let d = basis.ray(col_a[u], 0.0);
                 column_crossings(world, o, WorldPoint::new(d[0], d[1]), ceiling, crossings);
             }
-        }
-        for (v, &b) in row_b.iter().enumerate() {
-            for (u, crossings) in cols.clone().zip(tile_crossings.iter()) {
-                let dir = basis.ray(col_a[u], b);
-                let mut best = floor_or_ceiling(h, dir[2], ceiling);
-                if level {
+            for (v, &b) in row_b.iter().enumerate() {
+                for (u, crossings) in cols.clone().zip(&tile_crossings) {
+                    let dir = basis.ray(col_a[u], b);
+                    let mut best = floor_or_ceiling(h, dir[2], ceiling);
                     for c in crossings {
                         if c.s_in > best.s {
                             break;
@@ -280,18 +312,37 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
                             }
                         }
                     }
-                } else {
-                    bins.trace(world, h, dir, &mut best);
+                    canvas.write(v * w + u, dir, best);
                 }
-                write(u, v, dir, best);
+            }
+        }
+    } else {
+        // A tilted camera, row by row: a row's rays and their floor or ceiling, then the
+        // prisms of their direction bins, all rays of the row at once, then the pixels.
+        let bins = DirectionBins::new(world, o);
+        let mut dirs = vec![[0.0f64; 3]; w];
+        let mut hits = vec![NO_HIT; w];
+        for (v, &b) in row_b.iter().enumerate() {
+            for ((dir, best), &a) in dirs.iter_mut().zip(hits.iter_mut()).zip(&col_a) {
+                *dir = basis.ray(a, b);
+                *best = floor_or_ceiling(h, dir[2], ceiling);
+            }
+            bins.trace_all(world, h, &dirs, &mut hits);
+            for (u, (&dir, &hit)) in dirs.iter().zip(&hits).enumerate() {
+                canvas.write(v * w + u, dir, hit);
             }
         }
     }
+    let Canvas { rgb, depth, ids, seen, .. } = canvas;
     let mut categories: Vec<(u32, Category)> =
         world.scene.objects.iter().zip(&seen).filter(|(_, s)| **s).map(|(o, _)| (o.id, o.category)).collect();
     categories.sort_unstable_by_key(|(id, _)| *id);
     Frame {
-        rgb: if colour { RgbImage { width: k.width, height: k.height, data: rgb } } else { RgbImage::new(0, 0) },
+        rgb: if sensors.colour {
+            RgbImage { width: k.width, height: k.height, data: rgb }
+        } else {
+            RgbImage::new(0, 0)
+        },
         depth: DepthImage {
             width: k.width,
             height: k.height,
@@ -312,7 +363,7 @@ const LIGHT: [f64; 3] = [0.32, 0.45, 0.83];
 
 /// The colour of a hit at floor-plane point `p`, height `z`; `room` is the room type under
 /// a floor hit (its tint).
-#[inline]
+#[inline(always)]
 fn shade(world: &World, hit: &Hit, p: WorldPoint, z: f64, room: Option<RoomType>) -> [u8; 3] {
     let base = match hit.what {
         Hit3::Floor => {
