@@ -333,11 +333,11 @@ impl TopViewMap {
             (first..w).step_by(stride).map(|u| (u, (u as f64 + 0.5 - w as f64 / 2.0) / fl)).collect();
         let n = slopes.len();
         // Horizontal extent of clear sight per column: up to the nearest obstacle, else the
-        // farthest floor point, else (nothing within range) none (compared squared: the root
-        // of the extreme is the extreme of the roots).
+        // farthest floor point, else (no floor on the map within range) none: the farthest
+        // floor stays 0 (compared squared: the root of the extreme is the extreme of the
+        // roots).
         let mut nearest_obstacle = vec![f64::INFINITY; n];
         let mut farthest_floor = vec![0f64; n];
-        let mut any_hit = vec![false; n];
         // Obstacle cells, (first column, cell index), to be marked column by column.
         let mut obstacles: Vec<(u32, u32)> = Vec::new();
         let mut seen = Bounds::default();
@@ -379,7 +379,6 @@ impl TopViewMap {
             for j in 0..n {
                 let (d, z, horizontal2, col, rw) = (ds[j], zs[j], h2s[j], xs[j], ys[j]);
                 let hit = d > 0.0 && d < cfg.max_depth;
-                any_hit[j] |= hit;
                 // On the map the offsets are non-negative, where truncation is the floor.
                 if !(hit && col >= 0.0 && rw >= 0.0 && col < size && rw < size) {
                     continue;
@@ -434,10 +433,8 @@ impl TopViewMap {
             }
             let reach = if nearest_obstacle[j].is_finite() {
                 nearest_obstacle[j].sqrt() - 1.5 * g.cell_size()
-            } else if any_hit[j] {
-                farthest_floor[j].sqrt()
             } else {
-                0.0
+                farthest_floor[j].sqrt()
             };
             if reach > 0.0 {
                 let dir = f * 1.0 + right * a;
