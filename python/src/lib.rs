@@ -166,12 +166,8 @@ impl NativeAgent {
         };
         let (cw, ch) = if rgb.is_some() { (w as u32, h as u32) } else { (0, 0) };
         let s = self.config.sim.sensors;
-        let depth_data: Vec<f32> = depth
-            .as_slice()
-            .map_err(|_| value_error("depth must be C-contiguous"))?
-            .iter()
-            .map(|&v| if v.is_finite() { self.depth.decode(v, s.min_depth, s.max_depth) } else { s.max_depth })
-            .collect();
+        let depth = depth.as_slice().map_err(|_| value_error("depth must be C-contiguous"))?;
+        let depth_data = self.depth.decode_all(depth, s.min_depth, s.max_depth);
         let semantic = match semantic {
             None => None,
             Some(a) => {
@@ -400,7 +396,8 @@ impl NativeEnv {
         let (w, h) = (obs.rgb.width as usize, obs.rgb.height as usize);
         let rgb = Array3::from_shape_vec((h, w, 3), obs.rgb.data.clone()).map_err(value_error)?.into_pyarray(py);
         let (lo, hi) = (obs.depth.min, obs.depth.max);
-        let d: Vec<f32> = obs.depth.data.iter().map(|&v| self.depth.encode(v, lo, hi)).collect();
+        let mut d = obs.depth.data.clone();
+        self.depth.encode_clipped(&mut d, lo, hi);
         let depth = Array3::from_shape_vec((h, w, 1), d).map_err(value_error)?.into_pyarray(py);
         let ids = obs.semantic.as_ref().map(|s| s.ids.clone()).unwrap_or_else(|| vec![0; w * h]);
         let semantic = Array3::from_shape_vec((h, w, 1), ids).map_err(value_error)?.into_pyarray(py);
@@ -584,7 +581,7 @@ impl NativeSim {
         let (lo, hi) = (obs.depth.min, obs.depth.max);
         let mut d = obs.depth.data;
         if self.depth == DepthEncoding::Normalized {
-            d.iter_mut().for_each(|v| *v = self.depth.encode(v.clamp(lo, hi), lo, hi));
+            self.depth.encode_clipped(&mut d, lo, hi);
         }
         let depth = Array3::from_shape_vec((h, w, 1), d).map_err(value_error)?.into_pyarray(py);
         let ids: Vec<i32> = match obs.semantic {

@@ -188,6 +188,30 @@ impl DepthEncoding {
             DepthEncoding::Normalized => ((metres - min) / (max - min)).clamp(0.0, 1.0),
         }
     }
+
+    /// Every value of a depth image clipped to `min..max` metres (habitat-lab's depth sensor
+    /// clips before it encodes) and encoded, in place: [`Self::encode`] value by value, in
+    /// one branch-free pass over the image (a sensor's frame is 307,200 values).
+    pub fn encode_clipped(self, values: &mut [f32], min: f32, max: f32) {
+        let span = max - min;
+        match self {
+            DepthEncoding::Metres => values.iter_mut().for_each(|v| *v = v.clamp(min, max)),
+            DepthEncoding::Normalized => {
+                values.iter_mut().for_each(|v| *v = ((v.clamp(min, max) - min) / span).clamp(0.0, 1.0))
+            }
+        }
+    }
+
+    /// Metres for every value of an encoded depth image (a value that is not finite reads
+    /// as `max`: no return): [`Self::decode`] value by value, in one branch-free pass.
+    pub fn decode_all(self, values: &[f32], min: f32, max: f32) -> Vec<f32> {
+        let span = max - min;
+        let decode = |v: f32| match self {
+            DepthEncoding::Metres => v,
+            DepthEncoding::Normalized => min + v.clamp(0.0, 1.0) * span,
+        };
+        values.iter().map(|&v| if v.is_finite() { decode(v) } else { max }).collect()
+    }
 }
 
 /// The camera's tilt after `action` from `pitch`, radians: look_up and look_down tilt by
@@ -285,6 +309,32 @@ mod tests {
         assert!(close(e.x, 1.0, 1e-12) && close(e.y, -2.0, 1e-12), "{e:?}");
         let w = frame.to_world(e);
         assert!(close(w.x, 4.0, 1e-12) && close(w.y, 2.0, 1e-12), "{w:?}");
+    }
+
+    #[test]
+    fn whole_images_encode_and_decode_as_their_values_do() {
+        // Values below, inside and above a 0.5–5 m range (and one of each end exactly), and
+        // encoded values outside [0, 1], not finite, or in between.
+        let metres: Vec<f32> = (0..2000).map(|k| -0.3 + k as f32 * 0.00313).chain([0.5, 5.0]).collect();
+        let (lo, hi) = (0.5f32, 5.0f32);
+        for enc in [DepthEncoding::Normalized, DepthEncoding::Metres] {
+            let mut all = metres.clone();
+            enc.encode_clipped(&mut all, lo, hi);
+            for (&m, &e) in metres.iter().zip(&all) {
+                assert_eq!(e.to_bits(), enc.encode(m.clamp(lo, hi), lo, hi).to_bits(), "{enc:?} {m}");
+            }
+            let encoded: Vec<f32> = all.iter().copied().chain([f32::NAN, f32::INFINITY, -0.25, 1.5, 0.3]).collect();
+            let decoded = enc.decode_all(&encoded, lo, hi);
+            for (&v, &d) in encoded.iter().zip(&decoded) {
+                let want = if v.is_finite() { enc.decode(v, lo, hi) } else { hi };
+                assert_eq!(d.to_bits(), want.to_bits(), "{enc:?} {v}");
+            }
+        }
+        // habitat-lab's normalisation of 2.75 m in 0.5–5 m is 0.5, and back.
+        let mut v = [2.75f32];
+        DepthEncoding::Normalized.encode_clipped(&mut v, lo, hi);
+        assert_eq!(v[0], 0.5);
+        assert_eq!(DepthEncoding::Normalized.decode_all(&v, lo, hi), vec![2.75]);
     }
 
     #[test]
