@@ -356,8 +356,15 @@ impl TopViewMap {
             let row = &depth.data[v * w..(v + 1) * w];
             // The points' arithmetic over the whole row, without branches (so that it
             // vectorises): map coordinates, height and squared horizontal distance.
-            for (x, &(u, _)) in ds.iter_mut().zip(&slopes) {
-                *x = f64::from(row[u]);
+            if stride == 1 {
+                // Every pixel: the row as it lies, a conversion that vectorises.
+                for (x, &d) in ds.iter_mut().zip(row) {
+                    *x = f64::from(d);
+                }
+            } else {
+                for (x, &(u, _)) in ds.iter_mut().zip(&slopes) {
+                    *x = f64::from(row[u]);
+                }
             }
             let (xs, ys, zs, h2s) = (&mut xs[..n], &mut ys[..n], &mut zs[..n], &mut h2s[..n]);
             let (ds, sideways) = (&ds[..n], &sideways[..n]);
