@@ -193,6 +193,89 @@ impl Bounds {
     }
 }
 
+/// What classes a point of a depth frame: the depth sensor's range and the height bands
+/// (below `floor_height` floor, below `obstacle_height` an obstacle, above that neither),
+/// and the map's side in cells.
+#[derive(Debug, Clone, Copy)]
+struct Bands {
+    max_depth: f64,
+    floor_height: f64,
+    obstacle_height: f64,
+    size: u32,
+}
+
+/// One image row's points, column by column: depth, height, squared horizontal distance
+/// from the camera, and map coordinates in cells.
+struct RowPoints<'a> {
+    d: &'a [f64],
+    z: &'a [f64],
+    h2: &'a [f64],
+    col: &'a [f64],
+    row: &'a [f64],
+}
+
+/// What a frame's rows gather for [`TopViewMap::integrate_from`]: each column's nearest
+/// obstacle and farthest floor point (squared horizontal distances), the obstacle cells as
+/// (first column, cell index) to be marked column by column, and the box of cells marked.
+struct Gathered {
+    nearest_obstacle: Vec<f64>,
+    farthest_floor: Vec<f64>,
+    obstacles: Vec<(u32, u32)>,
+    seen: Bounds,
+}
+
+impl Gathered {
+    /// Classes each point of a row, keeps the columns' extremes and marks the map's `flags`:
+    /// neighbouring pixels mostly fall in one cell, marked once; an obstacle is listed under
+    /// the first column of its run, the earliest line of sight it stops. A function of its
+    /// own (never inlined) so that its loop keeps its values in registers.
+    #[inline(never)]
+    fn add_row(&mut self, p: &RowPoints, b: Bands, flags: &mut [u8]) {
+        const NO_CELL: u32 = u32::MAX;
+        let (floor_class, obstacle_class, above_class) = (1u8, 2u8, 3u8);
+        let n = p.d.len();
+        let (z, h2, cols, rows) = (&p.z[..n], &p.h2[..n], &p.col[..n], &p.row[..n]);
+        let (farthest_floor, nearest_obstacle) = (&mut self.farthest_floor[..n], &mut self.nearest_obstacle[..n]);
+        let size = f64::from(b.size);
+        // The cell and height class of the row's last point marked.
+        let mut last = (NO_CELL, 0u8);
+        for j in 0..n {
+            let (d, z, horizontal2, col, rw) = (p.d[j], z[j], h2[j], cols[j], rows[j]);
+            let hit = d > 0.0 && d < b.max_depth;
+            // On the map the offsets are non-negative, where truncation is the floor.
+            if !(hit && col >= 0.0 && rw >= 0.0 && col < size && rw < size) {
+                continue;
+            }
+            let floor = z < b.floor_height;
+            let obstacle = !floor && z < b.obstacle_height;
+            if floor && horizontal2 > farthest_floor[j] {
+                farthest_floor[j] = horizontal2;
+            }
+            if obstacle && horizontal2 < nearest_obstacle[j] {
+                nearest_obstacle[j] = horizontal2;
+            }
+            let (r, c) = (rw as u32, col as u32);
+            let i = r * b.size + c;
+            let class = if floor {
+                floor_class
+            } else if obstacle {
+                obstacle_class
+            } else {
+                above_class
+            };
+            if (i, class) == last {
+                continue;
+            }
+            last = (i, class);
+            self.seen.add(r as usize, c as usize);
+            flags[i as usize] |= if floor { cell_flags::EXPLORED | cell_flags::FREE } else { cell_flags::EXPLORED };
+            if obstacle {
+                self.obstacles.push((j as u32, i));
+            }
+        }
+    }
+}
+
 /// The top-view occupancy map.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TopViewMap {
@@ -336,15 +419,18 @@ impl TopViewMap {
         // farthest floor point, else (no floor on the map within range) none: the farthest
         // floor stays 0 (compared squared: the root of the extreme is the extreme of the
         // roots).
-        let mut nearest_obstacle = vec![f64::INFINITY; n];
-        let mut farthest_floor = vec![0f64; n];
-        // Obstacle cells, (first column, cell index), to be marked column by column.
-        let mut obstacles: Vec<(u32, u32)> = Vec::new();
-        let mut seen = Bounds::default();
-        // The cell and height class of the row's last point marked.
-        const NO_CELL: u32 = u32::MAX;
-        let (floor_class, obstacle_class, above_class) = (1u8, 2u8, 3u8);
-        let size = f64::from(g.size);
+        let mut gathered = Gathered {
+            nearest_obstacle: vec![f64::INFINITY; n],
+            farthest_floor: vec![0f64; n],
+            obstacles: Vec::new(),
+            seen: Bounds::default(),
+        };
+        let bands = Bands {
+            max_depth: cfg.max_depth,
+            floor_height: cfg.floor_height,
+            obstacle_height: cfg.obstacle_height,
+            size: g.size,
+        };
         let sideways: Vec<f64> = slopes.iter().map(|&(_, a)| a).collect();
         let (mut ds, mut xs, mut ys, mut zs, mut h2s) =
             (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -379,46 +465,11 @@ impl TopViewMap {
                 xs[j] = (px - g.origin.x) * g.cells_per_meter;
                 ys[j] = (py - g.origin.y) * g.cells_per_meter;
             }
-            // Then each point's class, each column's extremes, and the marks: neighbouring
-            // pixels mostly fall in one cell, marked once; an obstacle is listed under the
-            // first column of its run, the earliest line of sight it stops.
-            let mut last = (NO_CELL, 0u8);
-            for j in 0..n {
-                let (d, z, horizontal2, col, rw) = (ds[j], zs[j], h2s[j], xs[j], ys[j]);
-                let hit = d > 0.0 && d < cfg.max_depth;
-                // On the map the offsets are non-negative, where truncation is the floor.
-                if !(hit && col >= 0.0 && rw >= 0.0 && col < size && rw < size) {
-                    continue;
-                }
-                let floor = z < cfg.floor_height;
-                let obstacle = !floor && z < cfg.obstacle_height;
-                if floor && horizontal2 > farthest_floor[j] {
-                    farthest_floor[j] = horizontal2;
-                }
-                if obstacle && horizontal2 < nearest_obstacle[j] {
-                    nearest_obstacle[j] = horizontal2;
-                }
-                let (r, c) = (rw as u32, col as u32);
-                let i = r * g.size + c;
-                let class = if floor {
-                    floor_class
-                } else if obstacle {
-                    obstacle_class
-                } else {
-                    above_class
-                };
-                if (i, class) == last {
-                    continue;
-                }
-                last = (i, class);
-                seen.add(r as usize, c as usize);
-                self.flags[i as usize] |=
-                    if floor { cell_flags::EXPLORED | cell_flags::FREE } else { cell_flags::EXPLORED };
-                if obstacle {
-                    obstacles.push((j as u32, i));
-                }
-            }
+            // Then each point's class, each column's extremes, and the marks.
+            let points = RowPoints { d: ds, z: zs, h2: h2s, col: xs, row: ys };
+            gathered.add_row(&points, bands, &mut self.flags);
         }
+        let Gathered { nearest_obstacle, farthest_floor, obstacles, seen } = gathered;
         self.extend_bounds(seen);
         // The obstacle lists, column by column (a counting sort).
         let mut starts = vec![0u32; n + 1];
