@@ -7,8 +7,8 @@ distribution, and prints each pair's medians and their ratio:
       topvnav: `cargo bench -p topvnav-core --bench key_areas` (2000, 30.0), clustering and merging
       Python:  sklearn.cluster.DBSCAN(eps=1.3, min_samples=2).fit(points)
   depth to map points, one 640 x 480 frame, every pixel (VLFM's point-cloud stage)
-      topvnav: `cargo bench -p topvnav-sim --bench mapping -- map_update_one_frame` (the whole
-               map update at the default stride; see the printed note)
+      topvnav: `cargo bench -p topvnav-sim --bench mapping -- map_update_full_resolution` (the
+               whole map update from every pixel: stride 1, equal work)
       Python:  numpy back-projection of all 307,200 pixels and a transform to the map frame
   distance field on a 1000 x 1000 grid of free cells from its centre
       topvnav: `cargo bench -p topvnav-sim --bench mapping -- planner_distance_field_1000x1000`
@@ -95,8 +95,8 @@ def main():
     pairs = [
         ("DBSCAN, 2,000 points", ["cargo", "bench", "-q", "-p", "topvnav-core", "--bench", "key_areas"], "(2000, 30.0)", python_dbscan,
          "scikit-learn"),
-        ("depth frame to map points", ["cargo", "bench", "-q", "-p", "topvnav-sim", "--bench", "mapping", "--", "map_update_one_frame"],
-         "map_update_one_frame", python_point_cloud, "numpy (VLFM's stage; topvnav: whole update, default stride 4)"),
+        ("depth frame to map points", ["cargo", "bench", "-q", "-p", "topvnav-sim", "--bench", "mapping", "--", "map_update_full_resolution"],
+         "map_update_full_resolution", python_point_cloud, "numpy (VLFM's stage; topvnav: the whole update, every pixel)"),
         ("distance field 1000 x 1000", ["cargo", "bench", "-q", "-p", "topvnav-sim", "--bench", "mapping", "--", "planner_distance_field"],
          "planner_distance_field", python_fmm, "scikit-fmm"),
     ]
