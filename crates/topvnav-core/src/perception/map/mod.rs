@@ -234,13 +234,13 @@ impl Gathered {
         const NO_CELL: u32 = u32::MAX;
         let (floor_class, obstacle_class, above_class) = (1u8, 2u8, 3u8);
         let n = p.d.len();
-        let (z, h2, cols, rows) = (&p.z[..n], &p.h2[..n], &p.col[..n], &p.row[..n]);
+        let (zs, h2s, cols, rows) = (&p.z[..n], &p.h2[..n], &p.col[..n], &p.row[..n]);
         let (farthest_floor, nearest_obstacle) = (&mut self.farthest_floor[..n], &mut self.nearest_obstacle[..n]);
         let size = f64::from(b.size);
         // The cell and height class of the row's last point marked.
         let mut last = (NO_CELL, 0u8);
         for j in 0..n {
-            let (d, z, horizontal2, col, rw) = (p.d[j], z[j], h2[j], cols[j], rows[j]);
+            let (d, z, horizontal2, col, rw) = (p.d[j], zs[j], h2s[j], cols[j], rows[j]);
             let hit = d > 0.0 && d < b.max_depth;
             // On the map the offsets are non-negative, where truncation is the floor.
             if !(hit && col >= 0.0 && rw >= 0.0 && col < size && rw < size) {
