@@ -580,7 +580,9 @@ impl NativeSim {
         let rgb = if obs.rgb.data.is_empty() { None } else { Some(image_array(py, obs.rgb)?) };
         let (lo, hi) = (obs.depth.min, obs.depth.max);
         let mut d = obs.depth.data;
-        self.depth.encode_clipped(&mut d, lo, hi);
+        if self.depth == DepthEncoding::Normalized {
+            self.depth.encode_clipped(&mut d, lo, hi);
+        }
         let depth = Array3::from_shape_vec((h, w, 1), d).map_err(value_error)?.into_pyarray(py);
         let ids: Vec<i32> = match obs.semantic {
             Some(s) => s.ids.into_iter().map(|i| i as i32).collect(),
