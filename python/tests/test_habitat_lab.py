@@ -302,6 +302,26 @@ def test_habitat_labs_benchmark_evaluates_an_agent_that_is_not_ours(data, tmp_pa
     assert metrics["distance_to_goal"] < 0.2, metrics
 
 
+def test_habitat_labs_own_cost_is_measured_on_the_same_steps_with_nothing_simulated(data, runs, tmp_path):
+    """bench/habitat/alone.py (habitat-lab's share of the backend's speed figure): the
+    runner with a simulator that does nothing and the agent's recorded actions replayed
+    must run the same episodes for the same number of steps, the agent never moving."""
+    script = os.path.join(os.path.dirname(__file__), "..", "..", "bench", "habitat", "alone.py")
+    out = tmp_path / "alone"
+    cmd = [sys.executable, script, "--actions", str(runs["habitat_out"] / "actions.jsonl"), "--",
+           "--config", CONFIG, "--out", str(out)]
+    for o in overrides(data):
+        cmd += ["--override", o]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "habitat-lab alone:" in done.stdout and f"{sum(r['steps'] for r in runs['habitat'].values())} steps" \
+        in done.stdout, done.stdout
+    null = records(out)
+    assert {k: r["steps"] for k, r in null.items()} == {k: r["steps"] for k, r in runs["habitat"].items()}
+    # Nothing moved and every distance is the null simulator's 1 m: no simulator work was done.
+    assert all(r["path_length"] == 0.0 and r["distance_to_goal"] == 1.0 for r in null.values()), null
+
+
 def test_the_standins_never_shadow_a_real_habitat_sim(tmp_path):
     fake = tmp_path / "site" / "habitat_sim"
     fake.mkdir(parents=True)

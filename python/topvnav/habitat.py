@@ -19,6 +19,7 @@ runs every N-th episode for a batch array job; ``topvnav merge`` joins the shard
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import sys
@@ -94,6 +95,10 @@ def run_episodes(
     jsonl = os.path.join(out, "episodes.jsonl")
     with open(os.path.join(out, "config.toml"), "w", encoding="utf-8") as f:
         f.write(agent.config_toml())
+    # Everything made so far (habitat-lab, its config and dataset, numpy, scipy) lives as
+    # long as the run: kept out of the collector's full passes, which would otherwise walk
+    # it again and again as the episodes' objects come and go.
+    gc.freeze()
     started = time.time()
     with open(jsonl, "a", encoding="utf-8") as sink, open(os.path.join(out, "actions.jsonl"), "a", encoding="utf-8") as acts:
         for k in range(count):
