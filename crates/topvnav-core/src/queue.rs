@@ -8,7 +8,9 @@
 /// enough of them to hold every cost within `max_step` of the smallest (no update raises a
 /// cost by more than one cell's step).
 pub struct BucketQueue {
-    width: f32,
+    /// Buckets per unit of cost (one over the width): a product where a quotient would be
+    /// on every push's critical path.
+    per_unit: f32,
     buckets: Vec<Bucket>,
     /// The bucket being emptied, counted from zero.
     at: usize,
@@ -29,7 +31,7 @@ impl BucketQueue {
     /// `max_step`.
     pub fn new(width: f32, max_step: f32) -> Self {
         let n = ((max_step / width).ceil() as usize + 2).next_power_of_two();
-        Self { width, buckets: (0..n).map(|_| Bucket::default()).collect(), at: 0, len: 0 }
+        Self { per_unit: 1.0 / width, buckets: (0..n).map(|_| Bucket::default()).collect(), at: 0, len: 0 }
     }
 
     /// The bucket (counted from zero, not wrapped) an item pushed now at cost `key` would
@@ -38,7 +40,7 @@ impl BucketQueue {
     /// would.
     #[inline]
     pub fn bucket_of(&self, key: f32) -> usize {
-        ((key / self.width) as usize).max(self.at)
+        ((key * self.per_unit) as usize).max(self.at)
     }
 
     /// Adds `item` at cost `key` (at least the cost last popped, less one bucket).
@@ -90,6 +92,28 @@ mod tests {
     }
 
     #[test]
+    fn a_keys_bucket_is_in_order_and_at_most_one_off_the_exact_quotient() {
+        // The planner's width (a quarter of a 5 cm cell) is no power of two: the product with
+        // 1/width may land a key one bucket off key/width (computed exactly here) right at a
+        // boundary, but never out of order.
+        let width = 0.05f32 * 0.25;
+        let q = BucketQueue::new(width, 1.0);
+        let (mut last, mut off) = (0usize, 0usize);
+        for k in 0..200_000u32 {
+            let key = k as f32 * 0.000137;
+            let b = q.bucket_of(key);
+            assert!(b >= last, "key {key}: bucket {b} below the previous key's {last}");
+            last = b;
+            let exact = (f64::from(key) / f64::from(width)).floor() as usize;
+            assert!(b.abs_diff(exact) <= 1, "key {key}: bucket {b}, exactly {exact}");
+            off += usize::from(b != exact);
+        }
+        // The last key, 199,999 × 0.000137 = 27.3999 m, is 2191.99 widths.
+        assert_eq!(last, 2191);
+        assert!(off < 100, "{off} of 200,000 keys off their exact bucket");
+    }
+
+    #[test]
     fn the_bucket_queue_pops_by_bucket_then_push_order_over_many_turns_of_its_ring() {
         // A search's use: after each pop, pushes at most `max_step` above the cost popped
         // (into the bucket being emptied, too). The order must be by bucket (never below the
@@ -118,7 +142,7 @@ mod tests {
                 keys.push(key);
                 q.push(key, id);
                 pushed += 1;
-                model.push((((key / width) as usize).max(at), pushed, id));
+                model.push((((key * (1.0 / width)) as usize).max(at), pushed, id));
             }
         }
         assert!(model.is_empty() && q.pop().is_none(), "{} left in the model", model.len());
