@@ -16,7 +16,7 @@ What is left is habitat-lab (importing it, composing its Hydra config, loading t
 runner's thin Python. If that alone exceeds a share of `topvnav eval`'s wall time on the same
 episodes, no backend can add less than that share.
 
-Usage (from the repository root, habitat-lab installed, the topvnav package built):
+Usage (from the repository root, Python 3.11+, habitat-lab installed, the topvnav package built):
 
   python bench/habitat/alone.py --actions RUN/actions.jsonl [--eval-split ten.json] -- \\
       --config benchmark/nav/objectnav/objectnav_hm3d.yaml \\
@@ -37,16 +37,16 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import os  # noqa: E402
 import shutil  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
-import tomllib  # noqa: E402
+import tomllib  # noqa: E402  (Python 3.11+)
 from typing import Any, Dict, List, Optional  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 import topvnav  # noqa: E402
 import topvnav.habitat as runner  # noqa: E402
+from versus import timed  # noqa: E402  (this folder's other script: one way to time a run)
 
 ACTION_INDEX = {name: i for i, name in enumerate(topvnav.ACTIONS)}
 
@@ -127,6 +127,7 @@ class Replay:
     def __init__(self, actions: Dict[str, List[int]]) -> None:
         self._actions = actions
         self._left: List[int] = []
+        self._next = 0
         self.first_reset: Optional[float] = None
         self.steps = 0
 
@@ -135,11 +136,12 @@ class Replay:
             self.first_reset = time.perf_counter()
         if episode_id not in self._actions:
             raise SystemExit(f"--actions has no episode {episode_id!r}: record it with the same dataset first")
-        self._left = list(self._actions[episode_id])
+        self._left, self._next = self._actions[episode_id], 0
 
     def act(self, observations: Any) -> int:
         self.steps += 1
-        return self._left.pop(0) if self._left else 0
+        self._next += 1
+        return self._left[self._next - 1] if self._next <= len(self._left) else 0
 
     def stats(self) -> dict:
         return {"decisions": 0, "reasoner_calls": 0, "fallbacks": {}, "detector_failures": {}}
@@ -169,17 +171,6 @@ def read_actions(path: str) -> Dict[str, List[int]]:
     return out
 
 
-def time_eval(binary: str, split: str) -> float:
-    out = tempfile.mkdtemp(prefix="alone-eval-")
-    try:
-        t = time.perf_counter()
-        subprocess.run([binary, "eval", "--split", split, "--jobs", "1", "--out", out], check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        return time.perf_counter() - t
-    finally:
-        shutil.rmtree(out, ignore_errors=True)
-
-
 def main() -> int:
     argv = sys.argv[1:]
     rest = argv[argv.index("--") + 1:] if "--" in argv else []
@@ -204,7 +195,11 @@ def main() -> int:
     if args.eval_split:
         if not os.path.exists(args.topvnav):
             raise SystemExit(f"--topvnav {args.topvnav}: no such binary (cargo build --release -p topvnav-cli)")
-        t = time_eval(args.topvnav, args.eval_split)
+        out = tempfile.mkdtemp(prefix="alone-eval-")
+        try:
+            t, _ = timed([args.topvnav, "eval", "--split", args.eval_split, "--jobs", "1", "--quiet", "--out", out], out)
+        finally:
+            shutil.rmtree(out, ignore_errors=True)
         print(f"topvnav eval --split {args.eval_split} --jobs 1: {t:.2f} s; habitat-lab alone is "
               f"{100 * total / t:.0f}% of it (start-up {100 * startup / t:.0f}%, steps {100 * loop / t:.0f}%)")
     return 0
