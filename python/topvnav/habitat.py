@@ -95,10 +95,6 @@ def run_episodes(
     jsonl = os.path.join(out, "episodes.jsonl")
     with open(os.path.join(out, "config.toml"), "w", encoding="utf-8") as f:
         f.write(agent.config_toml())
-    # Everything made so far (habitat-lab, its config and dataset, numpy, scipy) lives as
-    # long as the run: kept out of the collector's full passes, which would otherwise walk
-    # it again and again as the episodes' objects come and go.
-    gc.freeze()
     started = time.time()
     with open(jsonl, "a", encoding="utf-8") as sink, open(os.path.join(out, "actions.jsonl"), "a", encoding="utf-8") as acts:
         for k in range(count):
@@ -158,6 +154,15 @@ def _sim_record(env: Any, agent: Agent, timing: dict) -> dict:
     return json.loads(line)
 
 
+def _freeze_start_up() -> None:
+    """Keeps everything made so far (habitat-lab, its config and dataset, numpy, scipy),
+    which lives as long as the command, out of the cycle collector's passes: they would walk
+    it again and again as the episodes' objects come and go (0.28 s of ten episodes). Only
+    for the command's own process, never inside :func:`run_episodes` (a library call must
+    not freeze its caller's objects)."""
+    gc.freeze()
+
+
 def _topvnav_sim(args: argparse.Namespace, agent_config: Any) -> dict:
     from .sim import Env
 
@@ -171,6 +176,7 @@ def _topvnav_sim(args: argparse.Namespace, agent_config: Any) -> dict:
     if not todo:
         return json.loads(_native.write_summary(os.path.join(args.out, "episodes.jsonl"), args.split, agent.label))
     env = Env(args.split, episode_ids=todo, config=agent_config, depth="metres")
+    _freeze_start_up()
     return run_episodes(
         env,
         agent,
@@ -358,6 +364,7 @@ def _habitat(args: argparse.Namespace) -> dict:
         timing["position"] = p
         timing["collisions"] = timing.get("collisions", 0) + int(bool(e.sim.previous_step_collided))
 
+    _freeze_start_up()
     return run_episodes(
         env,
         agent,
