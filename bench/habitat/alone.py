@@ -36,9 +36,7 @@ STARTED = time.perf_counter()
 import argparse  # noqa: E402
 import json  # noqa: E402
 import os  # noqa: E402
-import shutil  # noqa: E402
 import sys  # noqa: E402
-import tempfile  # noqa: E402
 import tomllib  # noqa: E402  (Python 3.11+)
 from typing import Any, Dict, List, Optional  # noqa: E402
 
@@ -46,7 +44,7 @@ import numpy as np  # noqa: E402
 
 import topvnav  # noqa: E402
 import topvnav.habitat as runner  # noqa: E402
-from versus import timed  # noqa: E402  (this folder's other script: one way to time a run)
+from versus import time_eval  # noqa: E402  (this folder's other script: one way to time eval)
 
 ACTION_INDEX = {name: i for i, name in enumerate(topvnav.ACTIONS)}
 
@@ -195,11 +193,7 @@ def main() -> int:
     if args.eval_split:
         if not os.path.exists(args.topvnav):
             raise SystemExit(f"--topvnav {args.topvnav}: no such binary (cargo build --release -p topvnav-cli)")
-        out = tempfile.mkdtemp(prefix="alone-eval-")
-        try:
-            t, _ = timed([args.topvnav, "eval", "--split", args.eval_split, "--jobs", "1", "--quiet", "--out", out], out)
-        finally:
-            shutil.rmtree(out, ignore_errors=True)
+        t, _ = time_eval(args.topvnav, args.eval_split)
         print(f"topvnav eval --split {args.eval_split} --jobs 1: {t:.2f} s; habitat-lab alone is "
               f"{100 * total / t:.0f}% of it (start-up {100 * startup / t:.0f}%, steps {100 * loop / t:.0f}%)")
     return 0

@@ -41,6 +41,16 @@ def timed(cmd: List[str], out: str) -> Tuple[float, float]:
     return wall, episodes
 
 
+def time_eval(binary: str, split: str) -> Tuple[float, float]:
+    """`timed` for `topvnav eval --split SPLIT --jobs 1` (single-threaded, as the runner),
+    in a folder of its own that is removed afterwards."""
+    out = tempfile.mkdtemp(prefix="eval-")
+    try:
+        return timed([binary, "eval", "--split", split, "--jobs", "1", "--quiet", "--out", out], out)
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--split", required=True, help="the split file both run (e.g. the first ten val-mini episodes)")
@@ -56,12 +66,12 @@ def main() -> int:
     extra = []
     try:
         for r in range(args.rounds):
-            hab, ev = os.path.join(root, f"habitat-{r}"), os.path.join(root, f"eval-{r}")
+            hab = os.path.join(root, f"habitat-{r}")
             h = timed([sys.executable, "-m", "topvnav.habitat", "--config", CONFIG,
                        "--override", "habitat.simulator.type=TopvnavSim-v0",
                        "--override", f"habitat.dataset.split={name}",
                        "--override", f"habitat.dataset.data_path={args.dataset}", "--out", hab], hab)
-            e = timed([args.topvnav, "eval", "--split", args.split, "--jobs", "1", "--quiet", "--out", ev], ev)
+            e = time_eval(args.topvnav, args.split)
             extra.append(100 * (h[0] / e[0] - 1))
             print(f"pair {r + 1}: habitat-lab backend {h[0]:.2f} s (episodes {h[1]:.2f} s), "
                   f"topvnav eval {e[0]:.2f} s (episodes {e[1]:.2f} s): {extra[-1]:+.0f}%", flush=True)
