@@ -59,7 +59,7 @@ class NullSim:
         self._frame = (
             np.zeros((h, w, 3), dtype=np.uint8) if colour else None,
             np.full((h, w, 1), 0.5, dtype=np.float32),
-            np.zeros((h, w, 1), dtype=np.int32),
+            np.zeros((h, w, 1), dtype=np.uint32),
         )
         self._pose = ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])
 

@@ -2,9 +2,10 @@
 //! (`topvnav`, `topvnav.sim`, `topvnav.habitat`) wrap these classes with habitat-lab's
 //! dictionaries; everything of the method stays in Rust.
 //!
-//! Images come in as numpy arrays borrowed for the call and are copied once into the
-//! observation the agent keeps; images going out hand their Rust buffer to numpy (no
-//! second copy). Structured results (metrics, decisions, statistics) cross as JSON text.
+//! Images come in as numpy arrays borrowed for the call: the agent's observation reads
+//! depth and semantic ids where numpy holds them (depth decoded to metres pixel by pixel as
+//! it is read), colour is copied; images going out hand their Rust buffer to
+//! numpy (no second copy). Structured results (metrics, decisions, statistics) cross as JSON text.
 
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -167,8 +168,7 @@ impl NativeAgent {
         let (cw, ch) = if rgb.is_some() { (w as u32, h as u32) } else { (0, 0) };
         let s = self.config.sim.sensors;
         let depth = depth.as_slice().map_err(|_| value_error("depth must be C-contiguous"))?;
-        let depth_data = self.depth.decode_all(depth, s.min_depth, s.max_depth);
-        let semantic = match semantic {
+        let semantic = match &semantic {
             None => None,
             Some(a) => {
                 let (sh, sw, _) = hwc(a.shape(), "semantic", &[1])?;
@@ -187,11 +187,11 @@ impl NativeAgent {
                          semantic_categories(), or the scene's semantic annotations)",
                     ));
                 }
-                let ids = a.as_slice().map_err(|_| value_error("semantic must be C-contiguous"))?.to_vec();
+                let ids = a.as_slice().map_err(|_| value_error("semantic must be C-contiguous"))?;
                 Some(SemanticImage {
                     width: w as u32,
                     height: h as u32,
-                    ids,
+                    ids: ids.into(),
                     categories: self.semantic_categories.clone(),
                 })
             }
@@ -202,13 +202,7 @@ impl NativeAgent {
         intrinsics.height = h as u32;
         let obs = Observation {
             rgb: RgbImage { width: cw, height: ch, data: rgb_data },
-            depth: DepthImage {
-                width: w as u32,
-                height: h as u32,
-                data: depth_data,
-                min: s.min_depth,
-                max: s.max_depth,
-            },
+            depth: DepthImage::from_sensor(w as u32, h as u32, depth, s.min_depth, s.max_depth, self.depth),
             semantic,
             camera: CameraPose { pose: reading.episode_pose(), height: s.camera_height, pitch: self.pitch },
             intrinsics,
@@ -396,10 +390,10 @@ impl NativeEnv {
         let (w, h) = (obs.rgb.width as usize, obs.rgb.height as usize);
         let rgb = Array3::from_shape_vec((h, w, 3), obs.rgb.data.clone()).map_err(value_error)?.into_pyarray(py);
         let (lo, hi) = (obs.depth.min, obs.depth.max);
-        let mut d = obs.depth.data.clone();
+        let mut d = obs.depth.values().to_vec();
         self.depth.encode_clipped(&mut d, lo, hi);
         let depth = Array3::from_shape_vec((h, w, 1), d).map_err(value_error)?.into_pyarray(py);
-        let ids = obs.semantic.as_ref().map(|s| s.ids.clone()).unwrap_or_else(|| vec![0; w * h]);
+        let ids = obs.semantic.as_ref().map(|s| s.ids.to_vec()).unwrap_or_else(|| vec![0; w * h]);
         let semantic = Array3::from_shape_vec((h, w, 1), ids).map_err(value_error)?.into_pyarray(py);
         let r = env.gps_compass();
         Ok((rgb, depth, semantic, r.gps, r.compass))
@@ -458,7 +452,7 @@ struct NativeSim {
     house: Option<Arc<House>>,
     state: AgentState,
     collided: bool,
-    last: Option<Observation>,
+    last: Option<Observation<'static>>,
     view_points: Option<(Vec<GridCell>, ViewPoints)>,
     /// The cells of the house's largest connected floor, found on the first draw.
     navigable: Option<Vec<u32>>,
@@ -567,29 +561,27 @@ impl NativeSim {
     /// The latest frame, handed over (each frame can be taken once): rgb (H, W, 3) uint8
     /// (None without colour), depth (H, W, 1) float32 in the sensor's encoding (metres
     /// within the range, or habitat-lab's normalisation `(d − min) / (max − min)`, the same
-    /// float32 operations as its `HabitatSimDepthSensor`), semantic (H, W, 1) int32
-    /// instance ids (habitat-lab's semantic sensor type).
+    /// float32 operations as its `HabitatSimDepthSensor`), semantic (H, W, 1) uint32
+    /// instance ids (as habitat-sim's sensor gives them; the Python sensor views them as
+    /// habitat-lab's int32 without a copy).
     #[allow(clippy::type_complexity)]
     fn take_frame<'py>(
         &mut self,
         py: Python<'py>,
-    ) -> PyResult<(Option<Bound<'py, PyArray3<u8>>>, Bound<'py, PyArray3<f32>>, Bound<'py, PyArray3<i32>>)> {
+    ) -> PyResult<(Option<Bound<'py, PyArray3<u8>>>, Bound<'py, PyArray3<f32>>, Bound<'py, PyArray3<u32>>)> {
         let obs =
             self.last.take().ok_or_else(|| PyRuntimeError::new_err("no new frame: set_pose() or step() first"))?;
         let (w, h) = (obs.depth.width as usize, obs.depth.height as usize);
         let rgb = if obs.rgb.data.is_empty() { None } else { Some(image_array(py, obs.rgb)?) };
         let (lo, hi) = (obs.depth.min, obs.depth.max);
-        let mut d = obs.depth.data;
+        let mut d = obs.depth.into_values();
         // The renderer's depth already lies in the sensor's range, so metres are handed
         // over as they are (a clipping pass would cost 0.07 ms a frame for nothing).
         if self.depth == DepthEncoding::Normalized {
             self.depth.encode_clipped(&mut d, lo, hi);
         }
         let depth = Array3::from_shape_vec((h, w, 1), d).map_err(value_error)?.into_pyarray(py);
-        let ids: Vec<i32> = match obs.semantic {
-            Some(s) => s.ids.into_iter().map(|i| i as i32).collect(),
-            None => vec![0; w * h],
-        };
+        let ids = obs.semantic.map_or_else(|| vec![0; w * h], |s| s.ids.into_owned());
         let semantic = Array3::from_shape_vec((h, w, 1), ids).map_err(value_error)?.into_pyarray(py);
         Ok((rgb, depth, semantic))
     }

@@ -10,7 +10,7 @@ use topvnav_core::{CameraPose, Category, DepthImage, Intrinsics, Observation, Po
 
 /// A level camera 0.88 m high at the origin facing east, seeing a flat wall at x = 2 m
 /// (floor below it), as planar depth computed by hand.
-fn wall_two_metres_ahead() -> Observation {
+fn wall_two_metres_ahead() -> Observation<'static> {
     let k = Intrinsics::habitat_objectnav();
     let mut data = vec![0f32; k.pixels()];
     for v in 0..k.height {
@@ -24,7 +24,7 @@ fn wall_two_metres_ahead() -> Observation {
     }
     Observation {
         rgb: RgbImage::new(k.width, k.height),
-        depth: DepthImage { width: k.width, height: k.height, data, min: 0.5, max: 5.0 },
+        depth: DepthImage::new(k.width, k.height, data, 0.5, 5.0),
         semantic: None,
         camera: CameraPose { pose: Pose::new(WorldPoint::new(0.0, 0.0), 0.0), height: 0.88, pitch: 0.0 },
         intrinsics: k,

@@ -12,7 +12,7 @@ use topvnav_testkit::{Reply, Server};
 
 /// A Habitat-sized frame facing +x from the origin before a flat wall 2 m away (planar
 /// depth 2.0 everywhere), with a colour ramp so the PNG has content to check.
-fn frame() -> Observation {
+fn frame() -> Observation<'static> {
     let k = Intrinsics::habitat_objectnav();
     let mut rgb = RgbImage::new(k.width, k.height);
     for (i, px) in rgb.data.chunks_exact_mut(3).enumerate() {
@@ -20,7 +20,7 @@ fn frame() -> Observation {
     }
     Observation {
         rgb,
-        depth: DepthImage { width: k.width, height: k.height, data: vec![2.0; k.pixels()], min: 0.5, max: 5.0 },
+        depth: DepthImage::new(k.width, k.height, vec![2.0; k.pixels()], 0.5, 5.0),
         semantic: None,
         camera: CameraPose { pose: Pose::new(WorldPoint::new(0.0, 0.0), 0.0), height: 0.88, pitch: 0.0 },
         intrinsics: k,

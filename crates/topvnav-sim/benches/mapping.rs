@@ -22,7 +22,7 @@ fn main() {
 
 /// An episode of `val-mini` explored for 150 steps by the frontier agent: its last
 /// observation and the agent's state.
-fn explored() -> (Observation, Agent, Env) {
+fn explored() -> (Observation<'static>, Agent, Env) {
     let split = Split::named_or_file("val-mini").unwrap();
     let ep = split.episodes[3].clone();
     let cfg = SimConfig::default();
@@ -64,7 +64,7 @@ fn ground_truth_detection(b: Bencher) {
 
 /// 32 frames of a `val-mini` walk (every 4th of 128 steps of the frontier agent), for the
 /// detectors' per-frame cost over varied views.
-fn walk_frames() -> Vec<Observation> {
+fn walk_frames() -> Vec<Observation<'static>> {
     let split = Split::named_or_file("val-mini").unwrap();
     let ep = split.episodes[3].clone();
     let cfg = SimConfig::default();

@@ -117,7 +117,7 @@ pub struct Env {
     collisions: usize,
     end: Option<EndReason>,
     success: bool,
-    last: Observation,
+    last: Observation<'static>,
     goal_seen_at: Option<usize>,
 }
 
@@ -187,7 +187,7 @@ impl Env {
     /// The latest observation, as an ObjectNav agent gets it: its camera pose is in the
     /// episode frame (the start at the origin facing +x), through habitat-lab's `float32`
     /// GPS and compass reading ([`topvnav_core::habitat`]); the world pose is [`Env::state`].
-    pub fn observation(&self) -> &Observation {
+    pub fn observation(&self) -> &Observation<'static> {
         &self.last
     }
 
@@ -249,10 +249,11 @@ impl Env {
             return false;
         }
         let Some(sem) = self.last.semantic.as_ref() else { return false };
+        // The frame this environment rendered: its depth values are metres.
         let near = sem
             .ids
             .iter()
-            .zip(&self.last.depth.data)
+            .zip(self.last.depth.values())
             .filter(|(id, d)| **d <= FALSE_STOP_DEPTH && self.region.instance_ids.contains(id))
             .count();
         near < self.cfg.success.min_visible_pixels
@@ -348,14 +349,14 @@ impl Env {
 
 /// Renders the observation of an agent state with the camera pose in the episode frame of
 /// an episode that started at `start`.
-pub fn observe_episode(world: &World, sensors: &SensorConfig, state: &AgentState, start: Pose) -> Observation {
+pub fn observe_episode(world: &World, sensors: &SensorConfig, state: &AgentState, start: Pose) -> Observation<'static> {
     let mut obs = observe(world, sensors, state);
     obs.camera.pose = GpsCompass::of(start, state.pose).episode_pose();
     obs
 }
 
 /// Renders the observation of an agent state, camera pose in the world frame.
-pub fn observe(world: &World, sensors: &SensorConfig, state: &AgentState) -> Observation {
+pub fn observe(world: &World, sensors: &SensorConfig, state: &AgentState) -> Observation<'static> {
     let camera = CameraPose { pose: state.pose, height: sensors.camera_height, pitch: state.pitch };
     let frame = render(world, &camera, sensors);
     Observation {

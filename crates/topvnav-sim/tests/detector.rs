@@ -14,7 +14,7 @@ use topvnav_sim::{SensorConfig, SimulatedDetector, SimulatedDetectorConfig, Spli
 
 /// `per_start` frames (headings spread evenly) at each start pose of the first `episodes`
 /// episodes of `val`, with the episode id of each.
-fn val_frames(episodes: usize, per_start: usize) -> Vec<(String, Observation)> {
+fn val_frames(episodes: usize, per_start: usize) -> Vec<(String, Observation<'static>)> {
     let split = Split::named_or_file("val").unwrap();
     let sensors = SensorConfig::default();
     let mut worlds: BTreeMap<String, World> = BTreeMap::new();

@@ -112,7 +112,8 @@ fn tilted_camera_agrees_with_unprojection() {
     // tilted path is not reachable, so compare a tiny pitch with the level render).
     let level = render(&world, &camera(3.0, 5.0, 20.0, 0.0), &sensors);
     let almost = render(&world, &camera(3.0, 5.0, 20.0, 1e-6), &sensors);
-    let differing = level.depth.data.iter().zip(&almost.depth.data).filter(|(a, b)| (*a - *b).abs() > 1e-3).count();
+    let differing =
+        level.depth.values().iter().zip(almost.depth.values()).filter(|(a, b)| (*a - *b).abs() > 1e-3).count();
     assert!(differing < 10, "{differing} pixels differ");
 }
 

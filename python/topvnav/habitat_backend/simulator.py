@@ -179,7 +179,9 @@ class _Semantic(_Camera, SemanticSensor):
         )
 
     def get_observation(self, *args: Any, **kwargs: Any) -> np.ndarray:
-        return self._sim._frame()[2]
+        # habitat-lab's HabitatSimSemanticSensor casts habitat-sim's uint32 ids to int32;
+        # ids are small, so the same bits are viewed as int32 (no copy).
+        return self._sim._frame()[2].view(np.int32)
 
 
 #: habitat-lab's sensor config types and the cameras that play them.

@@ -137,7 +137,7 @@ mod tests {
     /// A level camera facing `heading` before one straight wall whose floor line passes 2.5 m
     /// ahead, its normal at `wall_deg` to the camera's axis (so the wall runs at
     /// `wall_deg` + 90°); planar depth computed exactly per pixel.
-    fn wall_frame(wall_deg: f64, heading: f64) -> Observation {
+    fn wall_frame(wall_deg: f64, heading: f64) -> Observation<'static> {
         let k = Intrinsics::habitat_objectnav();
         let (s, c) = wall_deg.to_radians().sin_cos();
         let n = (c, s); // the wall's normal in the camera's (forward, left) frame
@@ -154,7 +154,7 @@ mod tests {
         let camera = CameraPose { pose: Pose::new(WorldPoint::new(1.0, 2.0), heading), height: 0.88, pitch: 0.0 };
         Observation {
             rgb: RgbImage::new(k.width, k.height),
-            depth: DepthImage { width: k.width, height: k.height, data, min: 0.5, max: 5.0 },
+            depth: DepthImage::new(k.width, k.height, data, 0.5, 5.0),
             semantic: None,
             camera,
             intrinsics: k,
@@ -174,7 +174,7 @@ mod tests {
         }
         // Nothing in range: no estimate. A tilted camera: no estimate.
         let mut empty = wall_frame(0.0, 0.0);
-        empty.depth.data.iter_mut().for_each(|d| *d = 5.0);
+        empty.depth.values_mut().iter_mut().for_each(|d| *d = 5.0);
         assert_eq!(wall_direction(&empty, empty.camera.pose, &AlignmentConfig::default()), None);
         let mut tilted = wall_frame(10.0, 0.0);
         tilted.camera.pitch = 0.5;

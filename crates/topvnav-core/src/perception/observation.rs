@@ -1,12 +1,14 @@
-//! What a camera delivers at one step: RGB, depth in metres, an optional semantic image,
-//! the camera's pose and its pinhole intrinsics.
+//! What a camera delivers at one step: RGB, depth (metres, or habitat-lab's normalisation
+//! of them), an optional semantic image, the camera's pose and its pinhole intrinsics.
 //!
 //! The built-in simulator produces these, and so will Habitat or a robot. Depth is
 //! *planar* depth (distance along the optical axis), as Habitat's depth sensor gives it.
 
 use crate::category::Category;
 use crate::geometry::{Pose, WorldPoint};
+use crate::habitat::DepthEncoding;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// Pinhole intrinsics of a camera with square pixels and the principal point at the
 /// image centre, defined by its horizontal field of view as Habitat defines its sensors.
@@ -107,42 +109,126 @@ impl RgbImage {
     }
 }
 
-/// Planar depth in metres, row-major; values are clamped to `[min, max]` as Habitat does.
+/// Planar depth, row-major, as the sensor encodes it: metres, or habitat-lab's
+/// normalisation of them ([`DepthEncoding`]). Readers take metres through [`Self::get`] or
+/// [`Self::metres`], and loops over many pixels match on [`Self::encoding`] once and run
+/// a copy of themselves per encoding (metres read as they lie, normalised values decoded as
+/// they are read): an image handed over by habitat-lab is read where it lies instead of
+/// being decoded into a copy, and the values may be borrowed for the one step that reads
+/// them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DepthImage {
+pub struct DepthImage<'a> {
     /// Width, pixels.
     pub width: u32,
     /// Height, pixels.
     pub height: u32,
-    /// Metres along the optical axis.
-    pub data: Vec<f32>,
+    /// The sensor's numbers, `width * height`, rows top to bottom.
+    values: Cow<'a, [f32]>,
     /// The sensor's minimum range; nearer surfaces read this value.
     pub min: f32,
     /// The sensor's maximum range; farther surfaces (or none) read this value.
     pub max: f32,
+    /// How `values` encode metres.
+    #[serde(default)]
+    encoding: DepthEncoding,
 }
 
-impl DepthImage {
+impl<'a> DepthImage<'a> {
+    /// An image of metres along the optical axis, `width * height` of them.
+    pub fn new(width: u32, height: u32, metres: impl Into<Cow<'a, [f32]>>, min: f32, max: f32) -> Self {
+        Self::encoded(width, height, metres, min, max, DepthEncoding::Metres)
+    }
+
+    /// An image of finite values in `encoding` (of a sensor ranging `min..max` metres); a
+    /// sensor's values, which may not be finite, go through [`Self::from_sensor`].
+    pub fn encoded(
+        width: u32,
+        height: u32,
+        values: impl Into<Cow<'a, [f32]>>,
+        min: f32,
+        max: f32,
+        encoding: DepthEncoding,
+    ) -> Self {
+        Self { width, height, values: values.into(), min, max, encoding }
+    }
+
+    /// An image of a sensor's values in `encoding`, borrowed as they are where all are
+    /// finite; otherwise a copy in which a value that is not finite reads as the maximum
+    /// range (no return, as Habitat's sensor reports it).
+    pub fn from_sensor(
+        width: u32,
+        height: u32,
+        values: &'a [f32],
+        min: f32,
+        max: f32,
+        encoding: DepthEncoding,
+    ) -> Self {
+        // One pass that vectorises (no early exit): the common case is all finite.
+        let finite = values.iter().fold(true, |ok, v| ok & v.is_finite());
+        let values: Cow<'a, [f32]> = if finite {
+            Cow::Borrowed(values)
+        } else {
+            let no_return = encoding.encode(max, min, max);
+            Cow::Owned(values.iter().map(|&v| if v.is_finite() { v } else { no_return }).collect())
+        };
+        Self::encoded(width, height, values, min, max, encoding)
+    }
+
     /// The depth at column `u`, row `v`, metres.
+    #[inline]
     pub fn get(&self, u: u32, v: u32) -> f32 {
-        self.data[v as usize * self.width as usize + u as usize]
+        self.metres(v as usize * self.width as usize + u as usize)
+    }
+
+    /// The depth of pixel `i` (row-major), metres.
+    #[inline]
+    pub fn metres(&self, i: usize) -> f32 {
+        self.encoding.decode(self.values[i], self.min, self.max)
+    }
+
+    /// The values as encoded (metres for [`DepthEncoding::Metres`]).
+    #[inline]
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
+
+    /// The values as encoded, to change in place (copied first where borrowed).
+    pub fn values_mut(&mut self) -> &mut [f32] {
+        self.values.to_mut()
+    }
+
+    /// How the values encode metres.
+    pub fn encoding(&self) -> DepthEncoding {
+        self.encoding
+    }
+
+    /// The values as encoded, owned.
+    pub fn into_values(self) -> Vec<f32> {
+        self.values.into_owned()
+    }
+
+    /// The same image owning its values.
+    pub fn into_owned(self) -> DepthImage<'static> {
+        let Self { width, height, values, min, max, encoding } = self;
+        DepthImage { width, height, values: Cow::Owned(values.into_owned()), min, max, encoding }
     }
 }
 
-/// Instance ids per pixel (0 = no object: floor, wall, ceiling) with each id's category.
+/// Instance ids per pixel (0 = no object: floor, wall, ceiling) with each id's category;
+/// the ids may be borrowed for the one step that reads them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SemanticImage {
+pub struct SemanticImage<'a> {
     /// Width, pixels.
     pub width: u32,
     /// Height, pixels.
     pub height: u32,
     /// Instance id per pixel.
-    pub ids: Vec<u32>,
+    pub ids: Cow<'a, [u32]>,
     /// The category of every instance id that occurs in `ids`, sorted by id.
     pub categories: Vec<(u32, Category)>,
 }
 
-impl SemanticImage {
+impl SemanticImage<'_> {
     /// The instance id at column `u`, row `v`.
     pub fn get(&self, u: u32, v: u32) -> u32 {
         self.ids[v as usize * self.width as usize + u as usize]
@@ -157,21 +243,40 @@ impl SemanticImage {
     pub fn pixel_count(&self, id: u32) -> usize {
         self.ids.iter().filter(|&&i| i == id).count()
     }
+
+    /// The same image owning its ids.
+    pub fn into_owned(self) -> SemanticImage<'static> {
+        let Self { width, height, ids, categories } = self;
+        SemanticImage { width, height, ids: Cow::Owned(ids.into_owned()), categories }
+    }
 }
 
 /// Everything the agent receives at one step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Observation {
+pub struct Observation<'a> {
     /// Colour image.
     pub rgb: RgbImage,
-    /// Planar depth, metres.
-    pub depth: DepthImage,
+    /// Planar depth.
+    pub depth: DepthImage<'a>,
     /// Instance segmentation, where the source has one (the simulator does; a robot may not).
-    pub semantic: Option<SemanticImage>,
+    pub semantic: Option<SemanticImage<'a>>,
     /// The camera pose the images were taken from.
     pub camera: CameraPose,
     /// The camera's intrinsics.
     pub intrinsics: Intrinsics,
+}
+
+impl Observation<'_> {
+    /// The same observation owning its images (to keep beyond the step that borrowed them).
+    pub fn into_owned(self) -> Observation<'static> {
+        Observation {
+            rgb: self.rgb,
+            depth: self.depth.into_owned(),
+            semantic: self.semantic.map(SemanticImage::into_owned),
+            camera: self.camera,
+            intrinsics: self.intrinsics,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -184,6 +289,27 @@ mod tests {
         // 320 / tan(39.5°) = 388.19...
         assert!((k.focal() - 388.1917).abs() < 1e-3, "{}", k.focal());
         assert!((k.vfov().to_degrees() - 63.46).abs() < 0.05, "{}", k.vfov().to_degrees());
+    }
+
+    #[test]
+    fn a_sensors_depth_is_read_in_place_unless_some_value_is_not_finite() {
+        // Normalised in 0.5–5 m: 0 → 0.5 m, 0.5 → 2.75 m, 1 → 5 m, 0.25 → 1.625 m.
+        let normalised = [0.0f32, 0.5, 1.0, 0.25];
+        let img = DepthImage::from_sensor(2, 2, &normalised, 0.5, 5.0, DepthEncoding::Normalized);
+        assert!(matches!(img.values, Cow::Borrowed(_)) && img.values().as_ptr() == normalised.as_ptr());
+        assert_eq!([img.get(0, 0), img.get(1, 0), img.get(0, 1), img.get(1, 1)], [0.5, 2.75, 5.0, 1.625]);
+        // No return (NaN, ∞) reads as the maximum range, from a copy; the rest as given.
+        let metres = [f32::NAN, 2.0, f32::INFINITY, 3.0];
+        let img = DepthImage::from_sensor(2, 2, &metres, 0.5, 5.0, DepthEncoding::Metres);
+        assert!(matches!(img.values, Cow::Owned(_)));
+        assert_eq!([img.get(0, 0), img.get(1, 0), img.get(0, 1), img.get(1, 1)], [5.0, 2.0, 5.0, 3.0]);
+        let normalised = [f32::NEG_INFINITY, 0.5, 1.0, 0.25];
+        let img = DepthImage::from_sensor(2, 2, &normalised, 0.5, 5.0, DepthEncoding::Normalized);
+        assert_eq!(img.metres(0), 5.0);
+        // Kept beyond the step: owned, the same values and encoding.
+        let kept = img.clone().into_owned();
+        assert!(matches!(kept.values, Cow::Owned(_)) && kept == img);
+        assert_eq!(kept.encoding(), DepthEncoding::Normalized);
     }
 
     #[test]

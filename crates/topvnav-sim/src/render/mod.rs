@@ -71,9 +71,9 @@ pub struct Frame {
     pub rgb: RgbImage,
     /// Planar depth in metres, clamped to the sensor's range; where nothing is in range
     /// (the outside of the house) it reads the sensor's maximum.
-    pub depth: DepthImage,
+    pub depth: DepthImage<'static>,
     /// Instance ids of objects (0 for floor, walls and ceiling).
-    pub semantic: SemanticImage,
+    pub semantic: SemanticImage<'static>,
 }
 
 /// What a ray hit, and where along it (planar depth, metres).
@@ -343,14 +343,8 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
         } else {
             RgbImage::new(0, 0)
         },
-        depth: DepthImage {
-            width: k.width,
-            height: k.height,
-            data: depth,
-            min: sensors.min_depth,
-            max: sensors.max_depth,
-        },
-        semantic: SemanticImage { width: k.width, height: k.height, ids, categories },
+        depth: DepthImage::new(k.width, k.height, depth, sensors.min_depth, sensors.max_depth),
+        semantic: SemanticImage { width: k.width, height: k.height, ids: ids.into(), categories },
     }
 }
 

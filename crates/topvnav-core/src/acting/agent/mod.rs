@@ -178,7 +178,7 @@ pub struct Agent {
     /// The map frame's turn against the frame of the poses given, radians (once known).
     alignment: Option<f64>,
     /// Frames waiting for the alignment, with their step numbers.
-    unaligned: Vec<(Observation, u32)>,
+    unaligned: Vec<(Observation<'static>, u32)>,
     /// The latest pose, map frame.
     pose: Option<Pose>,
 }

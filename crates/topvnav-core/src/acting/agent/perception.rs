@@ -21,7 +21,7 @@ impl Agent {
                 Some(a) => self.alignment = Some(a),
                 // No wall in sight yet: keep the frame and turn on, as the initial turns would.
                 None if self.step + 1 < cfg.initial_turns.min(cfg.max_steps) => {
-                    self.unaligned.push((obs.clone(), self.step));
+                    self.unaligned.push((obs.clone().into_owned(), self.step));
                     self.step += 1;
                     self.last_action = Some(Action::TurnLeft);
                     return Some(Action::TurnLeft);

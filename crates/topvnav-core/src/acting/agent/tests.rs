@@ -18,11 +18,11 @@ impl GoalSelector for Unreachable {
 }
 
 /// A frame that sees nothing (every depth at the sensor's range), at `p`.
-fn blank(p: WorldPoint) -> Observation {
+fn blank(p: WorldPoint) -> Observation<'static> {
     let k = Intrinsics { width: 64, height: 48, hfov: 79f64.to_radians() };
     Observation {
         rgb: RgbImage::new(k.width, k.height),
-        depth: DepthImage { width: k.width, height: k.height, data: vec![5.0; 64 * 48], min: 0.5, max: 5.0 },
+        depth: DepthImage::new(k.width, k.height, vec![5.0; 64 * 48], 0.5, 5.0),
         semantic: None,
         camera: CameraPose { pose: Pose::new(p, 0.0), height: 0.88, pitch: 0.0 },
         intrinsics: k,
@@ -30,7 +30,7 @@ fn blank(p: WorldPoint) -> Observation {
 }
 
 /// `blank` with a 20 × 20-pixel toilet (instance 7) in the middle of the frame at `depth`.
-fn toilet_ahead(p: WorldPoint, depth: f32) -> Observation {
+fn toilet_ahead(p: WorldPoint, depth: f32) -> Observation<'static> {
     let mut obs = blank(p);
     let (w, h) = (obs.depth.width, obs.depth.height);
     let mut ids = vec![0; (w * h) as usize];
@@ -38,11 +38,15 @@ fn toilet_ahead(p: WorldPoint, depth: f32) -> Observation {
         for u in 22..42 {
             let i = (v * w + u) as usize;
             ids[i] = 7;
-            obs.depth.data[i] = depth;
+            obs.depth.values_mut()[i] = depth;
         }
     }
-    obs.semantic =
-        Some(crate::observation::SemanticImage { width: w, height: h, ids, categories: vec![(7, Category::Toilet)] });
+    obs.semantic = Some(crate::observation::SemanticImage {
+        width: w,
+        height: h,
+        ids: ids.into(),
+        categories: vec![(7, Category::Toilet)],
+    });
     obs
 }
 
