@@ -3,9 +3,9 @@
 //! dictionaries; everything of the method stays in Rust.
 //!
 //! Images come in as numpy arrays borrowed for the call: the agent's observation reads
-//! depth and semantic ids where numpy holds them (depth decoded to metres pixel by pixel as
-//! it is read), colour is copied; images going out hand their Rust buffer to
-//! numpy (no second copy). Structured results (metrics, decisions, statistics) cross as JSON text.
+//! semantic ids and metres of depth where numpy holds them (normalised depth is decoded
+//! into metres once, colour is copied); images going out hand their Rust buffer to numpy
+//! (no second copy). Structured results (metrics, decisions, statistics) cross as JSON text.
 
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -390,7 +390,7 @@ impl NativeEnv {
         let (w, h) = (obs.rgb.width as usize, obs.rgb.height as usize);
         let rgb = Array3::from_shape_vec((h, w, 3), obs.rgb.data.clone()).map_err(value_error)?.into_pyarray(py);
         let (lo, hi) = (obs.depth.min, obs.depth.max);
-        let mut d = obs.depth.values().to_vec();
+        let mut d = obs.depth.data.to_vec();
         self.depth.encode_clipped(&mut d, lo, hi);
         let depth = Array3::from_shape_vec((h, w, 1), d).map_err(value_error)?.into_pyarray(py);
         let ids = obs.semantic.as_ref().map(|s| s.ids.to_vec()).unwrap_or_else(|| vec![0; w * h]);
@@ -574,7 +574,7 @@ impl NativeSim {
         let (w, h) = (obs.depth.width as usize, obs.depth.height as usize);
         let rgb = if obs.rgb.data.is_empty() { None } else { Some(image_array(py, obs.rgb)?) };
         let (lo, hi) = (obs.depth.min, obs.depth.max);
-        let mut d = obs.depth.into_values();
+        let mut d = obs.depth.data.into_owned();
         // The renderer's depth already lies in the sensor's range, so metres are handed
         // over as they are (a clipping pass would cost 0.07 ms a frame for nothing).
         if self.depth == DepthEncoding::Normalized {

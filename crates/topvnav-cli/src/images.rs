@@ -17,13 +17,12 @@ pub fn save_rgb(img: &RgbImage, path: &Path) -> Result<()> {
 /// spans the whole map) and raw as a 16-bit PNG in millimetres.
 pub fn save_depth(depth: &DepthImage, coloured: &Path, raw_mm: &Path) -> Result<()> {
     let mut rgb = RgbImage::new(depth.width, depth.height);
-    let all = || (0..depth.values().len()).map(|i| depth.metres(i));
-    for (i, d) in all().enumerate() {
+    for (i, d) in depth.data.iter().enumerate() {
         let t = ((d - depth.min) / (depth.max - depth.min)).clamp(0.0, 1.0);
         rgb.data[i * 3..i * 3 + 3].copy_from_slice(&turbo(1.0 - t));
     }
     save_rgb(&rgb, coloured)?;
-    let mm: Vec<u16> = all().map(|d| (d * 1000.0).round().clamp(0.0, 65535.0) as u16).collect();
+    let mm: Vec<u16> = depth.data.iter().map(|d| (d * 1000.0).round().clamp(0.0, 65535.0) as u16).collect();
     let buf: ImageBuffer<Luma<u16>, Vec<u16>> =
         ImageBuffer::from_raw(depth.width, depth.height, mm).context("depth buffer has the wrong size")?;
     buf.save(raw_mm).with_context(|| format!("cannot write {}", raw_mm.display()))

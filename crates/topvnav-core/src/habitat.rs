@@ -196,6 +196,12 @@ impl DepthEncoding {
     pub fn encode_clipped(self, values: &mut [f32], min: f32, max: f32) {
         values.iter_mut().for_each(|v| *v = self.encode(v.clamp(min, max), min, max));
     }
+
+    /// Metres for every value of an encoded depth image (a value that is not finite reads
+    /// as `max`: no return), in one pass that the compiler vectorises.
+    pub fn decode_all(self, values: &[f32], min: f32, max: f32) -> Vec<f32> {
+        values.iter().map(|&v| if v.is_finite() { self.decode(v, min, max) } else { max }).collect()
+    }
 }
 
 /// The camera's tilt after `action` from `pitch`, radians: look_up and look_down tilt by
@@ -308,20 +314,17 @@ mod tests {
                 assert_eq!(e.to_bits(), enc.encode(m.clamp(lo, hi), lo, hi).to_bits(), "{enc:?} {m}");
             }
             let encoded: Vec<f32> = all.iter().copied().chain([f32::NAN, f32::INFINITY, -0.25, 1.5, 0.3]).collect();
-            // A sensor's image of them reads each as its decoding, and what is not finite as
-            // no return (the maximum range).
-            let image = crate::DepthImage::from_sensor(encoded.len() as u32, 1, &encoded[..], lo, hi, enc);
-            for (i, &v) in encoded.iter().enumerate() {
+            let decoded = enc.decode_all(&encoded, lo, hi);
+            for (&v, &d) in encoded.iter().zip(&decoded) {
                 let want = if v.is_finite() { enc.decode(v, lo, hi) } else { hi };
-                assert_eq!(image.metres(i).to_bits(), want.to_bits(), "{enc:?} {v}");
-                assert_eq!(image.get(i as u32, 0).to_bits(), want.to_bits(), "{enc:?} {v}");
+                assert_eq!(d.to_bits(), want.to_bits(), "{enc:?} {v}");
             }
         }
         // habitat-lab's normalisation of 2.75 m in 0.5–5 m is 0.5, and back.
         let mut v = [2.75f32];
         DepthEncoding::Normalized.encode_clipped(&mut v, lo, hi);
         assert_eq!(v[0], 0.5);
-        assert_eq!(crate::DepthImage::encoded(1, 1, &v[..], lo, hi, DepthEncoding::Normalized).metres(0), 2.75);
+        assert_eq!(DepthEncoding::Normalized.decode_all(&v, lo, hi), vec![2.75]);
     }
 
     #[test]

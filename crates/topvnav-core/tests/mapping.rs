@@ -24,7 +24,7 @@ fn wall_two_metres_ahead() -> Observation<'static> {
     }
     Observation {
         rgb: RgbImage::new(k.width, k.height),
-        depth: DepthImage::new(k.width, k.height, data, 0.5, 5.0),
+        depth: DepthImage { width: k.width, height: k.height, data: data.into(), min: 0.5, max: 5.0 },
         semantic: None,
         camera: CameraPose { pose: Pose::new(WorldPoint::new(0.0, 0.0), 0.0), height: 0.88, pitch: 0.0 },
         intrinsics: k,

@@ -20,7 +20,7 @@ fn frame() -> Observation<'static> {
     }
     Observation {
         rgb,
-        depth: DepthImage::new(k.width, k.height, vec![2.0; k.pixels()], 0.5, 5.0),
+        depth: DepthImage { width: k.width, height: k.height, data: vec![2.0; k.pixels()].into(), min: 0.5, max: 5.0 },
         semantic: None,
         camera: CameraPose { pose: Pose::new(WorldPoint::new(0.0, 0.0), 0.0), height: 0.88, pitch: 0.0 },
         intrinsics: k,

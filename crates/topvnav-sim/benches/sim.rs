@@ -67,7 +67,7 @@ fn render_16_frames_all_cores(b: Bencher) {
             c
         })
         .collect();
-    b.bench(|| cams.par_iter().map(|c| render(&house.world, c, &sensors).depth.metres(0)).sum::<f32>());
+    b.bench(|| cams.par_iter().map(|c| render(&house.world, c, &sensors).depth.data[0]).sum::<f32>());
 }
 
 /// The geodesic distance of one episode: A* from the start to the goal region.

@@ -37,7 +37,6 @@
 
 use serde::{Deserialize, Serialize};
 use topvnav_core::detection::{bounding_box, Detection, Detector, DetectorError};
-use topvnav_core::habitat::DepthEncoding;
 use topvnav_core::rng::fnv1a;
 use topvnav_core::{Category, Observation, Rng};
 
@@ -309,22 +308,6 @@ impl SimulatedDetector {
     /// others are left out before their outline and facing angle are measured (a view the
     /// detector cannot see at all need not be measured).
     fn views_where(obs: &Observation, keep: impl Fn(usize, f64) -> bool) -> Result<Vec<InstanceView>, DetectorError> {
-        // One copy per depth encoding: metres are read as they lie.
-        let (lo, hi) = (obs.depth.min, obs.depth.max);
-        match obs.depth.encoding() {
-            DepthEncoding::Metres => Self::views_reading(obs, keep, |d| d),
-            DepthEncoding::Normalized => {
-                Self::views_reading(obs, keep, |v| DepthEncoding::Normalized.decode(v, lo, hi))
-            }
-        }
-    }
-
-    /// [`Self::views_where`] reading each depth value through `metres`.
-    fn views_reading(
-        obs: &Observation,
-        keep: impl Fn(usize, f64) -> bool,
-        metres: impl Fn(f32) -> f32,
-    ) -> Result<Vec<InstanceView>, DetectorError> {
         let sem = obs.semantic.as_ref().ok_or(DetectorError::MissingInput("semantic image"))?;
         let (w, h) = (sem.width as usize, sem.height as usize);
         let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); sem.categories.len()];
@@ -345,15 +328,14 @@ impl SimulatedDetector {
             };
             pixels[k].push(i as u32);
         }
-        // Slices and the reader taken once: the loops below read them pixel by pixel.
-        let (ids, depth) = (&sem.ids[..], obs.depth.values());
+        let depth = &obs.depth.data;
         let focal = obs.intrinsics.focal();
         let mut out = Vec::new();
         for ((id, category), px) in sem.categories.iter().copied().zip(pixels) {
             if px.is_empty() {
                 continue;
             }
-            let mut ds: Vec<f32> = px.iter().map(|&i| metres(depth[i as usize])).collect();
+            let mut ds: Vec<f32> = px.iter().map(|&i| depth[i as usize]).collect();
             let mid = ds.len() / 2;
             let median = f64::from(*ds.select_nth_unstable_by(mid, f32::total_cmp).1);
             if !keep(px.len(), median) {
@@ -373,7 +355,7 @@ impl SimulatedDetector {
             let near = |a: usize, b: Option<usize>| -> usize {
                 match b {
                     None => 1,
-                    Some(b) => 2 * usize::from(ids[b] != id && metres(depth[b]) < metres(depth[a]) - 0.05),
+                    Some(b) => 2 * usize::from(sem.ids[b] != id && depth[b] < depth[a] - 0.05),
                 }
             };
             let (mut outline, mut hidden) = (0usize, 0usize);
@@ -396,7 +378,7 @@ impl SimulatedDetector {
                 .map(|(v, lo, hi)| {
                     let cx = w as f64 / 2.0;
                     let point = |u: usize| {
-                        let d = f64::from(metres(depth[v * w + u]));
+                        let d = f64::from(depth[v * w + u]);
                         ((u as f64 + 0.5 - cx) * d / focal, d)
                     };
                     let (p0, p1) = (point(lo), point(hi));

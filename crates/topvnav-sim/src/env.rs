@@ -249,11 +249,10 @@ impl Env {
             return false;
         }
         let Some(sem) = self.last.semantic.as_ref() else { return false };
-        // The frame this environment rendered: its depth values are metres.
         let near = sem
             .ids
             .iter()
-            .zip(self.last.depth.values())
+            .zip(self.last.depth.data.iter())
             .filter(|(id, d)| **d <= FALSE_STOP_DEPTH && self.region.instance_ids.contains(id))
             .count();
         near < self.cfg.success.min_visible_pixels

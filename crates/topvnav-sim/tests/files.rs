@@ -95,7 +95,7 @@ fn a_door_across_two_collinear_wall_pieces_opens_where_the_file_says() {
     };
     let depth = |text: &str| {
         let world = World::new(Scene::from_json(text, "house.json").unwrap());
-        render(&world, &cam, &SensorConfig::default()).depth.into_values()
+        render(&world, &cam, &SensorConfig::default()).depth.data
     };
     let whole = depth(&example());
     // Through the doorway the camera sees the bathroom, 4.5 m to its far wall: far beyond the

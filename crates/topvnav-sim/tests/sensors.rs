@@ -113,7 +113,7 @@ fn tilted_camera_agrees_with_unprojection() {
     let level = render(&world, &camera(3.0, 5.0, 20.0, 0.0), &sensors);
     let almost = render(&world, &camera(3.0, 5.0, 20.0, 1e-6), &sensors);
     let differing =
-        level.depth.values().iter().zip(almost.depth.values()).filter(|(a, b)| (*a - *b).abs() > 1e-3).count();
+        level.depth.data.iter().zip(almost.depth.data.iter()).filter(|(a, b)| (*a - *b).abs() > 1e-3).count();
     assert!(differing < 10, "{differing} pixels differ");
 }
 

@@ -154,7 +154,7 @@ mod tests {
         let camera = CameraPose { pose: Pose::new(WorldPoint::new(1.0, 2.0), heading), height: 0.88, pitch: 0.0 };
         Observation {
             rgb: RgbImage::new(k.width, k.height),
-            depth: DepthImage::new(k.width, k.height, data, 0.5, 5.0),
+            depth: DepthImage { width: k.width, height: k.height, data: data.into(), min: 0.5, max: 5.0 },
             semantic: None,
             camera,
             intrinsics: k,
@@ -174,7 +174,7 @@ mod tests {
         }
         // Nothing in range: no estimate. A tilted camera: no estimate.
         let mut empty = wall_frame(0.0, 0.0);
-        empty.depth.values_mut().iter_mut().for_each(|d| *d = 5.0);
+        empty.depth.data.to_mut().iter_mut().for_each(|d| *d = 5.0);
         assert_eq!(wall_direction(&empty, empty.camera.pose, &AlignmentConfig::default()), None);
         let mut tilted = wall_frame(10.0, 0.0);
         tilted.camera.pitch = 0.5;

@@ -130,7 +130,7 @@ impl Detector for GroundTruthDetector {
             if px.len() < self.min_pixels {
                 continue;
             }
-            let mut depths: Vec<f32> = px.iter().map(|&i| obs.depth.metres(i as usize)).collect();
+            let mut depths: Vec<f32> = px.iter().map(|&i| obs.depth.data[i as usize]).collect();
             let mid = depths.len() / 2;
             let median = *depths.select_nth_unstable_by(mid, f32::total_cmp).1;
             if median > self.max_depth {

@@ -1,5 +1,5 @@
-//! What a camera delivers at one step: RGB, depth (metres, or habitat-lab's normalisation
-//! of them), an optional semantic image, the camera's pose and its pinhole intrinsics.
+//! What a camera delivers at one step: RGB, depth in metres, an optional semantic image,
+//! the camera's pose and its pinhole intrinsics.
 //!
 //! The built-in simulator produces these, and so will Habitat or a robot. Depth is
 //! *planar* depth (distance along the optical axis), as Habitat's depth sensor gives it.
@@ -109,52 +109,30 @@ impl RgbImage {
     }
 }
 
-/// Planar depth, row-major, as the sensor encodes it: metres, or habitat-lab's
-/// normalisation of them ([`DepthEncoding`]). Readers take metres through [`Self::get`] or
-/// [`Self::metres`], and loops over many pixels match on [`Self::encoding`] once and run
-/// a copy of themselves per encoding (metres read as they lie, normalised values decoded as
-/// they are read): an image handed over by habitat-lab is read where it lies instead of
-/// being decoded into a copy, and the values may be borrowed for the one step that reads
-/// them.
+/// Planar depth in metres, row-major; values are clamped to `[min, max]` as Habitat does.
+/// The values may be borrowed for the one step that reads them (a sensor's metres, read
+/// where the sensor's array holds them: [`Self::from_sensor`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DepthImage<'a> {
     /// Width, pixels.
     pub width: u32,
     /// Height, pixels.
     pub height: u32,
-    /// The sensor's numbers, `width * height`, rows top to bottom.
-    values: Cow<'a, [f32]>,
+    /// Metres along the optical axis.
+    pub data: Cow<'a, [f32]>,
     /// The sensor's minimum range; nearer surfaces read this value.
     pub min: f32,
     /// The sensor's maximum range; farther surfaces (or none) read this value.
     pub max: f32,
-    /// How `values` encode metres.
-    #[serde(default)]
-    encoding: DepthEncoding,
 }
 
 impl<'a> DepthImage<'a> {
-    /// An image of metres along the optical axis, `width * height` of them.
-    pub fn new(width: u32, height: u32, metres: impl Into<Cow<'a, [f32]>>, min: f32, max: f32) -> Self {
-        Self::encoded(width, height, metres, min, max, DepthEncoding::Metres)
-    }
-
-    /// An image of finite values in `encoding` (of a sensor ranging `min..max` metres); a
-    /// sensor's values, which may not be finite, go through [`Self::from_sensor`].
-    pub fn encoded(
-        width: u32,
-        height: u32,
-        values: impl Into<Cow<'a, [f32]>>,
-        min: f32,
-        max: f32,
-        encoding: DepthEncoding,
-    ) -> Self {
-        Self { width, height, values: values.into(), min, max, encoding }
-    }
-
-    /// An image of a sensor's values in `encoding`, borrowed as they are where all are
-    /// finite; otherwise a copy in which a value that is not finite reads as the maximum
-    /// range (no return, as Habitat's sensor reports it).
+    /// The image of a sensor's values in `encoding` (of a range `min..max` metres): metres
+    /// that are all finite are borrowed as they are; otherwise the metres are decoded into
+    /// an image of their own (one pass that vectorises), a value that is not finite reading
+    /// as the maximum range (no return, as Habitat's sensor reports it). Normalised depth is
+    /// decoded here rather than where it is read: the readers' loops stay those of metres,
+    /// and one pass costs less than decoding each read (measured, docs/experiments.md).
     pub fn from_sensor(
         width: u32,
         height: u32,
@@ -163,54 +141,25 @@ impl<'a> DepthImage<'a> {
         max: f32,
         encoding: DepthEncoding,
     ) -> Self {
-        // One pass that vectorises (no early exit): the common case is all finite.
+        // No early exit, so that the check vectorises: the common case is all finite.
         let finite = values.iter().fold(true, |ok, v| ok & v.is_finite());
-        let values: Cow<'a, [f32]> = if finite {
+        let data = if encoding == DepthEncoding::Metres && finite {
             Cow::Borrowed(values)
         } else {
-            let no_return = encoding.encode(max, min, max);
-            Cow::Owned(values.iter().map(|&v| if v.is_finite() { v } else { no_return }).collect())
+            Cow::Owned(encoding.decode_all(values, min, max))
         };
-        Self::encoded(width, height, values, min, max, encoding)
+        Self { width, height, data, min, max }
     }
 
     /// The depth at column `u`, row `v`, metres.
-    #[inline]
     pub fn get(&self, u: u32, v: u32) -> f32 {
-        self.metres(v as usize * self.width as usize + u as usize)
-    }
-
-    /// The depth of pixel `i` (row-major), metres.
-    #[inline]
-    pub fn metres(&self, i: usize) -> f32 {
-        self.encoding.decode(self.values[i], self.min, self.max)
-    }
-
-    /// The values as encoded (metres for [`DepthEncoding::Metres`]).
-    #[inline]
-    pub fn values(&self) -> &[f32] {
-        &self.values
-    }
-
-    /// The values as encoded, to change in place (copied first where borrowed).
-    pub fn values_mut(&mut self) -> &mut [f32] {
-        self.values.to_mut()
-    }
-
-    /// How the values encode metres.
-    pub fn encoding(&self) -> DepthEncoding {
-        self.encoding
-    }
-
-    /// The values as encoded, owned.
-    pub fn into_values(self) -> Vec<f32> {
-        self.values.into_owned()
+        self.data[v as usize * self.width as usize + u as usize]
     }
 
     /// The same image owning its values.
     pub fn into_owned(self) -> DepthImage<'static> {
-        let Self { width, height, values, min, max, encoding } = self;
-        DepthImage { width, height, values: Cow::Owned(values.into_owned()), min, max, encoding }
+        let Self { width, height, data, min, max } = self;
+        DepthImage { width, height, data: Cow::Owned(data.into_owned()), min, max }
     }
 }
 
@@ -256,7 +205,7 @@ impl SemanticImage<'_> {
 pub struct Observation<'a> {
     /// Colour image.
     pub rgb: RgbImage,
-    /// Planar depth.
+    /// Planar depth, metres.
     pub depth: DepthImage<'a>,
     /// Instance segmentation, where the source has one (the simulator does; a robot may not).
     pub semantic: Option<SemanticImage<'a>>,
@@ -292,24 +241,25 @@ mod tests {
     }
 
     #[test]
-    fn a_sensors_depth_is_read_in_place_unless_some_value_is_not_finite() {
+    fn a_sensors_metres_are_read_in_place_and_anything_else_is_decoded_once() {
+        // Metres, all finite: borrowed, the sensor's own array.
+        let metres = [0.5f32, 2.0, 5.0, 3.0];
+        let img = DepthImage::from_sensor(2, 2, &metres, 0.5, 5.0, DepthEncoding::Metres);
+        assert!(matches!(img.data, Cow::Borrowed(_)) && img.data.as_ptr() == metres.as_ptr());
+        assert_eq!([img.get(0, 0), img.get(1, 0), img.get(0, 1), img.get(1, 1)], [0.5, 2.0, 5.0, 3.0]);
+        // No return (NaN, ∞) reads as the maximum range, in an image of its own.
+        let gaps = [f32::NAN, 2.0, f32::INFINITY, 3.0];
+        let img = DepthImage::from_sensor(2, 2, &gaps, 0.5, 5.0, DepthEncoding::Metres);
+        assert!(matches!(img.data, Cow::Owned(_)));
+        assert_eq!([img.get(0, 0), img.get(1, 0), img.get(0, 1), img.get(1, 1)], [5.0, 2.0, 5.0, 3.0]);
         // Normalised in 0.5–5 m: 0 → 0.5 m, 0.5 → 2.75 m, 1 → 5 m, 0.25 → 1.625 m.
         let normalised = [0.0f32, 0.5, 1.0, 0.25];
         let img = DepthImage::from_sensor(2, 2, &normalised, 0.5, 5.0, DepthEncoding::Normalized);
-        assert!(matches!(img.values, Cow::Borrowed(_)) && img.values().as_ptr() == normalised.as_ptr());
         assert_eq!([img.get(0, 0), img.get(1, 0), img.get(0, 1), img.get(1, 1)], [0.5, 2.75, 5.0, 1.625]);
-        // No return (NaN, ∞) reads as the maximum range, from a copy; the rest as given.
-        let metres = [f32::NAN, 2.0, f32::INFINITY, 3.0];
-        let img = DepthImage::from_sensor(2, 2, &metres, 0.5, 5.0, DepthEncoding::Metres);
-        assert!(matches!(img.values, Cow::Owned(_)));
-        assert_eq!([img.get(0, 0), img.get(1, 0), img.get(0, 1), img.get(1, 1)], [5.0, 2.0, 5.0, 3.0]);
-        let normalised = [f32::NEG_INFINITY, 0.5, 1.0, 0.25];
-        let img = DepthImage::from_sensor(2, 2, &normalised, 0.5, 5.0, DepthEncoding::Normalized);
-        assert_eq!(img.metres(0), 5.0);
-        // Kept beyond the step: owned, the same values and encoding.
-        let kept = img.clone().into_owned();
-        assert!(matches!(kept.values, Cow::Owned(_)) && kept == img);
-        assert_eq!(kept.encoding(), DepthEncoding::Normalized);
+        // Kept beyond the step: owned, the same values.
+        let borrowed = DepthImage::from_sensor(2, 2, &metres, 0.5, 5.0, DepthEncoding::Metres);
+        let kept = borrowed.clone().into_owned();
+        assert!(matches!(kept.data, Cow::Owned(_)) && kept == borrowed);
     }
 
     #[test]

@@ -343,7 +343,13 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
         } else {
             RgbImage::new(0, 0)
         },
-        depth: DepthImage::new(k.width, k.height, depth, sensors.min_depth, sensors.max_depth),
+        depth: DepthImage {
+            width: k.width,
+            height: k.height,
+            data: depth.into(),
+            min: sensors.min_depth,
+            max: sensors.max_depth,
+        },
         semantic: SemanticImage { width: k.width, height: k.height, ids: ids.into(), categories },
     }
 }

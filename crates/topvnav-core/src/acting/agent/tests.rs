@@ -22,7 +22,7 @@ fn blank(p: WorldPoint) -> Observation<'static> {
     let k = Intrinsics { width: 64, height: 48, hfov: 79f64.to_radians() };
     Observation {
         rgb: RgbImage::new(k.width, k.height),
-        depth: DepthImage::new(k.width, k.height, vec![5.0; 64 * 48], 0.5, 5.0),
+        depth: DepthImage { width: k.width, height: k.height, data: vec![5.0; 64 * 48].into(), min: 0.5, max: 5.0 },
         semantic: None,
         camera: CameraPose { pose: Pose::new(p, 0.0), height: 0.88, pitch: 0.0 },
         intrinsics: k,
@@ -38,7 +38,7 @@ fn toilet_ahead(p: WorldPoint, depth: f32) -> Observation<'static> {
         for u in 22..42 {
             let i = (v * w + u) as usize;
             ids[i] = 7;
-            obs.depth.values_mut()[i] = depth;
+            obs.depth.data.to_mut()[i] = depth;
         }
     }
     obs.semantic = Some(crate::observation::SemanticImage {

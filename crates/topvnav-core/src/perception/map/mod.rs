@@ -6,7 +6,6 @@
 //! so rows grow north and columns east. The map is centred on the agent's start.
 
 use crate::geometry::WorldPoint;
-use crate::habitat::DepthEncoding;
 use crate::observation::Observation;
 use serde::{Deserialize, Serialize};
 
@@ -401,23 +400,6 @@ impl TopViewMap {
     /// the obstacle marks wait in per-column lists and land just before their column's
     /// line of sight: the map is the one a column-by-column pass makes, cell for cell.
     pub fn integrate_from(&mut self, obs: &Observation, cam: &crate::observation::CameraPose) {
-        // One copy of the update per encoding: metres are read as they lie.
-        let (lo, hi) = (obs.depth.min, obs.depth.max);
-        match obs.depth.encoding() {
-            DepthEncoding::Metres => self.integrate_reading(obs, cam, |d| d),
-            DepthEncoding::Normalized => {
-                self.integrate_reading(obs, cam, |v| DepthEncoding::Normalized.decode(v, lo, hi))
-            }
-        }
-    }
-
-    /// [`Self::integrate_from`] reading each depth value through `metres`.
-    fn integrate_reading(
-        &mut self,
-        obs: &Observation,
-        cam: &crate::observation::CameraPose,
-        metres: impl Fn(f32) -> f32,
-    ) {
         let cfg = self.config;
         let g = self.geometry;
         let k = &obs.intrinsics;
@@ -457,17 +439,17 @@ impl TopViewMap {
             // and how much up (`rise`).
             let b = (v as f64 + 0.5 - h as f64 / 2.0) / fl;
             let (along, rise) = (cp + b * sp, sp - b * cp);
-            let row = &depth.values()[v * w..(v + 1) * w];
+            let row = &depth.data[v * w..(v + 1) * w];
             // The points' arithmetic over the whole row, without branches (so that it
             // vectorises): map coordinates, height and squared horizontal distance.
             if stride == 1 {
                 // Every pixel: the row as it lies, a conversion that vectorises.
                 for (x, &d) in ds.iter_mut().zip(row) {
-                    *x = f64::from(metres(d));
+                    *x = f64::from(d);
                 }
             } else {
                 for (x, &(u, _)) in ds.iter_mut().zip(&slopes) {
-                    *x = f64::from(metres(row[u]));
+                    *x = f64::from(row[u]);
                 }
             }
             let (xs, ys, zs, h2s) = (&mut xs[..n], &mut ys[..n], &mut zs[..n], &mut h2s[..n]);

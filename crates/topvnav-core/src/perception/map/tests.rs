@@ -102,7 +102,7 @@ fn random_frame(rng: &mut Rng, k: Intrinsics) -> Observation<'static> {
     let pitch = [0.0, 0.0, -0.52, 0.52, rng.range(-0.6, 0.6)][rng.below(5)];
     Observation {
         rgb: RgbImage::new(0, 0),
-        depth: DepthImage::new(k.width, k.height, data, 0.0, 5.0),
+        depth: DepthImage { width: k.width, height: k.height, data: data.into(), min: 0.0, max: 5.0 },
         semantic: None,
         camera: CameraPose { pose, height: 0.88, pitch },
         intrinsics: k,
@@ -149,37 +149,4 @@ fn a_full_resolution_frame_gives_the_column_pass_map() {
     integrate_column_by_column(&mut reference, &obs);
     assert!(map == reference);
     assert_eq!(map.explored_cell_bounds(), reference.explored_cell_bounds());
-}
-
-#[test]
-fn a_normalised_frame_read_in_place_maps_as_its_decoding_into_metres_does() {
-    use crate::habitat::DepthEncoding::Normalized;
-    let mut rng = Rng::new(13);
-    let k = Intrinsics { width: 96, height: 72, hfov: 79f64.to_radians() };
-    for stride in [1, 3, 4] {
-        let obs = random_frame(&mut rng, k);
-        let (lo, hi) = (obs.depth.min, obs.depth.max);
-        // habitat-lab's normalised values, a few of them not finite (no return).
-        let mut encoded = obs.depth.values().to_vec();
-        Normalized.encode_clipped(&mut encoded, lo, hi);
-        for i in (0..encoded.len()).step_by(97) {
-            encoded[i] = f32::NAN;
-        }
-        // The eager way: every value decoded into a metres image first.
-        let decoded: Vec<f32> =
-            encoded.iter().map(|&v| if v.is_finite() { Normalized.decode(v, lo, hi) } else { hi }).collect();
-        let borrowed = Observation {
-            depth: DepthImage::from_sensor(k.width, k.height, &encoded[..], lo, hi, Normalized),
-            ..obs.clone()
-        };
-        let metres = Observation { depth: DepthImage::new(k.width, k.height, decoded, lo, hi), ..obs };
-        let config = MapConfig { size: 240, stride, ..MapConfig::default() };
-        let (mut a, mut b) =
-            (TopViewMap::new(config, WorldPoint::new(0.0, 0.0)), TopViewMap::new(config, WorldPoint::new(0.0, 0.0)));
-        a.integrate(&borrowed);
-        b.integrate(&metres);
-        assert!(a == b, "stride {stride}: the maps differ");
-        let explored = a.raw().iter().filter(|f| **f & cell_flags::EXPLORED != 0).count();
-        assert!(explored > 500, "stride {stride}: {explored} explored");
-    }
 }

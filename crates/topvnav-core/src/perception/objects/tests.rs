@@ -8,7 +8,7 @@ fn frame(depth: f32) -> Observation<'static> {
     let k = Intrinsics { width: 64, height: 48, hfov: 79f64.to_radians() };
     Observation {
         rgb: RgbImage::new(k.width, k.height),
-        depth: DepthImage::new(64, 48, vec![depth; 64 * 48], 0.5, 5.0),
+        depth: DepthImage { width: 64, height: 48, data: vec![depth; 64 * 48].into(), min: 0.5, max: 5.0 },
         semantic: None,
         camera: CameraPose { pose: Pose::new(WorldPoint::new(0.0, 0.0), 0.0), height: 0.88, pitch: 0.0 },
         intrinsics: k,
