@@ -218,3 +218,24 @@ def test_the_picture_reader_runs_from_python_as_from_the_cli_with_its_legibility
     assert r["legibility"]["images"] > 0 and r["legibility"]["labels_present"] >= r["legibility"]["labels_read"]
     for key in ["success", "spl", "steps", "decisions", "reasoner_calls"]:
         assert r[key] == c[key], key
+
+
+def test_the_agents_step_is_timed_on_frames_as_habitat_lab_gives_them():
+    """bench/habitat/act.py: the recorded frames are habitat-lab's (normalised depth, int32
+    ids, no colour), and replaying them prints a time per step."""
+    import importlib.util
+
+    script = os.path.join(os.path.dirname(__file__), "..", "..", "bench", "habitat", "act.py")
+    spec = importlib.util.spec_from_file_location("act_bench", script)
+    act = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(act)
+    [(semantic, episode, frames)] = act.record(1, 5)
+    assert len(frames) == 5 and semantic and episode
+    for f in frames:
+        assert "rgb" not in f and f["semantic"].dtype == np.int32 and f["depth"].dtype == np.float32
+        assert 0.0 <= float(f["depth"].min()) and float(f["depth"].max()) <= 1.0
+    done = subprocess.run([sys.executable, script, "--episodes", "1", "--steps", "5", "--rounds", "2"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    ms = float(done.stdout.split("Agent.act: ")[1].split(" ms")[0])
+    assert ms > 0.0 and "best of 2 replays of 5 frames" in done.stdout, done.stdout
