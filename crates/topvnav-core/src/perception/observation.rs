@@ -141,9 +141,10 @@ impl<'a> DepthImage<'a> {
         max: f32,
         encoding: DepthEncoding,
     ) -> Self {
-        // No early exit, so that the check vectorises: the common case is all finite.
-        let finite = values.iter().fold(true, |ok, v| ok & v.is_finite());
-        let data = if encoding == DepthEncoding::Metres && finite {
+        // Checked only for metres (decoding replaces what is not finite anyway), with no
+        // early exit, so that the check vectorises: the common case is all finite.
+        let finite = || values.iter().fold(true, |ok, v| ok & v.is_finite());
+        let data = if encoding == DepthEncoding::Metres && finite() {
             Cow::Borrowed(values)
         } else {
             Cow::Owned(encoding.decode_all(values, min, max))
