@@ -24,6 +24,13 @@ import topvnav
 import topvnav.sim
 
 
+def started(semantic: dict, episode: str) -> topvnav.Agent:
+    """A fresh agent at the start of `episode` (normalised depth, as habitat-lab's)."""
+    agent = topvnav.Agent(depth="normalized")
+    agent.reset(semantic_categories=semantic, episode_id=episode)
+    return agent
+
+
 def record(episodes: int, steps: int) -> list:
     """(semantic categories, episode id, frames) of the first `steps` steps of each episode."""
     env = topvnav.sim.Env("val-mini", depth="normalized")
@@ -32,8 +39,7 @@ def record(episodes: int, steps: int) -> list:
         obs = env.reset()
         semantic = env.semantic_categories()
         episode = env.current_episode["episode_id"]
-        agent = topvnav.Agent(depth="normalized")
-        agent.reset(semantic_categories=semantic, episode_id=episode)
+        agent = started(semantic, episode)
         frames = []
         while not env.episode_over and len(frames) < steps:
             frame = {k: np.array(v, copy=True) for k, v in obs.items() if k != "rgb"}
@@ -56,8 +62,7 @@ def main() -> int:
     for _ in range(args.rounds):
         spent = 0.0
         for semantic, episode, frames in recorded:
-            agent = topvnav.Agent(depth="normalized")
-            agent.reset(semantic_categories=semantic, episode_id=episode)
+            agent = started(semantic, episode)
             for frame in frames:
                 t = time.perf_counter()
                 agent.act(frame)
