@@ -732,7 +732,7 @@ fn write_summary(jsonl: &str, split: &str, label: &str) -> PyResult<String> {
     let summary = topvnav_eval::summarise(split, label, &recs);
     let text = serde_json::to_string_pretty(&summary).map_err(value_error)?;
     let out = path.with_file_name("summary.json");
-    std::fs::write(&out, &text).map_err(|e| value_error(format!("cannot write {}: {e}", out.display())))?;
+    topvnav_files::write_atomic(&out, text.as_bytes()).map_err(value_error)?;
     Ok(text)
 }
 

@@ -4,17 +4,35 @@
 use anyhow::{Context, Result};
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, RgbaImage};
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 use topvnav_core::agent::Agent;
 use topvnav_core::avpg::{self, AvpgOptions};
 use topvnav_core::Observation;
+use topvnav_files::Streamed;
 
 /// An animation being written.
 pub struct Animation {
-    encoder: GifEncoder<BufWriter<File>>,
+    encoder: GifEncoder<BufWriter<Shared>>,
+    file: Shared,
     frames: usize,
+}
+
+/// The file the encoder writes, shared with [`Animation::finish`], which moves it into place
+/// once the encoder has written its end.
+#[derive(Clone)]
+struct Shared(std::sync::Arc<std::sync::Mutex<Option<Streamed>>>);
+
+impl std::io::Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let mut f = self.0.lock().map_err(|_| std::io::Error::other("poisoned"))?;
+        f.as_mut().map_or_else(|| Err(std::io::Error::other("the animation is finished")), |f| f.write(buf))
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let mut f = self.0.lock().map_err(|_| std::io::Error::other("poisoned"))?;
+        f.as_mut().map_or(Ok(()), std::io::Write::flush)
+    }
 }
 
 /// Map panel side, pixels.
@@ -23,10 +41,12 @@ const MAP: u32 = 240;
 impl Animation {
     /// Starts a GIF at `path`.
     pub fn create(path: &Path) -> Result<Self> {
-        let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        let mut encoder = GifEncoder::new_with_speed(BufWriter::new(file), 30);
+        // Written beside and moved into place when finished: never half a GIF, never
+        // through a link.
+        let file = Shared(std::sync::Arc::new(std::sync::Mutex::new(Some(Streamed::create(path)?))));
+        let mut encoder = GifEncoder::new_with_speed(BufWriter::new(file.clone()), 30);
         encoder.set_repeat(Repeat::Infinite).context("cannot start the GIF")?;
-        Ok(Self { encoder, frames: 0 })
+        Ok(Self { encoder, file, frames: 0 })
     }
 
     /// Adds the frame of one step.
@@ -71,7 +91,12 @@ impl Animation {
 
     /// Finishes the file; returns the number of frames.
     pub fn finish(self) -> Result<usize> {
+        // Dropping the encoder writes the GIF's end and flushes the buffer into the file.
         drop(self.encoder);
+        let file = self.file.0.lock().map_err(|_| anyhow::anyhow!("the animation's file is poisoned"))?.take();
+        if let Some(f) = file {
+            f.finish()?;
+        }
         Ok(self.frames)
     }
 }

@@ -21,8 +21,8 @@ use topvnav_eval::config::DetectorKind;
 use topvnav_eval::record::{append_record, write_records, Timing};
 use topvnav_eval::run_dir::RunDir;
 use topvnav_eval::{
-    assemble, load_finished, repair_for_resume, summarise, EpisodeRecord, EvalConfig, Means, ReasonerKind, Summary,
-    PRESETS,
+    assemble, load_finished, read_records, repair_for_resume, summarise, EpisodeRecord, EvalConfig, Means,
+    ReasonerKind, Summary, PRESETS,
 };
 use topvnav_mllm::openai::Reasoning;
 use topvnav_mllm::CacheMode;
@@ -207,6 +207,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
         print!("{}", toml::to_string(&cfg)?);
         return Ok(());
     }
+    if cfg.sim.success.forced_stop_counts {
+        eprintln!("{FORCED_STOP_WARNING}");
+    }
     if let Some(j) = a.concurrency.filter(|j| !(1..=MAX_JOBS).contains(j)) {
         bail!(
             "--concurrency {j}: give 1 to {MAX_JOBS} episodes in flight (this machine has {} cores)",
@@ -245,7 +248,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let label = if a.oracle { "oracle".to_string() } else { assemble::label(&cfg, a.preset.as_deref()) };
     let summary = run_episodes(&cfg, &split.name, &label, &episodes, &base, &a.out, &opts)?;
     print_table(&summary);
-    if let Some(w) = summary.fallback_warning() {
+    for w in summary.warnings() {
         eprintln!("{w}");
     }
     println!("results: {} and {}", a.out.join("episodes.jsonl").display(), a.out.join("summary.json").display());
@@ -270,6 +273,9 @@ fn check_episodes(cfg: &EvalConfig, episodes: &[Episode], base: &Path, houses: &
     }
     bail!("{} of {} episodes cannot be played; nothing was run:\n  {}", bad.len(), episodes.len(), bad.join("\n  "))
 }
+
+/// Said at the start of a run that judges the step budget's forced stop as a stop.
+pub const FORCED_STOP_WARNING: &str = "warning: sim.success.forced_stop_counts = true: an episode that runs out of steps is judged as if the agent had stopped (habitat-lab and the paper count it a failure); summary.json marks the run";
 
 /// The most episodes run in parallel: each holds a simulator, an agent and a thread.
 const MAX_JOBS: usize = 256;
@@ -351,6 +357,7 @@ pub fn run_episodes(
     let _lock = run.lock(|pid| {
         eprintln!("taking over {}: the run that held it (process {pid}) is no longer running", out.display())
     })?;
+    run.refuse_links()?;
     let jsonl = run.episodes();
     if opts.fresh {
         std::fs::remove_file(&jsonl).ok();
@@ -367,8 +374,7 @@ pub fn run_episodes(
     if !finished.is_empty() {
         same_configuration(&run, cfg, finished.len())?;
     }
-    std::fs::write(run.config(), toml::to_string(cfg).unwrap_or_default())
-        .with_context(|| format!("cannot write {}", run.config().display()))?;
+    topvnav_files::write_atomic(&run.config(), toml::to_string(cfg).unwrap_or_default().as_bytes())?;
     let wanted: HashSet<&str> = episodes.iter().map(|e| e.id.as_str()).collect();
     let done: HashSet<String> =
         finished.iter().filter(|r| wanted.contains(r.episode_id.as_str())).map(|r| r.episode_id.clone()).collect();
@@ -376,11 +382,7 @@ pub fn run_episodes(
     if !done.is_empty() {
         eprintln!("resuming: {} of {} episodes already in {}", done.len(), episodes.len(), jsonl.display());
     }
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&jsonl)
-        .with_context(|| format!("cannot open {}", jsonl.display()))?;
+    let file = topvnav_files::open_append(&jsonl)?;
     let writer = Mutex::new(file);
     let bar = if opts.quiet { ProgressBar::hidden() } else { ProgressBar::new(episodes.len() as u64) };
     bar.set_style(
@@ -391,6 +393,7 @@ pub fn run_episodes(
     );
     bar.set_position(done.len() as u64);
     let (asked, failed, warned) = (AtomicU64::new(0), AtomicU64::new(0), AtomicBool::new(false));
+    let (seen_frames, missed_frames, detector_warned) = (AtomicU64::new(0), AtomicU64::new(0), AtomicBool::new(false));
     let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs.unwrap_or(0)).build()?;
     // Against a server, as many episodes compute at once as there are cores; the others
     // wait on the server or for a core.
@@ -402,13 +405,24 @@ pub fn run_episodes(
             .map(|ep| {
                 let _core = topvnav_mllm::gate::hold();
                 let house = opts.houses.get(&ep.scene, base, &cfg.sim.agent).map_err(anyhow::Error::msg)?;
-                let dir = topvnav_eval::episode_dir(out, &ep.id);
+                let dir = run.episode(&ep.id);
                 let maps = opts.save_maps.then(|| dir.clone());
                 let gif = opts.gif.then(|| dir.join("episode.gif"));
-                let record = run_episode(house, cfg, ep, out, maps.as_deref(), gif.as_deref(), opts.oracle)?;
+                let record = run_episode(house, cfg, ep, &run, maps.as_deref(), gif.as_deref(), opts.oracle)?;
                 {
                     let mut f = writer.lock().map_err(|_| anyhow::anyhow!("writer poisoned"))?;
                     append_record(&mut *f, &record).with_context(|| format!("cannot append to {}", jsonl.display()))?;
+                }
+                let (frames, missed) = (
+                    seen_frames.fetch_add(u64::from(record.detector_frames), Relaxed) + u64::from(record.detector_frames),
+                    missed_frames.fetch_add(u64::from(record.detector_failed_frames), Relaxed)
+                        + u64::from(record.detector_failed_frames),
+                );
+                if frames > 0
+                    && missed as f64 > topvnav_eval::record::FALLBACK_WARNING * frames as f64
+                    && !detector_warned.swap(true, Relaxed)
+                {
+                    bar.println(format!("warning: the detector gave no answer for {missed} of {frames} frames so far (counted per episode)"));
                 }
                 let (c, f) = topvnav_eval::record::model_fallbacks(&record);
                 let (calls, fell) = (asked.fetch_add(c, Relaxed) + c, failed.fetch_add(f, Relaxed) + f);
@@ -436,10 +450,9 @@ pub fn run_episodes(
     records.retain(|r| wanted.contains(r.episode_id.as_str()));
     let order: HashMap<&str, usize> = episodes.iter().enumerate().map(|(i, e)| (e.id.as_str(), i)).collect();
     records.sort_by_key(|r| order.get(r.episode_id.as_str()).copied().unwrap_or(usize::MAX));
-    let summary = summarise(split, label, &records);
-    let path = run.summary();
-    std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    let mut summary = summarise(split, label, &records);
+    summary.forced_stop_counts = cfg.sim.success.forced_stop_counts;
+    topvnav_files::write_atomic(&run.summary(), serde_json::to_string_pretty(&summary)?.as_bytes())?;
     Ok(summary)
 }
 
@@ -447,7 +460,7 @@ fn run_episode(
     house: std::sync::Arc<topvnav_sim::House>,
     cfg: &EvalConfig,
     ep: &Episode,
-    out: &Path,
+    run: &RunDir,
     maps: Option<&Path>,
     gif: Option<&Path>,
     oracle: bool,
@@ -457,13 +470,13 @@ fn run_episode(
     let mut sim = cfg.sim;
     sim.sensors.colour = cfg.detector.kind == DetectorKind::Http || gif.is_some();
     let mut env = Env::new(house, sim, ep.clone())?;
-    let mut agent = assemble::agent(cfg, ep.goal, &ep.id, out, cfg.sim.agent.max_steps as u32)?;
+    let mut agent = assemble::agent(cfg, ep.goal, &ep.id, run.root(), cfg.sim.agent.max_steps as u32)?;
     let (mut t_sim, mut t_agent) = (Duration::ZERO, Duration::ZERO);
     let mut trajectory: Vec<WorldPoint> = vec![env.position()];
     let mut goals: Vec<WorldPoint> = Vec::new();
     let mut actions = Vec::new();
-    if let Some(dir) = maps.or_else(|| gif.and_then(Path::parent)) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    if maps.is_some() || gif.is_some() {
+        run.create_episode(&ep.id)?;
     }
     let mut animation = gif.map(crate::animation::Animation::create).transpose()?;
     while env.end().is_none() {
@@ -494,8 +507,7 @@ fn run_episode(
     }
     // Every episode keeps its trajectory (small JSON) for the report; the picture of it is
     // drawn now with --save-maps, or later by `topvnav report`.
-    let traj_dir = topvnav_eval::episode_dir(out, &ep.id);
-    std::fs::create_dir_all(&traj_dir).with_context(|| format!("cannot create {}", traj_dir.display()))?;
+    let traj_dir = run.create_episode(&ep.id)?;
     let record = TrajectoryFile {
         scene: ep.scene.clone(),
         goal: ep.goal,
@@ -504,8 +516,7 @@ fn run_episode(
         goals: goals.iter().map(|p| [p.x, p.y]).collect(),
         actions,
     };
-    std::fs::write(traj_dir.join("trajectory.json"), serde_json::to_string(&record)?)
-        .with_context(|| format!("cannot write {}", traj_dir.join("trajectory.json").display()))?;
+    topvnav_files::write_atomic(&traj_dir.join("trajectory.json"), serde_json::to_string(&record)?.as_bytes())?;
     if maps.is_some() {
         save_rgb(&trajectory_picture(&env.house().world, &record).image, &traj_dir.join("trajectory.png"))?;
     }
@@ -558,8 +569,7 @@ fn save_decision(dir: &Path, log: &DecisionLog) -> Result<()> {
         save_rgb(&img, &stem.with_extension("value.png"))?;
     }
     let json = assemble::decision_json(log);
-    std::fs::write(stem.with_extension("json"), serde_json::to_string_pretty(&json)?)
-        .with_context(|| format!("cannot write {}", stem.display()))
+    Ok(topvnav_files::write_atomic(&stem.with_extension("json"), serde_json::to_string_pretty(&json)?.as_bytes())?)
 }
 
 pub fn print_table(s: &Summary) {
@@ -594,31 +604,84 @@ pub fn print_table(s: &Summary) {
     }
 }
 
-/// Join the results of shards (`topvnav eval --shard I/N` runs) into one folder.
+/// Join the results of shards (`topvnav eval --shard I/N` runs) into one folder. The inputs
+/// are only read; the output folder is locked as `eval` locks it, and an output that
+/// already holds records is refused unless `--append` keeps them.
 #[derive(Debug, Args)]
 pub struct MergeArgs {
-    /// Result folders to join.
+    /// Result folders to join (each a `topvnav eval --out` folder; never the output itself).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
+    /// Keep the records already in OUT and add those of the inputs that it lacks (an
+    /// episode already there is not taken again); without it, an OUT with records is refused.
+    #[arg(long)]
+    pub append: bool,
+}
+
+/// Whether two paths name the same folder (both resolved; a missing one is itself).
+fn same_folder(a: &Path, b: &Path) -> bool {
+    let resolve = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    resolve(a) == resolve(b)
 }
 
 pub fn merge(a: MergeArgs) -> Result<()> {
-    let mut all: Vec<EpisodeRecord> = Vec::new();
-    let mut seen = HashSet::new();
-    let mut split = String::new();
-    let mut label = String::new();
+    if let Some(same) = a.inputs.iter().find(|i| same_folder(i, &a.out)) {
+        bail!(
+            "{} is both an input and --out: merge writes a new folder from its inputs (or adds to one with --append, not listed among them)",
+            same.display()
+        );
+    }
+    let run = RunDir::new(&a.out);
+    let _lock = run.lock(|pid| {
+        eprintln!("taking over {}: the run that held it (process {pid}) is no longer running", a.out.display())
+    })?;
+    run.refuse_links()?;
+    // What the output holds already: kept only with --append, its bad lines moved aside as
+    // a resuming `eval` moves them.
+    let existing = if a.append { repair_for_resume(&run.episodes())? } else { read_records(&run.episodes())? };
+    if !existing.records.is_empty() && !a.append {
+        bail!(
+            "{} already holds {} episode records; pass --append to keep them and add the inputs' others, or choose another --out",
+            run.episodes().display(),
+            existing.records.len()
+        );
+    }
+    if let Some(w) = existing.warning(&run.episodes()) {
+        eprintln!("{w} (unreadable lines moved to {})", run.rejected().display());
+    }
+    let mut seen: HashSet<String> = existing.records.iter().map(|r| r.episode_id.clone()).collect();
+    let mut all = existing.records;
+    let (mut split, mut label, mut config): (Option<String>, Option<String>, Option<(PathBuf, EvalConfig)>) =
+        (None, None, None);
     for dir in &a.inputs {
         let recs = load_finished(&dir.join("episodes.jsonl"))?;
         if recs.is_empty() {
             bail!("{} has no episodes.jsonl with results", dir.display());
         }
-        if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
+        if let Ok(text) = topvnav_files::read_own_text(&dir.join("summary.json"), topvnav_files::Kind::Summary) {
             if let Ok(s) = serde_json::from_str::<Summary>(&text) {
-                split = s.split;
-                label = s.agent;
+                split.get_or_insert(s.split);
+                label.get_or_insert(s.agent);
+            }
+        }
+        // Shards of one run share one configuration; results of two are not one run.
+        let path = dir.join("config.toml");
+        if path.exists() {
+            let cfg = EvalConfig::load(&path)?;
+            match &config {
+                Some((first, c)) => {
+                    if let Some(d) = c.first_difference(&cfg) {
+                        bail!(
+                            "{} and {} hold runs of different configurations ({d}); merge joins shards of one run",
+                            first.display(),
+                            path.display()
+                        );
+                    }
+                }
+                None => config = Some((path, cfg)),
             }
         }
         for r in recs {
@@ -628,10 +691,16 @@ pub fn merge(a: MergeArgs) -> Result<()> {
         }
     }
     all.sort_by(|x, y| x.episode_id.cmp(&y.episode_id));
-    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
-    write_records(&a.out.join("episodes.jsonl"), &all)?;
-    let summary = summarise(&split, &label, &all);
-    std::fs::write(a.out.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
+    if let Some((_, cfg)) = &config {
+        if run.config().exists() {
+            same_configuration(&run, cfg, all.len())?;
+        }
+        topvnav_files::write_atomic(&run.config(), toml::to_string(cfg).unwrap_or_default().as_bytes())?;
+    }
+    write_records(&run.episodes(), &all)?;
+    let mut summary = summarise(split.as_deref().unwrap_or_default(), label.as_deref().unwrap_or_default(), &all);
+    summary.forced_stop_counts = config.as_ref().is_some_and(|(_, c)| c.sim.success.forced_stop_counts);
+    topvnav_files::write_atomic(&run.summary(), serde_json::to_string_pretty(&summary)?.as_bytes())?;
     print_table(&summary);
     Ok(())
 }

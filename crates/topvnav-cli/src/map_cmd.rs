@@ -94,8 +94,7 @@ pub fn run(a: MapArgs) -> Result<()> {
             let stem = a.out.join(format!("step-{step:03}"));
             save_rgb(&img, &stem.with_extension("png"))?;
             let json = serde_json::to_string_pretty(&layout)?;
-            std::fs::write(stem.with_extension("json"), json)
-                .with_context(|| format!("cannot write {}", stem.display()))?;
+            topvnav_files::write_atomic(&stem.with_extension("json"), json.as_bytes())?;
             written += 1;
         }
         env.step(action);

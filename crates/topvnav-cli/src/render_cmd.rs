@@ -53,13 +53,13 @@ pub fn run(a: RenderArgs) -> Result<()> {
         (None, None) => bail!("give a house: --seed N or --scene FILE"),
     };
     if let Some(path) = &a.write_scene {
-        std::fs::write(path, scene.to_json()).with_context(|| format!("cannot write {}", path.display()))?;
+        topvnav_files::write_atomic(path, scene.to_json().as_bytes())?;
     }
     let world = World::new(scene);
     let poses: Vec<Pose> = if let Some(p) = &a.pose {
         vec![Pose::new(WorldPoint::new(p[0], p[1]), p[2])]
     } else if let Some(path) = &a.poses {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let text = topvnav_files::read_text(path, topvnav_files::Kind::Poses)?;
         let raw: Vec<[f64; 3]> = serde_json::from_str(&text)
             .with_context(|| format!("{}: expected a JSON list of [x, y, heading] triples", path.display()))?;
         if raw.iter().flatten().any(|v| !v.is_finite()) {

@@ -20,7 +20,7 @@ fn draw_missing_trajectories(run: &Run) {
         if png.exists() {
             return;
         }
-        let Some(t) = std::fs::read_to_string(&json)
+        let Some(t) = topvnav_files::read_own_text(&json, topvnav_files::Kind::Trajectory)
             .ok()
             .and_then(|s| serde_json::from_str::<crate::eval::TrajectoryFile>(&s).ok())
         else {
@@ -57,15 +57,16 @@ struct Run {
 
 fn load(dir: &Path) -> Result<Run> {
     let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {} (is {} a results folder?)", path.display(), dir.display()))?;
+    let text = topvnav_files::read_own_text(&path, topvnav_files::Kind::Summary)
+        .with_context(|| format!("is {} a results folder?", dir.display()))?;
     let summary: Summary =
         serde_json::from_str(&text).with_context(|| format!("{}: not a topvnav summary", path.display()))?;
     let records = load_finished(&dir.join("episodes.jsonl"))?;
     if records.is_empty() {
         bail!("{} has no episodes", dir.join("episodes.jsonl").display());
     }
-    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
+    let config =
+        topvnav_files::read_own_text(&dir.join("config.toml"), topvnav_files::Kind::Config).unwrap_or_default();
     Ok(Run { dir: dir.to_path_buf(), summary, records, config })
 }
 
@@ -260,7 +261,17 @@ fn report_one(run: &Run) -> Result<String> {
         s.model_fallbacks,
         100.0 * s.fallback_share
     );
-    if let Some(w) = s.fallback_warning() {
+    let _ = write!(
+        h,
+        "<p class=\"calls\">Detector frames: {}; with no answer from the detector: {} ({:.1}%).</p>",
+        s.detector_frames,
+        s.detector_failed_frames,
+        100.0 * s.detector_failure_share
+    );
+    if s.forced_stop_counts {
+        let _ = write!(h, "<p class=\"bad\"><b>The step budget's forced stop was judged as a stop (sim.success.forced_stop_counts = true): successes include episodes the agent never ended itself.</b></p>");
+    }
+    for w in s.warnings() {
         let _ = write!(h, "<p class=\"bad\"><b>{}</b></p>", esc(&w));
     }
     let _ = write!(h, "<h2 id=\"summary\">Summary</h2>{}", summary_table(s));
@@ -379,8 +390,10 @@ fn report_one(run: &Run) -> Result<String> {
         decisions.sort();
         for d in decisions {
             let stem = d.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            let json: serde_json::Value =
-                std::fs::read_to_string(&d).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default();
+            let json: serde_json::Value = topvnav_files::read_own_text(&d, topvnav_files::Kind::Decision)
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok())
+                .unwrap_or_default();
             let _ = write!(h, "<h4>{} (step {})</h4><div class=\"strip\">", esc(&stem), esc(&json["step"].to_string()));
             for (suffix, caption) in [
                 ("avpg", "AVPG map".to_string()),
@@ -560,8 +573,28 @@ pub fn run(a: ReportArgs) -> Result<()> {
         print!("{}", failure_text(&[("", &first.records)]));
         (report_one(&first)?, a.out.clone().unwrap_or_else(|| first.dir.join("report.html")))
     };
-    std::fs::write(&out, html).with_context(|| format!("cannot write {}", out.display()))?;
+    refuse_overwriting_a_run(&out, &a.runs)?;
+    topvnav_files::write_atomic(&out, html.as_bytes())?;
     println!("wrote {} ({} episodes, {:.2} s)", out.display(), first.records.len(), t0.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// Refuses a page path that would write over a file of a run folder the report reads (its
+/// records, summary, configuration, trajectories, decisions, cache): only an HTML page may
+/// be replaced there.
+fn refuse_overwriting_a_run(out: &Path, runs: &[PathBuf]) -> Result<()> {
+    let Ok(target) = std::fs::canonicalize(out) else { return Ok(()) };
+    let page = target.extension().is_some_and(|e| e == "html");
+    for run in runs {
+        let Ok(root) = std::fs::canonicalize(run) else { continue };
+        if target.starts_with(&root) && !page {
+            bail!(
+                "--out {} is a file of the run folder {} that the report reads; write the page elsewhere (or as an .html file)",
+                out.display(),
+                run.display()
+            );
+        }
+    }
     Ok(())
 }
 

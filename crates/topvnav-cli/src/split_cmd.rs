@@ -64,14 +64,14 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
             .collect::<Result<Vec<_>>>()?;
         let goals = if goals.is_empty() { HM3D_GOALS.to_vec() } else { goals };
         let split = split_of_scenes(dir, out, &goals, a.per_scene, a.seed)?;
-        std::fs::write(out, split.to_json()).with_context(|| format!("cannot write {}", out.display()))?;
+        topvnav_files::write_atomic(out, split.to_json().as_bytes())?;
         println!("wrote {} episodes to {}", split.episodes.len(), out.display());
         let base = out.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
         return summarise(&split, &base);
     }
     let split = Split::named_or_file(&a.split)?;
     if let Some(out) = &a.out {
-        std::fs::write(out, split.to_json()).with_context(|| format!("cannot write {}", out.display()))?;
+        topvnav_files::write_atomic(out, split.to_json().as_bytes())?;
         println!("wrote {} episodes to {}", split.episodes.len(), out.display());
     }
     if let Some(dir) = &a.habitat_dataset {
@@ -115,8 +115,7 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
         }
         let m = env.metrics();
         let path = a.poses_out.as_ref().context("--poses-out is required with --oracle-walk")?;
-        std::fs::write(path, serde_json::to_string(&poses)?)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        topvnav_files::write_atomic(path, serde_json::to_string(&poses)?.as_bytes())?;
         println!(
             "oracle walked {id}: success {} spl {:.3} in {} steps ({:.2} m); {} poses written to {}",
             m.success,

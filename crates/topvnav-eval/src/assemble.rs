@@ -84,6 +84,7 @@ pub fn detector(cfg: &EvalConfig) -> Result<Box<dyn Detector>, ConfigError> {
                 max_detections: d.max_detections,
                 max_mask_pixels: d.max_mask_pixels,
                 max_reply_bytes: d.max_reply_bytes,
+                max_polygon_vertices: d.max_polygon_vertices,
             };
             hc.breaker_failures = d.breaker_failures;
             hc.breaker_cooldown = secs(d.breaker_cooldown_s);

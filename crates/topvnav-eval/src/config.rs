@@ -135,14 +135,9 @@ impl Default for ReasonerConfig {
 /// Why a configuration cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
-    Read {
-        /// The file.
-        path: String,
-        /// Why.
-        source: std::io::Error,
-    },
+    /// The file could not be read (missing, too large, not a regular file; the error names it).
+    #[error(transparent)]
+    Read(topvnav_files::FileError),
     /// A key is unknown or its value malformed; `key` is its dotted path.
     #[error("{file}: {key}: {message}")]
     Key {
@@ -204,6 +199,9 @@ pub struct DetectorConfig {
     /// Longest HTTP reply read, bytes; a longer one leaves the frame without detections
     /// (counted as `reply_too_large`).
     pub max_reply_bytes: usize,
+    /// Polygon vertices rasterised per frame, all masks together; a polygon beyond stands
+    /// as its box (counted as `polygon_cut`).
+    pub max_polygon_vertices: usize,
     /// After this many frames in a row failed on the server's side, it is not asked for
     /// `breaker_cooldown_s`; those frames have no detections, counted as `circuit_open`
     /// (0: never).
@@ -228,6 +226,7 @@ impl Default for DetectorConfig {
             max_detections: http.limits.max_detections,
             max_mask_pixels: http.limits.max_mask_pixels,
             max_reply_bytes: http.limits.max_reply_bytes,
+            max_polygon_vertices: http.limits.max_polygon_vertices,
             breaker_failures: http.breaker_failures,
             breaker_cooldown_s: http.breaker_cooldown.as_secs_f64(),
             ground_truth: GroundTruthDetector::default(),
@@ -362,6 +361,27 @@ pub const PRESETS: &[Preset] = &[
     },
 ];
 
+/// The dotted key whose value stands at byte `offset` of the TOML `text`, and its line
+/// (from 1): the latest `[table]` header above it joined with the key of its line.
+fn key_at(text: &str, offset: usize) -> Option<(String, usize)> {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset)?;
+    let line_no = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let key = line.split_once('=')?.0.trim().trim_matches('"');
+    if key.is_empty() {
+        return None;
+    }
+    let table = before[..line_start].lines().rev().find_map(|l| {
+        let l = l.trim();
+        let inner =
+            l.strip_prefix("[[").and_then(|r| r.strip_suffix("]]")).or_else(|| l.strip_prefix('[')?.strip_suffix(']'));
+        inner.map(|t| t.trim().to_string())
+    });
+    Some((table.map_or_else(|| key.to_string(), |t| format!("{t}.{key}")), line_no))
+}
+
 /// The preset called `name`.
 pub fn preset(name: &str) -> Option<&'static Preset> {
     PRESETS.iter().find(|p| p.name == name)
@@ -370,8 +390,7 @@ pub fn preset(name: &str) -> Option<&'static Preset> {
 impl EvalConfig {
     /// Reads a TOML file; an unknown or malformed key is named with its path.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Read { path: path.display().to_string(), source })?;
+        let text = topvnav_files::read_text(path, topvnav_files::Kind::Config).map_err(ConfigError::Read)?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
@@ -381,11 +400,15 @@ impl EvalConfig {
         let cfg: Self = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            ConfigError::Key {
-                file: file.to_string(),
-                key: if path == "." { "(document)".into() } else { path },
-                message: inner.message().to_string(),
-            }
+            // A value the parser itself refuses (an integer too large, a float out of
+            // range) has no path yet: it is named by where it stands in the text.
+            let located = inner.span().and_then(|span| key_at(text, span.start));
+            let key = match (path.as_str(), located) {
+                (".", Some((key, line))) => format!("{key} (line {line})"),
+                (".", None) => "(document)".into(),
+                _ => path,
+            };
+            ConfigError::Key { file: file.to_string(), key, message: inner.message().to_string() }
         })?;
         cfg.check_ranges(file)?;
         Ok(cfg)
@@ -436,6 +459,28 @@ impl EvalConfig {
             return Err(ConfigError::Invalid(
                 "--detector http needs --detector-url URL (see docs/detector-protocol.md)".into(),
             ));
+        }
+        // Addresses and the key are checked before the first episode, not found wrong at
+        // every question.
+        let bad = |key: &str, why: String| ConfigError::Invalid(format!("{key}: {why}"));
+        if r.kind == ReasonerKind::Openai {
+            if let Some(u) = &r.base_url {
+                topvnav_mllm::http::check_url(u).map_err(|e| bad("reasoner.base_url (--base-url)", e))?;
+            }
+            match std::env::var(&r.api_key_env) {
+                Ok(k) if !k.is_empty() => {
+                    topvnav_mllm::http::check_api_key(&r.api_key_env, &k).map_err(ConfigError::Invalid)?
+                }
+                Err(std::env::VarError::NotUnicode(_)) => {
+                    return Err(ConfigError::Invalid(format!("{} is not valid UTF-8 text", r.api_key_env)))
+                }
+                _ => {}
+            }
+        }
+        if self.detector.kind == DetectorKind::Http {
+            if let Some(u) = &self.detector.url {
+                topvnav_mllm::http::check_url(u).map_err(|e| bad("detector.url (--detector-url)", e))?;
+            }
         }
         // The body and its actions are the simulator's; the agent's model of them must agree.
         let (body, plan) = (&self.sim.agent, &self.agent.planner);
@@ -495,6 +540,8 @@ mod tests {
         let doc = std::fs::read_to_string(path).unwrap();
         let table = crate::ranges::markdown_table();
         assert!(doc.contains(&table), "docs/config.md lacks the ranges table:\n{table}");
+        let files = topvnav_files::markdown_table();
+        assert!(doc.contains(&files), "docs/config.md lacks the file limits table:\n{files}");
         EvalConfig::default().validate().unwrap();
         for (text, key) in [
             ("[reasoner]\ntimeout_s = inf\n", "reasoner.timeout_s"),
@@ -515,6 +562,15 @@ mod tests {
         ] {
             let e = EvalConfig::from_toml(text, "c.toml").unwrap_err().to_string();
             assert!(e.starts_with(&format!("c.toml: {key}: ")), "{text}: {e}");
+        }
+        // Numbers the TOML parser itself refuses are named by the key they stand at.
+        for (text, says) in [
+            ("[reasoner]\nretries = 99999999999999999999\n", "c.toml: reasoner.retries (line 2): number too large"),
+            ("# a comment\n[sim.agent]\nradius = 0.2\nmax_steps = 1e400\n", "c.toml: sim.agent.max_steps (line 4): "),
+            ("[[x]]\n", "c.toml: x: "),
+        ] {
+            let e = EvalConfig::from_toml(text, "c.toml").unwrap_err().to_string();
+            assert!(e.starts_with(says), "{text}: {e}");
         }
         // The agent's model of the body must agree with the simulator's body.
         // (The messages quote the defaults, whatever they are tuned to.)

@@ -102,6 +102,7 @@ pub const RANGES: &[(&str, f64, f64)] = &[
     ("detector.max_detections", 1.0, 10_000.0),
     ("detector.max_mask_pixels", 0.0, 1e8),
     ("detector.max_reply_bytes", 1024.0, 256.0 * 1024.0 * 1024.0),
+    ("detector.max_polygon_vertices", 0.0, 1e6),
     ("detector.breaker_failures", 0.0, 1000.0),
     ("detector.breaker_cooldown_s", 0.0, 3600.0),
     ("detector.ground_truth.min_pixels", 0.0, 1e7),

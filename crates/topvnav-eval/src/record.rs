@@ -40,6 +40,12 @@ pub struct EpisodeRecord {
     /// each such frame had no detections.
     #[serde(default)]
     pub detector_failures: BTreeMap<String, u32>,
+    /// Frames the detector was asked about.
+    #[serde(default)]
+    pub detector_frames: u32,
+    /// Frames the detector gave no answer for (each failure above but the cut notes).
+    #[serde(default)]
+    pub detector_failed_frames: u32,
     /// Seconds in the simulator (physics and rendering).
     #[serde(default)]
     #[serde(deserialize_with = "number_or_null")]
@@ -114,6 +120,21 @@ pub struct Summary {
     /// run's numbers are largely the built-in reasoner's, whatever its label says.
     #[serde(default)]
     pub fallback_share: f64,
+    /// Frames the detector was asked about, over all episodes.
+    #[serde(default)]
+    pub detector_frames: u64,
+    /// Frames it gave no answer for (those frames had no detections).
+    #[serde(default)]
+    pub detector_failed_frames: u64,
+    /// `detector_failed_frames / detector_frames` (0 without frames): above
+    /// [`FALLBACK_WARNING`], the agent mostly saw nothing, whatever its detector's name.
+    #[serde(default)]
+    pub detector_failure_share: f64,
+    /// Whether the step budget's forced stop was judged as a stop (the opt-in
+    /// `sim.success.forced_stop_counts`): such a run's successes include episodes the agent
+    /// never ended itself, unlike habitat-lab's and the paper's.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub forced_stop_counts: bool,
     /// The images' legibility over all episodes, for a picture-reading reasoner.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<Legibility>,
@@ -121,7 +142,8 @@ pub struct Summary {
 
 /// The fallback causes that mean the model did not answer: what [`Summary::fallback_share`]
 /// counts (TopV-Nav's own hand-overs to the nearest frontier are not among them).
-pub const MODEL_FAILURES: [&str; 5] = ["timeout", "http_error", "transport", "unusable_reply", "circuit_open"];
+pub const MODEL_FAILURES: [&str; 6] =
+    ["timeout", "http_error", "transport", "unusable_reply", "circuit_open", "redirect"];
 
 /// The fallback share above which a run warns that the model mostly did not answer.
 pub const FALLBACK_WARNING: f64 = 0.05;
@@ -133,6 +155,23 @@ pub fn model_fallbacks(r: &EpisodeRecord) -> (u64, u64) {
 }
 
 impl Summary {
+    /// The warning of a run whose detector mostly did not answer, if it is one.
+    pub fn detector_warning(&self) -> Option<String> {
+        (self.detector_failure_share > FALLBACK_WARNING).then(|| {
+            format!(
+                "warning: the detector gave no answer for {} of {} frames ({:.1}%; see the detector_failures of episodes.jsonl); those frames had no detections",
+                self.detector_failed_frames,
+                self.detector_frames,
+                100.0 * self.detector_failure_share
+            )
+        })
+    }
+
+    /// Every warning the summary holds, one line each.
+    pub fn warnings(&self) -> Vec<String> {
+        self.fallback_warning().into_iter().chain(self.detector_warning()).collect()
+    }
+
     /// The warning of a run whose model mostly did not answer, if it is one.
     pub fn fallback_warning(&self) -> Option<String> {
         (self.fallback_share > FALLBACK_WARNING).then(|| {
@@ -167,7 +206,9 @@ fn means<'a>(records: impl Iterator<Item = &'a EpisodeRecord>) -> Means {
 
 /// The folder name of an episode's files under `OUT/maps/`: letters, digits and `-` as they
 /// are, `/` as `_`, every other byte as `%XX`. Distinct ids get distinct names (`a/b` is
-/// `a_b`, `a_b` is `a%5Fb`) and no name leaves its folder (`..` is `%2E%2E`).
+/// `a_b`, `a_b` is `a%5Fb`) and no name leaves its folder (`..` is `%2E%2E`). A name that
+/// would be longer than [`MAX_FOLDER_NAME`] is its first part and `~` and a hash of the whole
+/// id (`~` never appears otherwise: it is written `%7E`), so every file system takes it.
 pub fn episode_dir_name(id: &str) -> String {
     let mut out = String::with_capacity(id.len());
     for b in id.bytes() {
@@ -178,10 +219,22 @@ pub fn episode_dir_name(id: &str) -> String {
         }
     }
     if out.is_empty() {
-        out.push_str("%00");
+        // The one short name with a `~`: no other id's name is `~` (a lone `~` is `%7E`).
+        out.push('~');
+    }
+    if out.len() > MAX_FOLDER_NAME {
+        use sha2::Digest;
+        let hash: String = sha2::Sha256::digest(id.as_bytes()).iter().take(8).map(|b| format!("{b:02x}")).collect();
+        // The encoding is ASCII, so any byte offset is a character boundary.
+        out.truncate(MAX_FOLDER_NAME - 17);
+        out.push('~');
+        out.push_str(&hash);
     }
     out
 }
+
+/// The longest episode folder name, bytes (file systems allow 255).
+pub const MAX_FOLDER_NAME: usize = 120;
 
 /// The folder of an episode's files (trajectory, decisions, animation) in the run folder `out`.
 pub fn episode_dir(out: &Path, id: &str) -> std::path::PathBuf {
@@ -245,10 +298,10 @@ impl Loaded {
 /// none). Lines are read as bytes, so one bad byte costs one line, not the file; a line that
 /// does not parse, or repeats an episode id, is reported in [`Loaded::rejected`].
 pub fn read_records(path: &Path) -> std::io::Result<Loaded> {
-    let bytes = match std::fs::read(path) {
+    let bytes = match topvnav_files::read_own(path, topvnav_files::Kind::Records) {
         Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Loaded::default()),
-        Err(e) => return Err(named(path, "cannot read", e)),
+        Err(e) if e.is_not_found() => return Ok(Loaded::default()),
+        Err(e) => return Err(file_error(e)),
     };
     let mut out = Loaded { missing_newline: !bytes.is_empty() && !bytes.ends_with(b"\n"), ..Loaded::default() };
     let mut seen = HashSet::new();
@@ -282,11 +335,7 @@ pub fn repair_for_resume(path: &Path) -> std::io::Result<Loaded> {
     let moved = loaded.unreadable();
     if !moved.is_empty() {
         let aside = path.with_file_name("episodes.rejected.jsonl");
-        let mut f = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&aside)
-            .map_err(|e| named(&aside, "cannot open", e))?;
+        let mut f = topvnav_files::open_append(&aside).map_err(file_error)?;
         for r in &moved {
             f.write_all(&r.bytes).and_then(|_| f.write_all(b"\n")).map_err(|e| named(&aside, "cannot write", e))?;
         }
@@ -309,15 +358,22 @@ pub fn load_finished(path: &Path) -> std::io::Result<Vec<EpisodeRecord>> {
 }
 
 /// Writes `records` as `path` (through a temporary file and a rename, so a reader never
-/// sees half a file).
+/// sees half a file and a link at `path` is refused, never written through).
 pub fn write_records(path: &Path, records: &[EpisodeRecord]) -> std::io::Result<()> {
-    let tmp = path.with_extension("jsonl.tmp");
     let mut body = String::new();
     for r in records {
         body.push_str(&r.to_line());
     }
-    std::fs::write(&tmp, body).map_err(|e| named(&tmp, "cannot write", e))?;
-    std::fs::rename(&tmp, path).map_err(|e| named(path, "cannot replace", e))
+    topvnav_files::write_atomic(path, body.as_bytes()).map_err(file_error)
+}
+
+/// A file error as an I/O error with the same words (they name the file).
+pub fn file_error(e: topvnav_files::FileError) -> std::io::Error {
+    let kind = match &e {
+        topvnav_files::FileError::Io { source, .. } => source.kind(),
+        _ => std::io::ErrorKind::InvalidData,
+    };
+    std::io::Error::new(kind, e.to_string())
 }
 
 /// Appends one record to an open `episodes.jsonl`, flushed, so a killed run loses at most
@@ -367,6 +423,8 @@ pub fn record_of(env: &topvnav_sim::Env, agent: &topvnav_core::agent::Agent, tim
         reasoner_calls: stats.calls,
         fallbacks: stats.fallbacks,
         detector_failures: agent.detector_failures.clone(),
+        detector_frames: agent.detector_frames,
+        detector_failed_frames: agent.detector_failed_frames,
         seconds_sim: timing.sim,
         seconds_agent: (timing.agent - stats.seconds_model).max(0.0),
         seconds_model: stats.seconds_model,
@@ -386,6 +444,8 @@ pub fn summarise(split: &str, label: &str, records: &[EpisodeRecord]) -> Summary
         per_category.insert(cat.clone(), means(records.iter().filter(|r| r.goal_category == cat)));
     }
     let (calls, fallbacks) = records.iter().map(model_fallbacks).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let frames: u64 = records.iter().map(|r| u64::from(r.detector_frames)).sum();
+    let failed: u64 = records.iter().map(|r| u64::from(r.detector_failed_frames)).sum();
     Summary {
         split: split.to_string(),
         agent: label.to_string(),
@@ -394,6 +454,10 @@ pub fn summarise(split: &str, label: &str, records: &[EpisodeRecord]) -> Summary
         reasoner_calls: calls,
         model_fallbacks: fallbacks,
         fallback_share: if calls > 0 { fallbacks as f64 / calls as f64 } else { 0.0 },
+        detector_frames: frames,
+        detector_failed_frames: failed,
+        detector_failure_share: if frames > 0 { failed as f64 / frames as f64 } else { 0.0 },
+        forced_stop_counts: false,
         legibility: records.iter().filter_map(|r| r.legibility).reduce(|mut a, b| {
             a.add(&b);
             a
@@ -445,7 +509,15 @@ mod tests {
         assert_eq!(episode_dir_name("a_b"), "a%5Fb");
         assert_eq!(episode_dir_name(".."), "%2E%2E");
         assert_eq!(episode_dir_name("<img src=x>"), "%3Cimg%20src%3Dx%3E");
-        assert_eq!(episode_dir_name(""), "%00");
+        assert_eq!(episode_dir_name(""), "~");
+        assert_eq!(episode_dir_name("\u{0}"), "%00");
+        // A long id gets a bounded name: a readable start, `~` and a hash of the whole id.
+        let long = "x".repeat(300);
+        let name = episode_dir_name(&long);
+        assert_eq!(name.len(), MAX_FOLDER_NAME);
+        assert!(name.starts_with(&"x".repeat(100)) && name.as_bytes()[MAX_FOLDER_NAME - 17] == b'~', "{name}");
+        assert_ne!(episode_dir_name(&format!("{long}y")), name, "the hash tells long ids apart");
+        assert_eq!(episode_dir_name("~"), "%7E");
         let out = Path::new("/runs/r");
         for id in ["..", "../..", "/etc/passwd", "a/../../b", "C:\\x"] {
             let d = episode_dir(out, id);
@@ -453,6 +525,30 @@ mod tests {
             assert!(d
                 .components()
                 .all(|c| matches!(c, std::path::Component::Normal(_) | std::path::Component::RootDir)));
+        }
+    }
+
+    proptest::proptest! {
+        /// No two ids share a folder, whatever they hold (empty, control characters, `~`,
+        /// `%`, hundreds of bytes), and every name is one plain component of bounded length.
+        #[test]
+        fn episode_folders_are_injective(ids in proptest::collection::vec(
+            proptest::prop_oneof![
+                proptest::string::string_regex("[a-z_/~%.\\x00-\\x1f]{0,6}").unwrap(),
+                proptest::string::string_regex(".{0,8}").unwrap(),
+                proptest::string::string_regex("[ab]{110,130}").unwrap(),
+            ],
+            1..40,
+        )) {
+            let mut seen = std::collections::HashMap::new();
+            for id in ids.iter().chain([&String::new(), &"\u{0}".to_string()]) {
+                let name = episode_dir_name(id);
+                proptest::prop_assert!(name.len() <= MAX_FOLDER_NAME && !name.is_empty());
+                proptest::prop_assert!(!name.contains('/') && name != "." && name != "..");
+                if let Some(other) = seen.insert(name.clone(), id.clone()) {
+                    proptest::prop_assert_eq!(&other, id, "{} and {} share {}", other, id, name);
+                }
+            }
         }
     }
 

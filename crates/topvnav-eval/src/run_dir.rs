@@ -52,6 +52,28 @@ impl RunDir {
         crate::record::episode_dir(&self.root, id)
     }
 
+    /// Creates the folder of one episode's files (and `maps/`), refusing a symbolic link
+    /// among them, and returns it.
+    pub fn create_episode(&self, id: &str) -> Result<PathBuf, topvnav_files::FileError> {
+        let dir = self.episode(id);
+        topvnav_files::create_dir(&self.root, &dir)?;
+        Ok(dir)
+    }
+
+    /// Refuses a run folder where a symbolic link stands in place of one of the run's own
+    /// files or of `maps/` (checked before any episode runs, so no work is lost to it).
+    pub fn refuse_links(&self) -> Result<(), topvnav_files::FileError> {
+        for p in [self.episodes(), self.rejected(), self.summary(), self.config(), self.root.join("maps")] {
+            topvnav_files::refuse_symlink(&p)?;
+        }
+        Ok(())
+    }
+
+    /// Every file of the run that a reader (`report`, `merge`) must never write over.
+    pub fn own_files(&self) -> [PathBuf; 5] {
+        [self.episodes(), self.rejected(), self.summary(), self.config(), self.lock_path()]
+    }
+
     /// The lock file.
     fn lock_path(&self) -> PathBuf {
         self.root.join(".lock")
@@ -61,8 +83,7 @@ impl RunDir {
     /// refused while this one lives; a lock left by a process that no longer runs (killed) is
     /// taken over, and `on_stale` is told whose it was. The lock goes when the guard drops.
     pub fn lock(&self, on_stale: impl FnOnce(u32)) -> Result<RunLock, LockError> {
-        std::fs::create_dir_all(&self.root)
-            .map_err(|e| LockError::Io(format!("cannot create {}: {e}", self.root.display())))?;
+        topvnav_files::create_root(&self.root).map_err(|e| LockError::Io(e.to_string()))?;
         let path = self.lock_path();
         let mut on_stale = Some(on_stale);
         for _ in 0..2 {
@@ -72,7 +93,10 @@ impl RunDir {
                     return Ok(RunLock { path });
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(&path).ok().and_then(|t| t.trim().parse::<u32>().ok());
+                    // Read as the run's own small file: a link or a device there is no pid.
+                    let holder = topvnav_files::read_own_text(&path, topvnav_files::Kind::Config)
+                        .ok()
+                        .and_then(|t| t.trim().parse::<u32>().ok());
                     match holder {
                         Some(pid) if process_runs(pid) => {
                             return Err(LockError::Held { dir: self.root.clone(), pid });

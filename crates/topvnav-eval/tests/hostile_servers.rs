@@ -133,7 +133,7 @@ fn a_model_server_answering_garbage_errors_or_nonsense_numbers_is_survived_and_c
     for (reply, cause) in [
         (Reply::ok("<<< not json >>>"), "unusable_reply"),
         (Reply::status(500, "{}"), "http_error"),
-        (Reply::status(302, ""), "http_error"),
+        (Reply::status(302, ""), "redirect"),
         (Reply::status(401, "{\"error\": \"bad key\"}"), "http_error"),
         (Reply::ok("x").sent(Body::Raw(vec![b'{', 0xFF, 0xFE, b'}'])), "unusable_reply"),
         (Reply::chat("{\"target\": [NaN, 1e999], \"scores\": {\"1\": 1e999}}"), "unusable_reply"),

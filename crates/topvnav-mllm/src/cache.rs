@@ -60,7 +60,9 @@ impl ReplyCache {
         if self.mode == CacheMode::Off {
             return None;
         }
-        let text = std::fs::read_to_string(self.dir.join(format!("{key}.json"))).ok()?;
+        // A link, a device or an oversized file is no entry of ours: asked again.
+        let path = self.dir.join(format!("{key}.json"));
+        let text = topvnav_files::read_own_text(&path, topvnav_files::Kind::CacheEntry).ok()?;
         let v: serde_json::Value = serde_json::from_str(&text).ok()?;
         v.get("reply")?.as_str().map(str::to_string)
     }
@@ -74,9 +76,38 @@ impl ReplyCache {
             return;
         }
         let body = serde_json::json!({ "model": model, "reply": reply }).to_string();
-        let tmp = self.dir.join(format!("{key}.tmp"));
-        if std::fs::write(&tmp, body).is_ok() {
-            let _ = std::fs::rename(&tmp, self.dir.join(format!("{key}.json")));
-        }
+        // Through a temporary file and a rename: never half an entry, never through a link.
+        let _ = topvnav_files::write_atomic(&self.dir.join(format!("{key}.json")), body.as_bytes());
+    }
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_entry_that_is_a_link_a_device_or_too_large_is_a_miss_and_is_never_written_through() {
+        let dir = std::env::temp_dir().join(format!("topvnav-cache-{}", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        let cache = ReplyCache::new(dir.clone(), CacheMode::ReadWrite);
+        cache.put("a", "m", "the reply");
+        assert_eq!(cache.get("a").as_deref(), Some("the reply"));
+        // A link to /dev/zero where an entry should be: a miss at once (never read).
+        std::os::unix::fs::symlink("/dev/zero", dir.join("b.json")).unwrap();
+        assert_eq!(cache.get("b"), None);
+        let victim = dir.join("victim");
+        std::fs::write(&victim, "keep").unwrap();
+        std::os::unix::fs::symlink(&victim, dir.join("c.json")).unwrap();
+        assert_eq!(cache.get("c"), None, "a link to a regular file is no entry of ours either");
+        // Storing that key is refused (the run goes on): nothing is written through the link.
+        cache.put("c", "m", "new");
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep");
+        // An entry over the cap is a miss (a sparse file: nothing is read).
+        std::fs::File::create(dir.join("d.json"))
+            .unwrap()
+            .set_len(topvnav_files::Kind::CacheEntry.limit() + 1)
+            .unwrap();
+        assert_eq!(cache.get("d"), None);
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

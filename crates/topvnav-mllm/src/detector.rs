@@ -30,12 +30,21 @@ pub struct ReplyLimits {
     pub max_mask_pixels: usize,
     /// Longest reply read, bytes; a longer one is a failed frame (`reply_too_large`).
     pub max_reply_bytes: usize,
+    /// Polygon vertices rasterised per frame, all masks together; a polygon that would
+    /// exceed it stands as its box (`polygon_cut`). Rasterising costs rows × vertices.
+    pub max_polygon_vertices: usize,
 }
 
 impl Default for ReplyLimits {
-    /// 100 detections, masks worth four full 640 × 480 frames, 8 MiB.
+    /// 100 detections, masks worth four full 640 × 480 frames, 8 MiB, polygons of 16,384
+    /// vertices in all (four masks of 4,096).
     fn default() -> Self {
-        Self { max_detections: 100, max_mask_pixels: 4 * 640 * 480, max_reply_bytes: 8 * 1024 * 1024 }
+        Self {
+            max_detections: 100,
+            max_mask_pixels: 4 * 640 * 480,
+            max_reply_bytes: 8 * 1024 * 1024,
+            max_polygon_vertices: 16_384,
+        }
     }
 }
 
@@ -86,13 +95,18 @@ pub struct HttpDetector {
     pub requests: u32,
 }
 
-/// What [`parse_detections`] had to cut.
+/// What [`parse_detections`] had to cut or refuse.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Cuts {
     /// Detections left out beyond `max_detections`.
     pub detections: usize,
     /// Masks that stood as their boxes because the pixel budget was spent.
     pub masks: usize,
+    /// Polygons that stood as their boxes because the vertex budget was spent.
+    pub polygons: usize,
+    /// Detections refused as the protocol forbids them: a score outside [0, 1], or an RLE
+    /// mask of another size than the frame or whose runs do not cover it.
+    pub invalid: usize,
 }
 
 fn failed(cause: &'static str, message: impl Into<String>) -> DetectorError {
@@ -102,7 +116,7 @@ fn failed(cause: &'static str, message: impl Into<String>) -> DetectorError {
 impl HttpDetector {
     /// A client for `config`.
     pub fn new(config: HttpDetectorConfig) -> Self {
-        let agent = ureq::AgentBuilder::new().timeout(config.timeout).build();
+        let agent = crate::http::client(config.timeout);
         let breaker = CircuitBreaker::new(&config.url, config.breaker_failures, config.breaker_cooldown);
         Self { config, agent, breaker, notes: Vec::new(), requests: 0 }
     }
@@ -125,6 +139,13 @@ impl HttpDetector {
         // Waiting on the server holds no core ([`crate::gate`]).
         let request = self.agent.post(&self.config.url).set("Content-Type", "application/json");
         let reply = match crate::gate::waiting(|| request.send_string(&body.to_string()).map_err(Box::new)) {
+            Ok(r) if (300..400).contains(&r.status()) => {
+                let to = crate::http::location(&r);
+                return Err(failed(
+                    "redirect",
+                    format!("HTTP {} redirecting to {to:?}; redirects are never followed", r.status()),
+                ));
+            }
             Ok(r) => r,
             Err(e) => match *e {
                 ureq::Error::Status(code, _) => return Err(failed("http_error", format!("HTTP {code}"))),
@@ -156,6 +177,12 @@ impl HttpDetector {
         }
         if cuts.masks > 0 {
             self.notes.push("masks_cut");
+        }
+        if cuts.polygons > 0 {
+            self.notes.push("polygon_cut");
+        }
+        if cuts.invalid > 0 {
+            self.notes.push("detection_rejected");
         }
         if !categories.is_empty() {
             dets.retain(|d| categories.contains(&d.category));
@@ -208,9 +235,12 @@ enum RawMask {
 
 /// The detections of a reply body for a `width` × `height` frame: boxes clipped to the
 /// frame, masks decoded to row-major pixel indices, categories outside the vocabulary and
-/// scores under `min_score` dropped; at most `limits.max_detections` kept (the best-scored,
-/// in the reply's order), and masks decoded only within `limits.max_mask_pixels` (the rest
-/// stand as their boxes). An error names what is wrong with the reply.
+/// scores under `min_score` dropped; a detection the protocol forbids (a score outside
+/// [0, 1], an RLE mask that is not the frame's) refused and counted; at most
+/// `limits.max_detections` kept (the best-scored, in the reply's order), masks decoded only
+/// within `limits.max_mask_pixels` and polygons rasterised only within
+/// `limits.max_polygon_vertices` (the rest stand as their boxes). An error names what is
+/// wrong with a reply that is not a detections reply at all.
 pub fn parse_detections(
     body: &str,
     width: u32,
@@ -222,10 +252,15 @@ pub fn parse_detections(
     /// A detection that passed the checks: its index in the reply, category, score, box, mask.
     type Candidate = (usize, Category, f64, [u32; 4], Option<RawMask>);
     let mut kept: Vec<Candidate> = Vec::new();
+    let mut cuts = Cuts::default();
     for (i, d) in reply.detections.into_iter().enumerate() {
         let Ok(category) = d.category.parse::<Category>() else { continue };
         if !d.score.is_finite() || !d.bbox.iter().all(|v| v.is_finite()) {
             return Err(format!("detections[{i}]: non-finite score or box"));
+        }
+        if !(0.0..=1.0).contains(&d.score) {
+            cuts.invalid += 1;
+            continue;
         }
         if (d.score as f32) < min_score {
             continue;
@@ -243,7 +278,6 @@ pub fn parse_detections(
         }
         kept.push((i, category, d.score, bbox, d.mask));
     }
-    let mut cuts = Cuts::default();
     if kept.len() > limits.max_detections {
         // The best-scored, ties to the earlier; then back in the reply's order.
         kept.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)));
@@ -252,10 +286,19 @@ pub fn parse_detections(
         kept.sort_by_key(|k| k.0);
     }
     let mut budget = limits.max_mask_pixels;
+    let mut vertices = limits.max_polygon_vertices;
     let mut out = Vec::new();
-    for (i, category, score, bbox, mask) in kept {
+    for (_, category, score, bbox, mask) in kept {
         let mask = match mask {
             None => None,
+            Some(RawMask::Rle { size, counts }) if rle_problem(size, &counts, width, height).is_some() => {
+                cuts.invalid += 1;
+                continue;
+            }
+            Some(RawMask::Polygon(points)) if points.len() > vertices => {
+                cuts.polygons += 1;
+                None
+            }
             Some(m) => {
                 // What decoding it costs at most: its foreground, or its box for a polygon.
                 let cost = match &m {
@@ -269,9 +312,11 @@ pub fn parse_detections(
                     None
                 } else {
                     let px = match m {
-                        RawMask::Rle { size, counts } => decode_rle(size, &counts, width, height)
-                            .map_err(|e| format!("detections[{i}].mask.rle: {e}"))?,
-                        RawMask::Polygon(points) => rasterize_polygon(&points, width, height),
+                        RawMask::Rle { size, counts } => decode_rle(size, &counts, width, height)?,
+                        RawMask::Polygon(points) => {
+                            vertices -= points.len();
+                            rasterize_polygon(&points, width, height)
+                        }
                     };
                     budget -= px.len().min(budget);
                     if px.is_empty() {
@@ -281,7 +326,7 @@ pub fn parse_detections(
                 }
             }
         };
-        out.push(Detection { category, score: score.clamp(0.0, 1.0) as f32, bbox, mask });
+        out.push(Detection { category, score: score as f32, bbox, mask });
     }
     Ok((out, cuts))
 }
@@ -290,15 +335,10 @@ pub fn parse_detections(
 /// runs over the column-major pixel order, alternating background and foreground, starting
 /// with background), which must cover exactly the `width` × `height` frame.
 pub fn decode_rle(size: [u32; 2], counts: &[u64], width: u32, height: u32) -> Result<Vec<u32>, String> {
-    let [h, w] = size;
-    if (h, w) != (height, width) {
-        return Err(format!("size [{h}, {w}] is not the frame's [{height}, {width}]"));
+    if let Some(e) = rle_problem(size, counts, width, height) {
+        return Err(e);
     }
-    let total = u64::from(h) * u64::from(w);
-    let sum: u64 = counts.iter().try_fold(0u64, |a, &c| a.checked_add(c)).ok_or("runs overflow")?;
-    if sum != total {
-        return Err(format!("runs cover {sum} pixels, the frame has {total}"));
-    }
+    let h = size[0];
     let mut out = Vec::new();
     let mut k = 0u64;
     for (i, &run) in counts.iter().enumerate() {
@@ -313,6 +353,21 @@ pub fn decode_rle(size: [u32; 2], counts: &[u64], width: u32, height: u32) -> Re
     }
     out.sort_unstable();
     Ok(out)
+}
+
+/// What makes an RLE mask unusable for a `width` × `height` frame, if anything: another
+/// size, or runs that do not cover the frame exactly.
+fn rle_problem(size: [u32; 2], counts: &[u64], width: u32, height: u32) -> Option<String> {
+    let [h, w] = size;
+    if (h, w) != (height, width) {
+        return Some(format!("size [{h}, {w}] is not the frame's [{height}, {width}]"));
+    }
+    let total = u64::from(h) * u64::from(w);
+    match counts.iter().try_fold(0u64, |a, &c| a.checked_add(c)) {
+        None => Some("runs overflow".into()),
+        Some(sum) if sum != total => Some(format!("runs cover {sum} pixels, the frame has {total}")),
+        Some(_) => None,
+    }
 }
 
 /// Row-major indices of the pixels whose centres lie inside `polygon` (even-odd rule).
@@ -365,9 +420,36 @@ mod tests {
         // decoded, the other 96 stand as their boxes.
         assert_eq!(d.len(), 100);
         assert!((d[0].score - 0.55).abs() < 1e-6 && (d[99].score - 0.649).abs() < 1e-6);
-        assert_eq!(cuts, Cuts { detections: 50, masks: 96 });
+        assert_eq!(cuts, Cuts { detections: 50, masks: 96, ..Cuts::default() });
         assert_eq!(d.iter().filter(|x| x.mask.is_some()).count(), 4);
         assert!(d.iter().all(|x| x.bbox == [0, 0, 640, 480]));
+    }
+
+    #[test]
+    fn polygons_beyond_the_vertex_budget_stand_as_their_boxes() {
+        // One 600,000-vertex polygon (what cost 0.9 s a frame) and one square.
+        let ring: Vec<String> = (0..600_000)
+            .map(|k| {
+                let a = f64::from(k) / 600_000.0 * std::f64::consts::TAU;
+                format!("[{:.3}, {:.3}]", 100.0 + 50.0 * a.cos(), 100.0 + 50.0 * a.sin())
+            })
+            .collect();
+        let body = format!(
+            r#"{{"detections": [
+                {{"category": "chair", "score": 0.9, "box": [50, 50, 150, 150], "mask": {{"polygon": [{}]}}}},
+                {{"category": "bed", "score": 0.9, "box": [1, 1, 3, 3], "mask": {{"polygon": [[1, 1], [3, 1], [3, 3], [1, 3]]}}}}
+            ]}}"#,
+            ring.join(",")
+        );
+        let limits = ReplyLimits { max_reply_bytes: 64 << 20, ..ReplyLimits::default() };
+        let (d, cuts) = parse_detections(&body, 640, 480, 0.5, &limits).unwrap();
+        assert_eq!(cuts, Cuts { polygons: 1, ..Cuts::default() });
+        assert_eq!((d[0].bbox, d[0].mask.is_none()), ([50, 50, 150, 150], true));
+        // The square's four vertices fit: pixel centres (1.5, 1.5) … (2.5, 2.5).
+        assert_eq!(d[1].mask.as_deref(), Some(&[641, 642, 1281, 1282][..]));
+        // A budget of three vertices cuts the square too.
+        let tight = ReplyLimits { max_polygon_vertices: 3, ..limits };
+        assert_eq!(parse_detections(&body, 640, 480, 0.5, &tight).unwrap().1.polygons, 2);
     }
 
     #[test]
@@ -409,9 +491,17 @@ mod tests {
         assert!(parse_detections("{\"boxes\": []}", 640, 480, 0.5, &ReplyLimits::default())
             .unwrap_err()
             .contains("not a detections reply"));
-        let bad = r#"{"detections": [{"category": "chair", "score": 1, "box": [0,0,2,2], "mask": {"rle": {"size": [480, 640], "counts": [5]}}}]}"#;
-        assert!(parse_detections(bad, 640, 480, 0.5, &ReplyLimits::default())
-            .unwrap_err()
-            .contains("detections[0].mask.rle"));
+        // What the protocol forbids is refused detection by detection and counted: an RLE
+        // whose runs do not cover the frame, one of another frame's size, a score above 1.
+        let bad = r#"{"detections": [
+            {"category": "chair", "score": 1, "box": [0,0,2,2], "mask": {"rle": {"size": [480, 640], "counts": [5]}}},
+            {"category": "chair", "score": 0.9, "box": [0,0,2,2], "mask": {"rle": {"size": [240, 320], "counts": [76800]}}},
+            {"category": "bed", "score": 1.5, "box": [0,0,2,2]},
+            {"category": "sofa", "score": 0.9, "box": [0,0,2,2], "mask": {"rle": {"size": [480, 640], "counts": [307200]}}}
+        ]}"#;
+        let (d, cuts) = parse_detections(bad, 640, 480, 0.5, &ReplyLimits::default()).unwrap();
+        assert_eq!(cuts, Cuts { invalid: 3, ..Cuts::default() });
+        // The valid one stays; its mask is empty (all background), so it stands as nothing.
+        assert!(d.is_empty(), "{d:?}");
     }
 }

@@ -15,6 +15,7 @@ pub mod cache;
 pub mod detector;
 pub mod fallback;
 pub mod gate;
+pub mod http;
 pub mod openai;
 pub mod parse;
 pub mod prior;

@@ -139,7 +139,7 @@ struct Asked {
 impl OpenAiReasoner {
     /// A client with these settings and prompts.
     pub fn new(config: OpenAiConfig, prompts: Prompts) -> Self {
-        let agent = ureq::AgentBuilder::new().timeout(config.timeout).build();
+        let agent = crate::http::client(config.timeout);
         Self::with_transport(config, prompts, Transport::Http(agent))
     }
 
@@ -204,14 +204,12 @@ impl OpenAiReasoner {
             "max_tokens": self.config.max_tokens,
         })
         .to_string();
-        let outcome = self.send(&body);
+        let secret = self.config.api_key.clone();
+        let key_text = secret.as_deref();
+        let outcome = self.send(&body).map_err(|e| redacted(e, key_text));
         self.breaker.record(outcome.as_ref().err().is_some_and(ReasonerError::is_server_failure));
-        let content = content_of(&outcome?)?;
-        let content = match self.config.api_key.as_deref() {
-            Some(k) if !k.is_empty() => content.replace(k, "[redacted]"),
-            _ => content,
-        };
-        Ok(Asked { prompt, content, key, cached: false })
+        let content = content_of(&outcome?).map_err(|e| redacted(e, key_text))?;
+        Ok(Asked { prompt, content: crate::http::redact(&content, key_text), key, cached: false })
     }
 
     /// Stores a reply that proved usable.
@@ -251,6 +249,12 @@ impl OpenAiReasoner {
                 req = req.set("Authorization", &format!("Bearer {k}"));
             }
             let (err, retry_after) = match req.send_string(body) {
+                Ok(resp) if (300..400).contains(&resp.status()) => {
+                    return Err(ReasonerError::Redirect {
+                        status: resp.status(),
+                        location: crate::http::location(&resp),
+                    })
+                }
                 Ok(resp) if !(200..300).contains(&resp.status()) => return Err(ReasonerError::Http(resp.status())),
                 Ok(resp) => return read_capped(resp, self.config.max_reply_bytes),
                 Err(ureq::Error::Status(code, _)) if code != 429 && code < 500 => {
@@ -310,6 +314,20 @@ impl OpenAiReasoner {
         let (p, notes) = parse_point(&asked.content, keys, &self.bounds(q)).map_err(ReasonerError::Unusable)?;
         self.remember(&asked);
         Ok((self.to_world(q, p), logged((), asked, notes)))
+    }
+}
+
+/// `e` with every occurrence of the API key in its text replaced (an HTTP library's error
+/// may quote the header it refused).
+fn redacted(e: ReasonerError, key: Option<&str>) -> ReasonerError {
+    use crate::http::redact;
+    match e {
+        ReasonerError::Transport(t) => ReasonerError::Transport(redact(&t, key)),
+        ReasonerError::Unusable(t) => ReasonerError::Unusable(redact(&t, key)),
+        ReasonerError::Redirect { status, location } => {
+            ReasonerError::Redirect { status, location: redact(&location, key) }
+        }
+        other => other,
     }
 }
 

@@ -63,8 +63,12 @@ pub enum Question {
 }
 
 impl Prompts {
-    /// The defaults with any of `system.txt`, `legend.txt`, … found in `dir` replacing them.
-    pub fn load_dir(dir: &Path) -> std::io::Result<Self> {
+    /// The defaults with any of `system.txt`, `legend.txt`, … found in `dir` replacing them
+    /// (each read within the prompt cap of [`topvnav_files::Kind::Prompt`]).
+    pub fn load_dir(dir: &Path) -> Result<Self, topvnav_files::FileError> {
+        if !dir.is_dir() {
+            return Err(topvnav_files::FileError::NotFolder { path: dir.to_path_buf(), what: "missing or a file" });
+        }
         let mut p = Self::default();
         for (name, slot) in [
             ("system.txt", &mut p.system),
@@ -76,15 +80,9 @@ impl Prompts {
             ("text_map.txt", &mut p.text_map),
         ] {
             let f = dir.join(name);
-            if f.exists() {
-                *slot = std::fs::read_to_string(&f)?;
+            if std::fs::symlink_metadata(&f).is_ok() {
+                *slot = topvnav_files::read_text(&f, topvnav_files::Kind::Prompt)?;
             }
-        }
-        if !dir.is_dir() {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::NotFound,
-                format!("{} is not a folder", dir.display()),
-            ));
         }
         Ok(p)
     }

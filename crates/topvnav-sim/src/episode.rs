@@ -159,8 +159,8 @@ impl Split {
     pub fn load(path: &Path) -> Result<Split, SplitError> {
         let file = path.display().to_string();
         let err = |field: &str, message: String| SplitError { file: file.clone(), field: field.into(), message };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| err("(file)", format!("{e} (built-in splits: val-mini, val, val-mp3d)")))?;
+        let text = topvnav_files::read_text(path, topvnav_files::Kind::Split)
+            .map_err(|e| err("(file)", format!("{e} (built-in splits: val-mini, val, val-mp3d, train)")))?;
         Self::from_json(&text, &file)
     }
 
@@ -175,6 +175,9 @@ impl Split {
         })?;
         let mut ids = std::collections::BTreeSet::new();
         for (i, ep) in split.episodes.iter().enumerate() {
+            if let Some(why) = id_problem(&ep.id) {
+                return Err(err(&format!("episodes[{i}].id"), why));
+            }
             if !ids.insert(ep.id.clone()) {
                 return Err(err(&format!("episodes[{i}].id"), format!("episode id `{}` is used twice", ep.id)));
             }
@@ -340,4 +343,28 @@ pub fn in_sight(world: &World, region: &GoalRegion, p: WorldPoint, height: f64) 
                 f.outline(0.25).any(|q| q.distance(p) <= START_SIGHT && !world.wall_between(p, q, height))
             })
     })
+}
+
+/// The longest episode id a split may use, bytes: ids name folders and appear in every
+/// record, so they stay short enough for any file system.
+pub const MAX_EPISODE_ID_BYTES: usize = 256;
+
+/// What is wrong with an episode id, if anything: it must not be empty, must be at most
+/// [`MAX_EPISODE_ID_BYTES`] long and must hold no control characters (a record names the
+/// episode by it, and its files lie in a folder named after it).
+pub fn id_problem(id: &str) -> Option<String> {
+    if id.is_empty() {
+        return Some("an episode id must not be empty".into());
+    }
+    if id.len() > MAX_EPISODE_ID_BYTES {
+        let head: String = id.chars().take(40).collect();
+        return Some(format!(
+            "the id `{head}…` is {} bytes long; ids may have at most {MAX_EPISODE_ID_BYTES}",
+            id.len()
+        ));
+    }
+    if let Some(c) = id.chars().find(|c| c.is_control()) {
+        return Some(format!("the id {id:?} holds the control character {:?}; ids must be printable", c));
+    }
+    None
 }

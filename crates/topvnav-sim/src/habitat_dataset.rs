@@ -66,6 +66,9 @@ pub enum HabitatDatasetError {
         /// The error.
         source: std::io::Error,
     },
+    /// A file could not be written whole (the error names it).
+    #[error(transparent)]
+    File(#[from] topvnav_files::FileError),
 }
 
 /// What [`write_habitat_dataset`] wrote.
@@ -143,10 +146,11 @@ fn write_gz(path: &Path, value: &Value) -> Result<(), HabitatDatasetError> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(io)?;
     }
-    let file = std::fs::File::create(path).map_err(io)?;
-    let mut gz = flate2::write::GzEncoder::new(std::io::BufWriter::new(file), flate2::Compression::default());
+    // Compressed in memory, then written whole (never half a file, never through a link).
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
     gz.write_all(value.to_string().as_bytes()).map_err(io)?;
-    gz.finish().map_err(io)?.flush().map_err(io)
+    let bytes = gz.finish().map_err(io)?;
+    Ok(topvnav_files::write_atomic(path, &bytes)?)
 }
 
 /// The bounding box of an object in our frame: lowest and highest (x, y, z), metres.

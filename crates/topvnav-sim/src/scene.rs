@@ -246,7 +246,7 @@ impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        let text = topvnav_files::read_text(path, topvnav_files::Kind::Scene).map_err(|e| SceneError {
             file: file.clone(),
             field: "(file)".into(),
             message: e.to_string(),

@@ -101,6 +101,15 @@ pub enum ReasonerError {
     /// The server failed too often in a row and is left alone for a while (circuit breaker).
     #[error("the server failed {0} times in a row and is not asked for a while")]
     CircuitOpen(u32),
+    /// The server answered with a redirect, which is never followed (it could send the
+    /// question, and a key, anywhere).
+    #[error("HTTP {status} redirecting to {location:?}; redirects are never followed: give the server's own address")]
+    Redirect {
+        /// The 3xx status.
+        status: u16,
+        /// Where it pointed (`Location`), as sent.
+        location: String,
+    },
 }
 
 impl ReasonerError {
@@ -113,6 +122,7 @@ impl ReasonerError {
             ReasonerError::Unusable(_) => "unusable_reply",
             ReasonerError::NothingToAsk(_) => "nothing_to_ask",
             ReasonerError::CircuitOpen(_) => "circuit_open",
+            ReasonerError::Redirect { .. } => "redirect",
         }
     }
 

@@ -161,6 +161,10 @@ pub struct Agent {
     /// such a frame having no detections; and frames whose reply was cut to its limits
     /// (`detections_cut`, `masks_cut`).
     pub detector_failures: std::collections::BTreeMap<String, u32>,
+    /// Frames the detector was asked about.
+    pub detector_frames: u32,
+    /// Frames the detector failed on (no answer: each such frame had no detections).
+    pub detector_failed_frames: u32,
     last_frontiers: Vec<Frontier>,
     /// Where the agent is on the ladder it climbs when nothing is reachable.
     escape: Escape,
@@ -213,6 +217,8 @@ impl Agent {
             collisions: 0,
             stuck: 0,
             detector_failures: Default::default(),
+            detector_frames: 0,
+            detector_failed_frames: 0,
             last_frontiers: Vec::new(),
             escape: Escape::default(),
             seen_now: Vec::new(),

@@ -77,6 +77,7 @@ impl Agent {
         let map = self.map.get_or_insert_with(|| TopViewMap::new(cfg.map, camera.pose.position));
         map.integrate_from(obs, &camera);
         self.seen_now.clear();
+        self.detector_frames += 1;
         match self.detector.detect(obs, &[]) {
             Ok(dets) => {
                 let ids = self.objects.integrate_from(obs, &camera, &dets, &cfg.objects, step);
@@ -89,7 +90,10 @@ impl Agent {
                 let gone = self.objects.note_misses(obs, &camera, &self.seen_now, self.goal, &c);
                 self.forgotten += gone.len() as u32;
             }
-            Err(e) => *self.detector_failures.entry(e.cause().to_string()).or_default() += 1,
+            Err(e) => {
+                self.detector_failed_frames += 1;
+                *self.detector_failures.entry(e.cause().to_string()).or_default() += 1;
+            }
         }
         for note in self.detector.take_notes() {
             *self.detector_failures.entry(note.to_string()).or_default() += 1;
