@@ -13,7 +13,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use topvnav_core::agent::Agent;
+use topvnav_core::acting::agent::Agent;
 use topvnav_core::habitat::{action_of_index, tilt_after, DepthEncoding, GpsCompass, HabitatPose};
 use topvnav_core::{Action, CameraPose, Category, DepthImage, Observation, RgbImage, SemanticImage};
 use topvnav_core::{Pose, Rng, WorldPoint};
@@ -115,9 +115,8 @@ impl NativeAgent {
         sem.sort_unstable_by_key(|(id, _)| *id);
         sem.dedup_by_key(|(id, _)| *id);
         self.semantic_categories = sem;
-        let max_steps = self.config.sim.agent.max_steps as u32;
         let episode = episode.unwrap_or_default();
-        self.agent = Some(assemble::agent(&self.config, goal, &episode, &self.out, max_steps).map_err(value_error)?);
+        self.agent = Some(assemble::agent(&self.config, goal, &episode, &self.out).map_err(value_error)?);
         self.pitch = 0.0;
         self.steps = 0;
         Ok(())
@@ -209,7 +208,7 @@ impl NativeAgent {
         };
         let agent = self.agent.as_mut().ok_or_else(|| PyRuntimeError::new_err("call reset(goal) before act()"))?;
         let action = agent.act(&obs);
-        let a = &self.config.sim.agent;
+        let a = &self.config.sim.body;
         self.pitch = tilt_after(self.pitch, action, a.tilt_deg, a.max_tilt_deg);
         self.steps += 1;
         Ok(action.index())
@@ -365,7 +364,7 @@ impl NativeEnv {
         let i = self.next % self.episodes.len();
         self.next += 1;
         let ep = self.episodes[i].clone();
-        let house = self.houses.get(&ep.scene, &self.base, &self.config.sim.agent).map_err(value_error)?;
+        let house = self.houses.get(&ep.scene, &self.base, &self.config.sim.body).map_err(value_error)?;
         self.env = Some(Env::new(house, self.config.sim, ep).map_err(value_error)?);
         Ok(i)
     }
@@ -461,7 +460,7 @@ struct NativeSim {
 
 #[pymethods]
 impl NativeSim {
-    /// `config_toml`: a topvnav configuration whose `[sim.sensors]` and `[sim.agent]` the
+    /// `config_toml`: a topvnav configuration whose `[sim.sensors]` and `[sim.body]` the
     /// Python side filled in from habitat-lab's simulator config; `colour`: whether an RGB
     /// sensor reads colour (without one the renderer skips shading, as `topvnav eval`
     /// does); `depth`: "metres" or "normalized", the depth sensor's encoding.
@@ -493,7 +492,7 @@ impl NativeSim {
                  this is neither"
             ))
         })?;
-        let house = self.houses.get(&scene, Path::new(""), &self.config.agent).map_err(value_error)?;
+        let house = self.houses.get(&scene, Path::new(""), &self.config.body).map_err(value_error)?;
         self.house = Some(house);
         self.view_points = None;
         self.navigable = None;
@@ -539,7 +538,7 @@ impl NativeSim {
     fn step(&mut self, action: i64) -> PyResult<bool> {
         let a: Action = action_of_index(action).ok_or_else(|| value_error(format!("no action has index {action}")))?;
         let house = self.house()?;
-        self.collided = apply(&house.world, &self.config.agent, &mut self.state, a).collided;
+        self.collided = apply(&house.world, &self.config.body, &mut self.state, a).collided;
         self.render()?;
         Ok(self.collided)
     }
@@ -548,7 +547,7 @@ impl NativeSim {
     /// clamped at `max_tilt_deg` as `topvnav eval` clamps it, and renders.
     fn tilt(&mut self, degrees: f64) -> PyResult<()> {
         let action = if degrees >= 0.0 { Action::LookUp } else { Action::LookDown };
-        let a = &self.config.agent;
+        let a = &self.config.body;
         self.state.pitch = tilt_after(self.state.pitch, action, degrees.abs(), a.max_tilt_deg);
         self.render()
     }

@@ -213,14 +213,14 @@ def _merge_config(args: argparse.Namespace, sensors: Optional[dict] = None) -> d
     if args.reasoner:
         reasoner["kind"] = args.reasoner
     if args.base_url:
-        reasoner["base_url"] = args.base_url
+        reasoner.setdefault("openai", {})["base_url"] = args.base_url
     if args.model:
-        reasoner["model"] = args.model
+        reasoner.setdefault("openai", {})["model"] = args.model
     detector = cfg.setdefault("detector", {})
     if args.detector:
         detector["kind"] = args.detector
     if args.detector_url:
-        detector["url"] = args.detector_url
+        detector.setdefault("http", {})["url"] = args.detector_url
     if sensors:
         cfg.setdefault("sim", {}).setdefault("sensors", {}).update(sensors)
     return cfg

@@ -6,8 +6,8 @@ use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, RgbaImage};
 use std::io::BufWriter;
 use std::path::Path;
-use topvnav_core::agent::Agent;
-use topvnav_core::avpg::{self, AvpgOptions};
+use topvnav_core::acting::agent::Agent;
+use topvnav_core::prompting::avpg::{self, AvpgOptions};
 use topvnav_core::Observation;
 use topvnav_files::Streamed;
 

@@ -13,11 +13,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
-use topvnav_core::decision::DecisionLog;
 use topvnav_core::habitat::EpisodeFrame;
-use topvnav_core::ptd::Fusion;
+use topvnav_core::reasoning::decision::DecisionLog;
+use topvnav_core::reasoning::ptd::Fusion;
 use topvnav_core::WorldPoint;
-use topvnav_eval::config::DetectorKind;
+use topvnav_eval::config::{ConfigError, DetectorKind};
 use topvnav_eval::record::{append_record, write_records, Timing};
 use topvnav_eval::run_dir::RunDir;
 use topvnav_eval::{
@@ -137,7 +137,8 @@ pub fn config_with(path: Option<&Path>, presets: Option<&str>) -> Result<EvalCon
     Ok(cfg)
 }
 
-/// The configuration of a run: defaults, then the file, the preset, the flags.
+/// The configuration of a run: defaults, then the file, the preset, the flags (each flag's
+/// range is its setting's, checked by the one range table).
 pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
     let mut cfg = config_with(a.config.as_deref(), a.preset.as_deref())?;
     let r = &mut cfg.reasoner;
@@ -145,10 +146,10 @@ pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
         r.kind = k;
     }
     if a.base_url.is_some() {
-        r.base_url = a.base_url.clone();
+        r.openai.base_url = a.base_url.clone();
     }
     if a.model.is_some() {
-        r.model = a.model.clone();
+        r.openai.model = a.model.clone();
     }
     if let Some(m) = a.reasoning {
         r.reasoning = m;
@@ -164,21 +165,23 @@ pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
         t.ptd = false;
     }
     if let Some(f) = a.fusion {
-        t.fusion.fusion = f;
+        t.fusion.mode = f;
     }
     if let Some(b) = a.beta {
-        if !(b.is_finite() && b >= 0.0) {
-            bail!("--beta must be a non-negative number, got {b}");
-        }
         t.fusion.beta = b;
     }
     if let Some(k) = a.detector {
         cfg.detector.kind = k;
     }
     if a.detector_url.is_some() {
-        cfg.detector.url = a.detector_url.clone();
+        cfg.detector.http.url = a.detector_url.clone();
     }
-    cfg.validate()?;
+    cfg.validate().map_err(|e| match (a.beta, e) {
+        (Some(b), ConfigError::Key { key, message, .. }) if key == "topvnav.fusion.beta" => {
+            anyhow::anyhow!("--beta {b}: {message} (topvnav.fusion.beta)")
+        }
+        (_, e) => e.into(),
+    })?;
     Ok(cfg)
 }
 
@@ -261,7 +264,7 @@ fn check_episodes(cfg: &EvalConfig, episodes: &[Episode], base: &Path, houses: &
     let bad: Vec<String> = episodes
         .par_iter()
         .filter_map(|ep| {
-            let house = match houses.get(&ep.scene, base, &cfg.sim.agent) {
+            let house = match houses.get(&ep.scene, base, &cfg.sim.body) {
                 Ok(h) => h,
                 Err(e) => return Some(format!("{}: {e}", ep.id)),
             };
@@ -404,7 +407,7 @@ pub fn run_episodes(
         todo.par_iter()
             .map(|ep| {
                 let _core = topvnav_mllm::gate::hold();
-                let house = opts.houses.get(&ep.scene, base, &cfg.sim.agent).map_err(anyhow::Error::msg)?;
+                let house = opts.houses.get(&ep.scene, base, &cfg.sim.body).map_err(anyhow::Error::msg)?;
                 let dir = run.episode(&ep.id);
                 let maps = opts.save_maps.then(|| dir.clone());
                 let gif = opts.gif.then(|| dir.join("episode.gif"));
@@ -470,7 +473,7 @@ fn run_episode(
     let mut sim = cfg.sim;
     sim.sensors.colour = cfg.detector.kind == DetectorKind::Http || gif.is_some();
     let mut env = Env::new(house, sim, ep.clone())?;
-    let mut agent = assemble::agent(cfg, ep.goal, &ep.id, run.root(), cfg.sim.agent.max_steps as u32)?;
+    let mut agent = assemble::agent(cfg, ep.goal, &ep.id, run.root())?;
     let (mut t_sim, mut t_agent) = (Duration::ZERO, Duration::ZERO);
     let mut trajectory: Vec<WorldPoint> = vec![env.position()];
     let mut goals: Vec<WorldPoint> = Vec::new();
@@ -544,7 +547,7 @@ pub struct TrajectoryFile {
 
 /// The trajectory over the ground-truth plan: start (green), path (blue), stop point, the
 /// goal's instances (red outlines) and each decision's moving location (orange rings).
-pub fn trajectory_picture(world: &topvnav_sim::World, t: &TrajectoryFile) -> topvnav_core::canvas::Canvas {
+pub fn trajectory_picture(world: &topvnav_sim::World, t: &TrajectoryFile) -> topvnav_core::prompting::canvas::Canvas {
     let marks = PlanMarks {
         start: Some(t.start),
         goal: Some(t.goal),

@@ -5,8 +5,8 @@ use crate::images::save_rgb;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
-use topvnav_core::avpg::{self, AvpgOptions};
-use topvnav_core::key_area::markers_of;
+use topvnav_core::prompting::avpg::{self, AvpgOptions};
+use topvnav_core::prompting::key_area::markers_of;
 use topvnav_eval::{assemble, ReasonerKind};
 use topvnav_sim::{Env, HouseCache, Split};
 
@@ -67,10 +67,9 @@ pub fn run(a: MapArgs) -> Result<()> {
     let mut cfg = crate::eval::config_with(a.config.as_deref(), a.preset.as_deref())?;
     cfg.reasoner.kind = ReasonerKind::Frontier;
     let base = std::path::Path::new(&a.split).parent().map(|p| p.to_path_buf()).unwrap_or_default();
-    let house = HouseCache::default().get(&ep.scene, &base, &cfg.sim.agent).map_err(anyhow::Error::msg)?;
+    let house = HouseCache::default().get(&ep.scene, &base, &cfg.sim.body).map_err(anyhow::Error::msg)?;
     let mut env = Env::new(house, cfg.sim, ep.clone())?;
-    let max_steps = u32::try_from(cfg.sim.agent.max_steps).unwrap_or(u32::MAX);
-    let mut agent = assemble::agent(&cfg, ep.goal, &ep.id, &a.out, max_steps)?;
+    let mut agent = assemble::agent(&cfg, ep.goal, &ep.id, &a.out)?;
     let opts = AvpgOptions {
         history: cfg.topvnav.avpg.history && !a.no_history,
         obstacles: cfg.topvnav.avpg.obstacles && !a.no_obstacles,

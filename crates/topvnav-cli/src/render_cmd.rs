@@ -99,8 +99,8 @@ pub fn run(a: RenderArgs) -> Result<()> {
 /// simulated detector's on the right, each mask tinted, boxed and labelled with its
 /// category and score.
 fn detections_picture(obs: &topvnav_core::Observation, seed: u64) -> Result<topvnav_core::RgbImage> {
-    use topvnav_core::canvas::{Canvas, LabelStyle};
-    use topvnav_core::detection::{Detector, GroundTruthDetector};
+    use topvnav_core::perception::detection::{Detector, GroundTruthDetector};
+    use topvnav_core::prompting::canvas::{Canvas, LabelStyle};
     use topvnav_sim::detector::Truth;
     let truth = GroundTruthDetector::default().detect(obs, &[])?;
     let mut sim =
@@ -119,7 +119,7 @@ fn detections_picture(obs: &topvnav_core::Observation, seed: u64) -> Result<topv
             }
         }
     }
-    let draw = |c: &mut Canvas, x0: u32, d: &topvnav_core::detection::Detection, colour: [u8; 3]| {
+    let draw = |c: &mut Canvas, x0: u32, d: &topvnav_core::perception::detection::Detection, colour: [u8; 3]| {
         for i in d.pixels(w) {
             c.blend(i64::from(x0 + i % w), i64::from(i / w), colour, 0.35);
         }

@@ -13,7 +13,7 @@ use topvnav_eval::{load_finished, EpisodeRecord, Means, Summary};
 fn draw_missing_trajectories(run: &Run) {
     use rayon::prelude::*;
     let houses = topvnav_sim::HouseCache::default();
-    let agent = topvnav_sim::AgentConfig::default();
+    let agent = topvnav_sim::BodyConfig::default();
     run.records.par_iter().for_each(|r| {
         let dir = topvnav_eval::episode_dir(&run.dir, &r.episode_id);
         let (json, png) = (dir.join("trajectory.json"), dir.join("trajectory.png"));

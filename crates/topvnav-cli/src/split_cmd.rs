@@ -12,8 +12,8 @@ use topvnav_sim::episode::sample_episodes;
 use topvnav_sim::habitat_dataset::write_habitat_dataset;
 use topvnav_sim::oracle::oracle_action;
 use topvnav_sim::{
-    AgentConfig, Env, Episode, GoalRegion, House, NavGrid, Scene, SceneRef, SensorConfig, SimConfig, Split,
-    SuccessRule, World,
+    BodyConfig, Env, Episode, GoalRegion, House, NavGrid, Scene, SceneRef, SensorConfig, SimConfig, Split, SuccessRule,
+    World,
 };
 
 /// Write a split to a JSON file, print its summary, or walk one of its episodes with the
@@ -105,7 +105,7 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
         };
         let cfg = SimConfig::default();
         let base = std::path::Path::new(&a.split).parent().map(|p| p.to_path_buf()).unwrap_or_default();
-        let house = Arc::new(House::new(ep.scene.load(&base)?, &cfg.agent));
+        let house = Arc::new(House::new(ep.scene.load(&base)?, &cfg.body));
         let mut env = Env::new(house, cfg, ep.clone())?;
         let mut poses = vec![[env.position().x, env.position().y, env.state().pose.heading]];
         while env.end().is_none() {
@@ -147,7 +147,7 @@ fn split_of_scenes(dir: &Path, out: &Path, goals: &[Category], per_scene: usize,
     let name = dir.file_name().map_or("scenes".into(), |n| n.to_string_lossy().into_owned());
     let base = out.parent().map(Path::to_path_buf).unwrap_or_default();
     let base = std::fs::canonicalize(&base).unwrap_or(base);
-    let (agent, sensors, rule) = (AgentConfig::default(), SensorConfig::default(), SuccessRule::default());
+    let (agent, sensors, rule) = (BodyConfig::default(), SensorConfig::default(), SuccessRule::default());
     let mut episodes = Vec::new();
     for (h, file) in files.iter().enumerate() {
         let scene = match Scene::load(file) {
@@ -241,7 +241,7 @@ fn summarise(split: &Split, base: &std::path::Path) -> Result<()> {
             .episodes
             .par_iter()
             .map(|ep| -> Result<bool> {
-                let house = houses.get(&ep.scene, base, &cfg.agent).map_err(anyhow::Error::msg)?;
+                let house = houses.get(&ep.scene, base, &cfg.body).map_err(anyhow::Error::msg)?;
                 let mut env = Env::new(house, cfg, ep.clone())?;
                 for _ in 0..12 {
                     if env.goal_seen_at().is_some() {

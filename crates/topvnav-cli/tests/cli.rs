@@ -182,7 +182,7 @@ fn demo_takes_a_configuration_file() {
     let cfg = dir.join("short.toml");
     // The episode is cut after 5 actions (the initial look-around alone takes 12): a forced
     // stop of the environment, never a success.
-    std::fs::write(&cfg, "[sim.agent]\nmax_steps = 5\n").unwrap();
+    std::fs::write(&cfg, "[sim.body]\nmax_steps = 5\n").unwrap();
     let out = dir.join("out");
     let (ok, text) = topvnav(&[
         "demo",
@@ -201,7 +201,7 @@ fn demo_takes_a_configuration_file() {
     assert_eq!(recs[0]["steps"], 5, "{}", recs[0]);
     assert_eq!((recs[0]["end_reason"].as_str(), recs[0]["success"].as_bool()), (Some("step_limit"), Some(false)));
     // A misspelt key is named with its file.
-    std::fs::write(&cfg, "[sim.agent]\nmax_stepz = 5\n").unwrap();
+    std::fs::write(&cfg, "[sim.body]\nmax_stepz = 5\n").unwrap();
     let (ok, text) = topvnav(&["demo", "--config", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(!ok);
     assert!(text.contains("short.toml") && text.contains("max_stepz"), "{text}");

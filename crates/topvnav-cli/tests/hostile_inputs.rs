@@ -13,7 +13,7 @@ use topvnav_testkit::{Reply, Server};
 /// A configuration for short episodes: 30 steps, a decision every 5.
 fn short(dir: &Path) -> String {
     let p = dir.join("short.toml");
-    std::fs::write(&p, "[sim.agent]\nmax_steps = 30\n[agent]\ndecision_interval = 5\n[reasoner]\ncache = \"off\"\ntimeout_s = 2.0\nretries = 0\n").unwrap();
+    std::fs::write(&p, "[sim.body]\nmax_steps = 30\n[agent]\ndecision_interval = 5\n[reasoner]\ncache = \"off\"\n[reasoner.openai]\ntimeout_s = 2.0\nretries = 0\n").unwrap();
     p.to_str().unwrap().to_string()
 }
 
@@ -327,11 +327,11 @@ fn server_addresses_are_checked_and_a_silent_detector_is_said() {
     for (flags, says) in [
         (
             vec!["--detector", "http", "--detector-url", "ftp://127.0.0.1/x"],
-            "detector.url (--detector-url): \"ftp://127.0.0.1/x\" is not an http:// or https:// address",
+            "detector.http.url (--detector-url): \"ftp://127.0.0.1/x\" is not an http:// or https:// address",
         ),
         (
             vec!["--reasoner", "openai", "--model", "m", "--base-url", "http:///v1"],
-            "reasoner.base_url (--base-url): \"http:///v1\" has no host",
+            "reasoner.openai.base_url (--base-url): \"http:///v1\" has no host",
         ),
     ] {
         let mut args = vec!["eval", "--split", "val-mini", "--limit", "1", "--out", out.to_str().unwrap()];
@@ -408,11 +408,11 @@ fn report_and_merge_never_write_over_the_files_they_read() {
 fn numbers_the_parser_refuses_are_named_and_a_forced_stop_that_counts_is_said() {
     let dir = tmp("toml");
     let cfg = dir.join("big.toml");
-    std::fs::write(&cfg, "[reasoner]\nretries = 99999999999999999999\n").unwrap();
+    std::fs::write(&cfg, "[reasoner.openai]\nretries = 99999999999999999999\n").unwrap();
     let (ok, text) = topvnav(&["eval", "--config", cfg.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
-    assert!(!ok && text.contains("big.toml: reasoner.retries (line 2): number too large"), "{text}");
+    assert!(!ok && text.contains("big.toml: reasoner.openai.retries (line 2): number too large"), "{text}");
     let forced = dir.join("forced.toml");
-    std::fs::write(&forced, "[sim.agent]\nmax_steps = 20\n[sim.success]\nforced_stop_counts = true\n").unwrap();
+    std::fs::write(&forced, "[sim.body]\nmax_steps = 20\n[sim.success]\nforced_stop_counts = true\n").unwrap();
     let out = dir.join("out");
     let (ok, text) = topvnav(&[
         "eval",

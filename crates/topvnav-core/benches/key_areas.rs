@@ -3,7 +3,7 @@
 //! is linear in the number of points; the goal is at most 0.5 ms for 2,000.
 
 use divan::{black_box, Bencher};
-use topvnav_core::key_area::{key_areas, KeyAreaConfig};
+use topvnav_core::prompting::key_area::{key_areas, KeyAreaConfig};
 use topvnav_core::{Rng, WorldPoint};
 
 fn main() {

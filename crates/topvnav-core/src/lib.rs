@@ -19,26 +19,24 @@
 //! vocabulary), [`action`] (the discrete actions), [`rng`] (a bit-stable random
 //! generator), [`habitat`] (Habitat's frames and conventions), [`queue`] (the bucket queue
 //! of shortest-path searches). Every module is also
-//! reachable at the crate's root (`topvnav_core::map`), as the rest of topvnav uses them.
+//! reachable at the crate's root (`topvnav_core::perception::map`), as the rest of topvnav uses them.
 
 pub mod acting;
 pub mod action;
+pub mod body;
 pub mod category;
 pub mod geometry;
 pub mod habitat;
 pub mod perception;
+pub mod planning;
 pub mod prompting;
 pub mod queue;
 pub mod reasoning;
 pub mod rng;
 
-pub use acting::{agent, confirm, policy};
-pub use perception::{alignment, detection, frontier, map, objects, observation};
-pub use prompting::{avpg, canvas, dms, key_area};
-pub use reasoning::{decision, ptd, reasoner, topv};
-
 pub use action::Action;
+pub use body::BodyConfig;
 pub use category::Category;
 pub use geometry::{Pose, WorldPoint};
-pub use observation::{CameraPose, DepthImage, Intrinsics, Observation, RgbImage, SemanticImage};
+pub use perception::observation::{CameraPose, DepthImage, Intrinsics, Observation, RgbImage, SemanticImage};
 pub use rng::Rng;

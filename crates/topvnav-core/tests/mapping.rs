@@ -2,10 +2,10 @@
 //! pixel ↔ world transform at several zooms, text boxes, DMS pulling boxes apart, and marker
 //! discs that never cover a label.
 
-use topvnav_core::avpg::{self, iou, palette, AvpgOptions, View};
-use topvnav_core::map::{Cell, MapConfig, TopViewMap};
-use topvnav_core::objects::ObjectInstance;
+use topvnav_core::perception::map::{Cell, MapConfig, TopViewMap};
+use topvnav_core::perception::objects::ObjectInstance;
 use topvnav_core::perception::Snapshot;
+use topvnav_core::prompting::avpg::{self, iou, palette, AvpgOptions, View};
 use topvnav_core::{CameraPose, Category, DepthImage, Intrinsics, Observation, Pose, RgbImage, WorldPoint};
 
 /// A level camera 0.88 m high at the origin facing east, seeing a flat wall at x = 2 m
@@ -204,7 +204,7 @@ proptest::proptest! {
         let objects: Vec<_> = objects.iter().enumerate()
             .map(|(i, (c, x, y))| instance(i as u32 + 1, cats[*c], *x, *y)).collect();
         let markers: Vec<_> = areas.iter().enumerate()
-            .map(|(i, (x, y))| topvnav_core::key_area::KeyArea {
+            .map(|(i, (x, y))| topvnav_core::prompting::key_area::KeyArea {
                 id: i as u32 + 1, centroid: WorldPoint::new(*x, *y), members: vec![] })
             .collect();
         let scene = avpg::Scene { now: Snapshot { step: 0, pose: Pose::default(), map: &map, objects: &objects, frontiers: &[], history: &[] }, markers: &markers };

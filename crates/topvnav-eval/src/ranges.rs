@@ -4,8 +4,6 @@
 //! a timeout of 10²⁰ s or 20 doubling retries cannot get through), and they are printed in
 //! `docs/config.md` from this one table.
 
-use crate::config::EvalConfig;
-
 /// `(dotted key, least, greatest)`, both ends allowed.
 pub const RANGES: &[(&str, f64, f64)] = &[
     ("sim.sensors.width", 16.0, 4096.0),
@@ -14,13 +12,13 @@ pub const RANGES: &[(&str, f64, f64)] = &[
     ("sim.sensors.camera_height", 0.1, 2.5),
     ("sim.sensors.min_depth", 0.0, 10.0),
     ("sim.sensors.max_depth", 0.5, 50.0),
-    ("sim.agent.radius", 0.05, 1.0),
-    ("sim.agent.height", 0.2, 2.5),
-    ("sim.agent.forward_step", 0.05, 1.0),
-    ("sim.agent.turn_deg", 1.0, 90.0),
-    ("sim.agent.tilt_deg", 1.0, 90.0),
-    ("sim.agent.max_tilt_deg", 0.0, 90.0),
-    ("sim.agent.max_steps", 1.0, 100_000.0),
+    ("sim.body.radius", 0.05, 1.0),
+    ("sim.body.height", 0.2, 2.5),
+    ("sim.body.forward_step", 0.05, 1.0),
+    ("sim.body.turn_deg", 1.0, 90.0),
+    ("sim.body.tilt_deg", 1.0, 90.0),
+    ("sim.body.max_tilt_deg", 0.0, 90.0),
+    ("sim.body.max_steps", 1.0, 100_000.0),
     ("sim.success.view_distance", 0.1, 5.0),
     ("sim.success.tolerance", 0.0, 5.0),
     ("sim.success.min_visible_pixels", 0.0, 1e7),
@@ -32,7 +30,6 @@ pub const RANGES: &[(&str, f64, f64)] = &[
     ("agent.collision_move", 0.0, 1.0),
     ("agent.stuck_steps", 1.0, 10_000.0),
     ("agent.stuck_distance", 0.0, 10.0),
-    ("agent.max_steps", 1.0, 100_000.0),
     ("agent.initial_turns", 0.0, 1000.0),
     ("agent.search_turns", 0.0, 1000.0),
     ("agent.squeeze_steps", 0.0, 10_000.0),
@@ -41,18 +38,15 @@ pub const RANGES: &[(&str, f64, f64)] = &[
     ("agent.map.floor_height", -1.0, 1.0),
     ("agent.map.obstacle_height", 0.0, 3.0),
     ("agent.map.stride", 1.0, 64.0),
-    ("agent.map.max_depth", 0.1, 50.0),
     ("agent.map.footprint_radius", 0.0, 1.0),
     ("agent.objects.fuse_distance", 0.0, 10.0),
     ("agent.objects.stride", 1.0, 1000.0),
-    ("agent.objects.max_depth", 0.1, 50.0),
     ("agent.objects.min_points", 1.0, 100_000.0),
-    ("agent.planner.agent_radius", 0.0, 1.0),
+    ("agent.planner.radius_margin", 0.0, 1.0),
     ("agent.planner.clearance", 0.0, 2.0),
     ("agent.planner.near_obstacle_cost", 1.0, 1000.0),
     ("agent.planner.unknown_cost", 1.0, 1000.0),
     ("agent.planner.lookahead", 0.05, 5.0),
-    ("agent.planner.turn_deg", 1.0, 90.0),
     ("agent.planner.window_margin", 0.0, 50.0),
     ("agent.planner.squeeze_radius", 0.0, 1.0),
     ("agent.alignment.rows", 1.0, 100.0),
@@ -77,19 +71,24 @@ pub const RANGES: &[(&str, f64, f64)] = &[
     ("topvnav.fusion.beta", 0.0, 1.0),
     ("topvnav.fusion.default_sigma", 0.01, 100.0),
     ("topvnav.fusion.max_sigma", 0.0, 100.0),
-    ("reasoner.timeout_s", 0.05, 3600.0),
-    ("reasoner.retries", 0.0, 10.0),
-    ("reasoner.max_backoff_s", 0.0, 600.0),
-    ("reasoner.breaker_failures", 0.0, 1000.0),
-    ("reasoner.breaker_cooldown_s", 0.0, 3600.0),
-    ("reasoner.max_reply_bytes", 1024.0, 64.0 * 1024.0 * 1024.0),
-    ("reasoner.max_image_side", 64.0, 8192.0),
-    ("reasoner.temperature", 0.0, 2.0),
-    ("reasoner.max_tokens", 1.0, 1_000_000.0),
-    ("reasoner.prior_distance_scale", 0.0, 1000.0),
-    ("reasoner.prior_tried_radius", 0.0, 20.0),
-    ("reasoner.prior_tried_weight", 0.0, 1.0),
-    ("reasoner.prior_full_frontier", 0.0, 50.0),
+    ("reasoner.openai.timeout_s", 0.05, 3600.0),
+    ("reasoner.openai.retries", 0.0, 10.0),
+    ("reasoner.openai.max_backoff_s", 0.0, 600.0),
+    ("reasoner.openai.breaker_failures", 0.0, 1000.0),
+    ("reasoner.openai.breaker_cooldown_s", 0.0, 3600.0),
+    ("reasoner.openai.max_reply_bytes", 1024.0, 64.0 * 1024.0 * 1024.0),
+    ("reasoner.openai.max_image_side", 64.0, 8192.0),
+    ("reasoner.openai.temperature", 0.0, 2.0),
+    ("reasoner.openai.max_tokens", 1.0, 1_000_000.0),
+    ("reasoner.prior.evidence_radius", 0.0, 50.0),
+    ("reasoner.prior.evidence_sigma", 0.01, 50.0),
+    ("reasoner.prior.uncertainty", 0.0, 100.0),
+    ("reasoner.prior.beyond", 0.0, 20.0),
+    ("reasoner.prior.crowd_px", 0.0, 10_000.0),
+    ("reasoner.prior.distance_scale", 0.0, 1000.0),
+    ("reasoner.prior.tried_radius", 0.0, 20.0),
+    ("reasoner.prior.tried_weight", 0.0, 1.0),
+    ("reasoner.prior.full_frontier", 0.0, 50.0),
     ("agent.confirm.min_views", 0.0, 1000.0),
     ("agent.confirm.min_score", 0.0, 1.0),
     ("agent.confirm.max_extent", 0.0, 1000.0),
@@ -97,14 +96,14 @@ pub const RANGES: &[(&str, f64, f64)] = &[
     ("agent.confirm.miss_range", 0.0, 50.0),
     ("agent.confirm.forget_below", 0.0, 1e6),
     ("agent.confirm.stop_memory", 0.0, 1000.0),
-    ("detector.timeout_s", 0.05, 3600.0),
-    ("detector.min_score", 0.0, 1.0),
-    ("detector.max_detections", 1.0, 10_000.0),
-    ("detector.max_mask_pixels", 0.0, 1e8),
-    ("detector.max_reply_bytes", 1024.0, 256.0 * 1024.0 * 1024.0),
-    ("detector.max_polygon_vertices", 0.0, 1e6),
-    ("detector.breaker_failures", 0.0, 1000.0),
-    ("detector.breaker_cooldown_s", 0.0, 3600.0),
+    ("detector.http.timeout_s", 0.05, 3600.0),
+    ("detector.http.min_score", 0.0, 1.0),
+    ("detector.http.max_detections", 1.0, 10_000.0),
+    ("detector.http.max_mask_pixels", 0.0, 1e8),
+    ("detector.http.max_reply_bytes", 1024.0, 256.0 * 1024.0 * 1024.0),
+    ("detector.http.max_polygon_vertices", 0.0, 1e6),
+    ("detector.http.breaker_failures", 0.0, 1000.0),
+    ("detector.http.breaker_cooldown_s", 0.0, 3600.0),
     ("detector.ground_truth.min_pixels", 0.0, 1e7),
     ("detector.ground_truth.max_depth", 0.1, 50.0),
     ("detector.simulated.seed", 0.0, u64::MAX as f64),
@@ -136,7 +135,7 @@ pub const RANGES: &[(&str, f64, f64)] = &[
 const ORDER: &[(&str, &str, &str)] = &[
     ("sim.sensors.min_depth", "sim.sensors.max_depth", "less than"),
     ("agent.map.floor_height", "agent.map.obstacle_height", "less than"),
-    ("agent.planner.squeeze_radius", "agent.planner.agent_radius", "at most"),
+    ("agent.planner.squeeze_radius", "sim.body.radius", "at most"),
     ("detector.simulated.near_range", "detector.simulated.far_range", "at most"),
     ("detector.simulated.hallucination_min_side", "detector.simulated.hallucination_max_side", "at most"),
 ];
@@ -157,12 +156,12 @@ fn leaves(v: &serde_json::Value, prefix: &str, out: &mut Vec<(String, Option<f64
     }
 }
 
-/// Checks every numeric setting of `cfg` against [`RANGES`] and [`ORDER`]; the error is
+/// Checks every numeric setting of a configuration (as JSON, the form its serialiser
+/// gives: NaN and infinities become `null`) against [`RANGES`] and [`ORDER`]; the error is
 /// `(dotted key, what is wrong)`.
-pub fn check(cfg: &EvalConfig) -> Result<(), (String, String)> {
-    let v = serde_json::to_value(cfg).map_err(|e| ("(document)".to_string(), e.to_string()))?;
+pub fn check(v: &serde_json::Value) -> Result<(), (String, String)> {
     let mut all = Vec::new();
-    leaves(&v, "", &mut all);
+    leaves(v, "", &mut all);
     let value = |key: &str| all.iter().find(|(k, _)| k == key).and_then(|(_, v)| *v);
     for (key, x) in &all {
         let Some(&(_, lo, hi)) = RANGES.iter().find(|(k, _, _)| k == key) else { continue };
@@ -186,14 +185,17 @@ pub fn check(cfg: &EvalConfig) -> Result<(), (String, String)> {
     Ok(())
 }
 
-/// Every numeric key of the default configuration (an unset optional setting is no number)
-/// without a range (the test that keeps
-/// [`RANGES`] complete).
-pub fn keys_without_range() -> Vec<String> {
-    let v = serde_json::to_value(EvalConfig::default()).unwrap_or_default();
+/// Every numeric key of the configuration `v` (an unset optional setting is no number)
+/// without a range: the test that keeps [`RANGES`] complete calls it on the defaults.
+pub fn keys_without_range(v: &serde_json::Value) -> Vec<String> {
     let mut all = Vec::new();
-    leaves(&v, "", &mut all);
+    leaves(v, "", &mut all);
     all.into_iter().filter(|(k, v)| v.is_some() && !RANGES.iter().any(|(r, _, _)| r == k)).map(|(k, _)| k).collect()
+}
+
+/// The range of `key`, if it has one: what the command line checks its flags against.
+pub fn range(key: &str) -> Option<(f64, f64)> {
+    RANGES.iter().find(|(k, _, _)| *k == key).map(|&(_, lo, hi)| (lo, hi))
 }
 
 /// The ranges as the Markdown table of `docs/config.md`.

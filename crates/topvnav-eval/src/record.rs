@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
 use std::path::Path;
-use topvnav_core::reasoner::Legibility;
+use topvnav_core::reasoning::reasoner::Legibility;
 use topvnav_sim::env::EndReason;
 use topvnav_sim::metrics::{number_or_null, EpisodeMetrics};
 
@@ -409,7 +409,7 @@ pub struct Timing {
 
 /// The record of an episode `agent` finished in `env` on the built-in simulator: the one
 /// place `topvnav eval` and the Python runner's built-in path build it.
-pub fn record_of(env: &topvnav_sim::Env, agent: &topvnav_core::agent::Agent, timing: Timing) -> EpisodeRecord {
+pub fn record_of(env: &topvnav_sim::Env, agent: &topvnav_core::acting::agent::Agent, timing: Timing) -> EpisodeRecord {
     let ep = env.episode();
     let stats = agent.selector().stats();
     EpisodeRecord {

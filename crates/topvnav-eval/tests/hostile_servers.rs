@@ -42,14 +42,14 @@ struct Outcome {
 /// A short episode (at most `steps` steps, a decision every 5) of `val-mini` with `cfg`'s
 /// reasoner and detector.
 fn episode_of(mut cfg: EvalConfig, steps: usize) -> Outcome {
-    cfg.sim.agent.max_steps = steps;
+    cfg.sim.body.max_steps = steps;
     cfg.agent.decision_interval = 5;
     let split = Split::named_or_file("val-mini").unwrap();
     let ep = split.episodes[1].clone();
-    let house = Arc::new(House::new(ep.scene.load(Path::new("")).unwrap(), &cfg.sim.agent));
+    let house = Arc::new(House::new(ep.scene.load(Path::new("")).unwrap(), &cfg.sim.body));
     let mut env = Env::new(house, cfg.sim, ep.clone()).unwrap();
     let out = std::env::temp_dir().join(format!("topvnav-hostile-{}-{BOOTSTRAP_SEED}", std::process::id()));
-    let mut agent = assemble::agent(&cfg, ep.goal, &ep.id, &out, cfg.sim.agent.max_steps as u32).unwrap();
+    let mut agent = assemble::agent(&cfg, ep.goal, &ep.id, &out).unwrap();
     let mut raw_replies = Vec::new();
     while env.end().is_none() {
         let before = agent.decisions;
@@ -82,12 +82,12 @@ fn model(server: &Server) -> EvalConfig {
     let mut cfg = EvalConfig::default();
     let r = &mut cfg.reasoner;
     r.kind = ReasonerKind::Openai;
-    r.base_url = Some(server.url("/v1"));
-    r.model = Some("hostile".into());
-    r.timeout_s = 0.4;
-    r.retries = 1;
-    r.max_backoff_s = 0.05;
-    r.breaker_failures = 3;
+    r.openai.base_url = Some(server.url("/v1"));
+    r.openai.model = Some("hostile".into());
+    r.openai.timeout_s = 0.4;
+    r.openai.retries = 1;
+    r.openai.max_backoff_s = 0.05;
+    r.openai.breaker_failures = 3;
     r.cache = topvnav_mllm::CacheMode::Off;
     cfg
 }
@@ -196,7 +196,7 @@ fn an_api_key_echoed_by_the_server_is_never_stored() {
     let prefix = format!("Your key is {key}. ");
     let server = Server::answering(move |request| Reply::chat(&good_for(request, &prefix)));
     let mut cfg = model(&server);
-    cfg.reasoner.api_key_env = var;
+    cfg.reasoner.openai.api_key_env = var;
     let o = episode(cfg);
     assert!(o.fallbacks.is_empty(), "{:?}", o.fallbacks);
     assert!(!o.raw_replies.is_empty());
@@ -208,9 +208,9 @@ fn an_api_key_echoed_by_the_server_is_never_stored() {
 fn detector(server: &Server) -> EvalConfig {
     let mut cfg = EvalConfig::default();
     cfg.detector.kind = DetectorKind::Http;
-    cfg.detector.url = Some(server.url("/detect"));
-    cfg.detector.timeout_s = 0.3;
-    cfg.detector.breaker_failures = 3;
+    cfg.detector.http.url = Some(server.url("/detect"));
+    cfg.detector.http.timeout_s = 0.3;
+    cfg.detector.http.breaker_failures = 3;
     cfg
 }
 

@@ -2,13 +2,13 @@
 //! (16 labels, 6 markers, grid, frontiers, path): `cargo bench -p topvnav-mllm --bench
 //! reader`. A decision (DMS region, then PTD target and scores) must take at most 20 ms.
 
-use topvnav_core::avpg::{self, AvpgOptions, Layout};
-use topvnav_core::frontier::Frontier;
-use topvnav_core::key_area::{KeyArea, Member};
-use topvnav_core::map::{cell_flags, MapConfig, TopViewMap};
-use topvnav_core::objects::ObjectInstance;
+use topvnav_core::perception::frontier::Frontier;
+use topvnav_core::perception::map::{cell_flags, MapConfig, TopViewMap};
+use topvnav_core::perception::objects::ObjectInstance;
 use topvnav_core::perception::Snapshot;
-use topvnav_core::reasoner::{Query, StepContext};
+use topvnav_core::prompting::avpg::{self, AvpgOptions, Layout};
+use topvnav_core::prompting::key_area::{KeyArea, Member};
+use topvnav_core::reasoning::reasoner::{Query, StepContext};
 use topvnav_core::{Category, Pose, RgbImage, WorldPoint};
 use topvnav_mllm::prompts::{Prompts, Question};
 use topvnav_mllm::reader::Reader;

@@ -14,9 +14,8 @@ use crate::breaker::CircuitBreaker;
 use crate::openai::{png_bytes, transport_error};
 use base64::Engine;
 use serde::Deserialize;
-use std::time::Duration;
-use topvnav_core::detection::{Detection, Detector, DetectorError};
-use topvnav_core::reasoner::ReasonerError;
+use topvnav_core::perception::detection::{Detection, Detector, DetectorError};
+use topvnav_core::reasoning::reasoner::ReasonerError;
 use topvnav_core::{Category, Observation};
 
 /// What one reply may cost: beyond these the reply is cut (best-scored detections kept,
@@ -48,40 +47,79 @@ impl Default for ReplyLimits {
     }
 }
 
-/// Where and how to reach a detection server.
-#[derive(Debug, Clone, PartialEq)]
+/// Where and how to reach a detection server: `[detector.http]` of a topvnav
+/// configuration, deserialised as it is (docs/config.md).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct HttpDetectorConfig {
-    /// The endpoint that takes the POST, e.g. `http://localhost:8001/detect`.
-    pub url: String,
-    /// Per-request timeout.
-    pub timeout: Duration,
+    /// The endpoint that takes the POST, e.g. `http://localhost:8001/detect` (`--detector-url`).
+    pub url: Option<String>,
+    /// Per-request timeout, seconds.
+    pub timeout_s: f64,
     /// Detections scoring below this are dropped.
     pub min_score: f32,
-    /// Categories asked for when the agent asks for "all" (empty: the whole vocabulary).
-    pub categories: Vec<Category>,
-    /// What one reply may cost.
-    pub limits: ReplyLimits,
+    /// A reply keeps at most this many detections per frame, the best-scored (the cut is
+    /// counted as `detections_cut`).
+    pub max_detections: usize,
+    /// Mask pixels decoded per frame, all masks together; masks beyond stand as their boxes
+    /// (counted as `masks_cut`).
+    pub max_mask_pixels: usize,
+    /// Longest reply read, bytes; a longer one leaves the frame without detections
+    /// (counted as `reply_too_large`).
+    pub max_reply_bytes: usize,
+    /// Polygon vertices rasterised per frame, all masks together; a polygon beyond stands
+    /// as its box (counted as `polygon_cut`).
+    pub max_polygon_vertices: usize,
     /// After this many frames in a row failed on the server's side (timeouts, HTTP errors,
-    /// transport errors), the server is not asked for `breaker_cooldown`; those frames have
-    /// no detections, counted as `circuit_open` (0: never).
+    /// transport errors), the server is not asked for `breaker_cooldown_s`; those frames
+    /// have no detections, counted as `circuit_open` (0: never).
     pub breaker_failures: u32,
-    /// How long an open circuit stays open.
-    pub breaker_cooldown: Duration,
+    /// How long an open circuit stays open, seconds.
+    pub breaker_cooldown_s: f64,
+    /// Categories asked for when the agent asks for "all" (empty: the whole vocabulary).
+    #[serde(skip)]
+    pub categories: Vec<Category>,
+}
+
+impl Default for HttpDetectorConfig {
+    /// 10 s timeout, score ≥ 0.5, every category, the default [`ReplyLimits`], the circuit
+    /// opened for 60 s after 5 failed frames in a row.
+    fn default() -> Self {
+        let limits = ReplyLimits::default();
+        Self {
+            url: None,
+            timeout_s: 10.0,
+            min_score: 0.5,
+            max_detections: limits.max_detections,
+            max_mask_pixels: limits.max_mask_pixels,
+            max_reply_bytes: limits.max_reply_bytes,
+            max_polygon_vertices: limits.max_polygon_vertices,
+            breaker_failures: 5,
+            breaker_cooldown_s: 60.0,
+            categories: Vec::new(),
+        }
+    }
 }
 
 impl HttpDetectorConfig {
-    /// Defaults for a server at `url`: 10 s timeout, score ≥ 0.5, every category, the
-    /// default [`ReplyLimits`], the circuit opened for 60 s after 5 failed frames in a row.
+    /// The defaults for a server at `url`.
     pub fn new(url: &str) -> Self {
-        Self {
-            url: url.to_string(),
-            timeout: Duration::from_secs(10),
-            min_score: 0.5,
-            categories: Vec::new(),
-            limits: ReplyLimits::default(),
-            breaker_failures: 5,
-            breaker_cooldown: Duration::from_secs(60),
+        Self { url: Some(url.to_string()), ..Self::default() }
+    }
+
+    /// What one reply may cost.
+    pub fn limits(&self) -> ReplyLimits {
+        ReplyLimits {
+            max_detections: self.max_detections,
+            max_mask_pixels: self.max_mask_pixels,
+            max_reply_bytes: self.max_reply_bytes,
+            max_polygon_vertices: self.max_polygon_vertices,
         }
+    }
+
+    /// The endpoint (empty when unset).
+    fn endpoint(&self) -> &str {
+        self.url.as_deref().unwrap_or_default()
     }
 }
 
@@ -116,8 +154,12 @@ fn failed(cause: &'static str, message: impl Into<String>) -> DetectorError {
 impl HttpDetector {
     /// A client for `config`.
     pub fn new(config: HttpDetectorConfig) -> Self {
-        let agent = crate::http::client(config.timeout);
-        let breaker = CircuitBreaker::new(&config.url, config.breaker_failures, config.breaker_cooldown);
+        let agent = crate::http::client(crate::openai::secs(config.timeout_s));
+        let breaker = CircuitBreaker::new(
+            config.endpoint(),
+            config.breaker_failures,
+            crate::openai::secs(config.breaker_cooldown_s),
+        );
         Self { config, agent, breaker, notes: Vec::new(), requests: 0 }
     }
 
@@ -137,7 +179,7 @@ impl HttpDetector {
         });
         self.requests += 1;
         // Waiting on the server holds no core ([`crate::gate`]).
-        let request = self.agent.post(&self.config.url).set("Content-Type", "application/json");
+        let request = self.agent.post(self.config.endpoint()).set("Content-Type", "application/json");
         let reply = match crate::gate::waiting(|| request.send_string(&body.to_string()).map_err(Box::new)) {
             Ok(r) if (300..400).contains(&r.status()) => {
                 let to = crate::http::location(&r);
@@ -157,7 +199,8 @@ impl HttpDetector {
                 }
             },
         };
-        let max = self.config.limits.max_reply_bytes;
+        let limits = self.config.limits();
+        let max = limits.max_reply_bytes;
         let mut buf = Vec::new();
         std::io::Read::read_to_end(&mut std::io::Read::take(reply.into_reader(), max as u64 + 1), &mut buf).map_err(
             |e| match e.kind() {
@@ -169,9 +212,8 @@ impl HttpDetector {
             return Err(failed("reply_too_large", format!("the reply is longer than {max} bytes")));
         }
         let text = String::from_utf8(buf).map_err(|e| failed("unusable_reply", format!("not UTF-8: {e}")))?;
-        let (mut dets, cuts) =
-            parse_detections(&text, obs.rgb.width, obs.rgb.height, self.config.min_score, &self.config.limits)
-                .map_err(|e| failed("unusable_reply", e))?;
+        let (mut dets, cuts) = parse_detections(&text, obs.rgb.width, obs.rgb.height, self.config.min_score, &limits)
+            .map_err(|e| failed("unusable_reply", e))?;
         if cuts.detections > 0 {
             self.notes.push("detections_cut");
         }

@@ -4,7 +4,7 @@
 
 use crate::prior::PriorReasoner;
 use std::collections::BTreeMap;
-use topvnav_core::reasoner::{
+use topvnav_core::reasoning::reasoner::{
     MarkerScores, Query, Reasoner, ReasonerError, ReasonerStats, RegionAnswer, Reply, TargetAnswer,
 };
 

@@ -1,5 +1,5 @@
 //! TopV-Nav's reasoners: every answerer of the questions the agent asks about its map
-//! image, behind `topvnav_core::reasoner::Reasoner`.
+//! image, behind `topvnav_core::reasoning::reasoner::Reasoner`.
 //!
 //! * [`openai::OpenAiReasoner`]: a real OpenAI-compatible MLLM client (vLLM, Ollama,
 //!   llama.cpp, OpenAI) with the paper's prompts, retries, an image cap and a reply cache;

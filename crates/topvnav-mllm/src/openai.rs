@@ -11,7 +11,7 @@ use base64::Engine;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Duration;
-use topvnav_core::reasoner::{
+use topvnav_core::reasoning::reasoner::{
     MarkerScores, Query, Reasoner, ReasonerError, ReasonerStats, RegionAnswer, Reply, TargetAnswer,
 };
 use topvnav_core::{RgbImage, WorldPoint};
@@ -39,66 +39,100 @@ impl std::str::FromStr for Reasoning {
     }
 }
 
-/// How to reach the model.
-#[derive(Debug, Clone, PartialEq)]
+/// How to reach and ask an OpenAI-compatible server: `[reasoner.openai]` of a topvnav
+/// configuration, deserialised as it is (docs/config.md). What is not read from a file (the
+/// key itself, the image-or-text choice, the cache) is set by whoever builds the client.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct OpenAiConfig {
-    /// API root, e.g. `http://localhost:8000/v1`.
-    pub base_url: String,
-    /// Model name as the server knows it.
-    pub model: String,
-    /// Bearer token (read from the environment by the caller), if any.
-    pub api_key: Option<String>,
-    /// Per-request timeout.
-    pub timeout: Duration,
+    /// API root, e.g. `http://localhost:8000/v1` (`--base-url`).
+    pub base_url: Option<String>,
+    /// Model name as the server knows it (`--model`).
+    pub model: Option<String>,
+    /// Environment variable holding the API key, if the server needs one.
+    pub api_key_env: String,
+    /// Per-request timeout, seconds.
+    pub timeout_s: f64,
     /// Retries after a 429, a 5xx or a transport failure.
     pub retries: u32,
-    /// First backoff; doubled after each retry, never beyond `max_backoff`.
-    pub backoff: Duration,
-    /// The longest wait between two attempts, also for a server's `Retry-After`.
-    pub max_backoff: Duration,
+    /// The longest wait between two attempts (the backoff doubles from 1 s; a server's
+    /// `Retry-After` is honoured up to this), seconds.
+    pub max_backoff_s: f64,
     /// After this many questions in a row failed on the server's side (timeouts, HTTP errors,
-    /// transport errors, after retries), the server is not asked for `breaker_cooldown`; those
-    /// questions fail at once as `circuit_open` (0: never).
+    /// transport errors, after retries), the server is not asked for `breaker_cooldown_s`;
+    /// those questions fail at once as `circuit_open` (0: never).
     pub breaker_failures: u32,
-    /// How long an open circuit stays open.
-    pub breaker_cooldown: Duration,
+    /// How long an open circuit stays open, seconds.
+    pub breaker_cooldown_s: f64,
     /// Replies longer than this are not read to the end and count as unusable, bytes.
     pub max_reply_bytes: usize,
     /// Images larger than this on their longer side are downscaled before sending, pixels.
     pub max_image_side: u32,
     /// Sampling temperature.
     pub temperature: f64,
-    /// Reply length cap.
+    /// Reply length cap, tokens.
     pub max_tokens: u32,
-    /// Image or text.
+    /// The first wait before a retry, seconds (doubled after each).
+    #[serde(skip)]
+    pub backoff_s: f64,
+    /// The key (read from `api_key_env` by the caller), if any.
+    #[serde(skip)]
+    pub api_key: Option<String>,
+    /// Image or text (`[reasoner] reasoning`).
+    #[serde(skip)]
     pub reasoning: Reasoning,
     /// Reply cache folder and mode.
+    #[serde(skip)]
     pub cache: Option<(PathBuf, CacheMode)>,
 }
 
-impl OpenAiConfig {
-    /// Defaults for a model at `base_url`: 60 s timeout, 3 retries from 1 s (waits at most
-    /// 30 s), the circuit opened for 60 s after 5 failed questions in a row, replies up to
-    /// 4 MiB, images capped at 1024 px, temperature 0, 1024 tokens.
-    pub fn new(base_url: &str, model: &str) -> Self {
+impl Default for OpenAiConfig {
+    /// 60 s timeout, 3 retries from 1 s (waits at most 30 s), the circuit opened for 60 s
+    /// after 5 failed questions in a row, replies up to 4 MiB, images capped at 1024 px,
+    /// temperature 0, 1024 tokens, the key in `OPENAI_API_KEY`.
+    fn default() -> Self {
         Self {
-            base_url: base_url.trim_end_matches('/').to_string(),
-            model: model.to_string(),
-            api_key: None,
-            timeout: Duration::from_secs(60),
+            base_url: None,
+            model: None,
+            api_key_env: "OPENAI_API_KEY".into(),
+            timeout_s: 60.0,
             retries: 3,
-            backoff: Duration::from_secs(1),
-            max_backoff: Duration::from_secs(30),
+            max_backoff_s: 30.0,
             breaker_failures: 5,
-            breaker_cooldown: Duration::from_secs(60),
+            breaker_cooldown_s: 60.0,
             max_reply_bytes: 4 * 1024 * 1024,
             max_image_side: 1024,
             temperature: 0.0,
             max_tokens: 1024,
+            backoff_s: 1.0,
+            api_key: None,
             reasoning: Reasoning::Image,
             cache: None,
         }
     }
+}
+
+impl OpenAiConfig {
+    /// The defaults for `model` at `base_url`.
+    pub fn new(base_url: &str, model: &str) -> Self {
+        Self { base_url: Some(base_url.to_string()), model: Some(model.to_string()), ..Self::default() }
+    }
+
+    /// The API root without a trailing `/` (empty when unset).
+    fn root(&self) -> &str {
+        self.base_url.as_deref().unwrap_or_default().trim_end_matches('/')
+    }
+
+    /// The model's name (empty when unset).
+    fn model_name(&self) -> &str {
+        self.model.as_deref().unwrap_or_default()
+    }
+}
+
+/// A duration of `s` seconds; never panics (the configuration's ranges keep `s` within an
+/// hour; anything else, NaN included, is an hour).
+pub fn secs(s: f64) -> Duration {
+    Duration::try_from_secs_f64(s).unwrap_or(Duration::from_secs(3600)).min(Duration::from_secs(3600))
 }
 
 /// Something in this process that answers a chat-completions request body with a response
@@ -139,7 +173,7 @@ struct Asked {
 impl OpenAiReasoner {
     /// A client with these settings and prompts.
     pub fn new(config: OpenAiConfig, prompts: Prompts) -> Self {
-        let agent = crate::http::client(config.timeout);
+        let agent = crate::http::client(secs(config.timeout_s));
         Self::with_transport(config, prompts, Transport::Http(agent))
     }
 
@@ -151,7 +185,7 @@ impl OpenAiReasoner {
 
     fn with_transport(config: OpenAiConfig, prompts: Prompts, transport: Transport) -> Self {
         let cache = config.cache.clone().map(|(dir, mode)| ReplyCache::new(dir, mode));
-        let breaker = CircuitBreaker::new(&config.base_url, config.breaker_failures, config.breaker_cooldown);
+        let breaker = CircuitBreaker::new(config.root(), config.breaker_failures, secs(config.breaker_cooldown_s));
         Self { config, prompts, transport, cache, breaker, last_prompt: None, requests: 0, waited: Default::default() }
     }
 
@@ -165,8 +199,8 @@ impl OpenAiReasoner {
         let c = &self.config;
         let sampling = format!("{} {}", c.temperature, c.max_tokens);
         ReplyCache::key(&[
-            c.base_url.as_bytes(),
-            c.model.as_bytes(),
+            c.root().as_bytes(),
+            c.model_name().as_bytes(),
             self.prompts.system.as_bytes(),
             sampling.as_bytes(),
             prompt.as_bytes(),
@@ -195,7 +229,7 @@ impl OpenAiReasoner {
             json!([{ "type": "text", "text": prompt }, { "type": "image_url", "image_url": { "url": uri } }])
         };
         let body = json!({
-            "model": self.config.model,
+            "model": self.config.model_name(),
             "messages": [
                 { "role": "system", "content": self.prompts.system.trim() },
                 { "role": "user", "content": user },
@@ -215,7 +249,7 @@ impl OpenAiReasoner {
     /// Stores a reply that proved usable.
     fn remember(&self, asked: &Asked) {
         if let (Some(c), false) = (&self.cache, asked.cached) {
-            c.put(&asked.key, &self.config.model, &asked.content);
+            c.put(&asked.key, self.config.model_name(), &asked.content);
         }
     }
 
@@ -239,8 +273,8 @@ impl OpenAiReasoner {
 
     /// [`Self::send`] over HTTP.
     fn send_http(&mut self, agent: &ureq::Agent, body: &str) -> Result<String, ReasonerError> {
-        let url = format!("{}/chat/completions", self.config.base_url);
-        let mut delay = self.config.backoff;
+        let url = format!("{}/chat/completions", self.config.root());
+        let (mut delay, max_backoff) = (secs(self.config.backoff_s), secs(self.config.max_backoff_s));
         let mut attempt = 0;
         loop {
             self.requests += 1;
@@ -267,8 +301,8 @@ impl OpenAiReasoner {
                 return Err(err);
             }
             attempt += 1;
-            std::thread::sleep(retry_after.unwrap_or(delay).max(delay).min(self.config.max_backoff));
-            delay = (delay * 2).min(self.config.max_backoff);
+            std::thread::sleep(retry_after.unwrap_or(delay).max(delay).min(max_backoff));
+            delay = (delay * 2).min(max_backoff);
         }
     }
 
@@ -410,8 +444,8 @@ fn with<T>(answer: T, r: Reply<()>) -> Reply<T> {
 impl Reasoner for OpenAiReasoner {
     fn name(&self) -> String {
         match self.config.reasoning {
-            Reasoning::Image => format!("openai:{}", self.config.model),
-            Reasoning::Text => format!("openai-text:{}", self.config.model),
+            Reasoning::Image => format!("openai:{}", self.config.model_name()),
+            Reasoning::Text => format!("openai-text:{}", self.config.model_name()),
         }
     }
 

@@ -13,8 +13,10 @@
 //! (`distance_scale`, off).
 //! Deterministic: the same query always gets the same answer.
 
-use topvnav_core::avpg::iou;
-use topvnav_core::reasoner::{MarkerScores, Query, Reasoner, ReasonerError, RegionAnswer, Reply, TargetAnswer};
+use topvnav_core::prompting::avpg::iou;
+use topvnav_core::reasoning::reasoner::{
+    MarkerScores, Query, Reasoner, ReasonerError, RegionAnswer, Reply, TargetAnswer,
+};
 use topvnav_core::{Category, WorldPoint};
 
 /// The room kinds of the commonsense table.
@@ -98,8 +100,10 @@ pub const DEFAULT_TRIED_WEIGHT: f64 = 0.25;
 /// The default length from which a frontier counts fully: none (every frontier does).
 pub const DEFAULT_FULL_FRONTIER: f64 = 0.0;
 
-/// Settings of the prior reasoner.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Settings of the prior reasoner: `[reasoner.prior]` of a topvnav configuration,
+/// deserialised as it is (docs/config.md). It also answers for a model that failed.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PriorConfig {
     /// Objects within this distance of a marker are its evidence, metres.
     pub evidence_radius: f64,

@@ -14,7 +14,7 @@
 //! metres with the layout record. Markers outside a zoomed view are not listed.
 
 use std::path::Path;
-use topvnav_core::reasoner::Query;
+use topvnav_core::reasoning::reasoner::Query;
 
 /// The templates.
 #[derive(Debug, Clone, PartialEq)]

@@ -3,9 +3,9 @@
 
 use base64::Engine;
 use std::time::Duration;
-use topvnav_core::agent::{Agent, AgentConfig};
-use topvnav_core::decision::NearestFrontier;
-use topvnav_core::detection::Detector;
+use topvnav_core::acting::agent::{Agent, AgentConfig};
+use topvnav_core::perception::detection::Detector;
+use topvnav_core::reasoning::decision::NearestFrontier;
 use topvnav_core::{CameraPose, Category, DepthImage, Intrinsics, Observation, Pose, RgbImage, WorldPoint};
 use topvnav_mllm::{HttpDetector, HttpDetectorConfig};
 use topvnav_testkit::{Reply, Server};
@@ -32,7 +32,7 @@ const CHAIR: &str = r#"{"detections": [{"category": "chair", "score": 0.93, "box
 
 fn detector(server: &Server, timeout: Duration) -> HttpDetector {
     let mut cfg = HttpDetectorConfig::new(&server.url("/detect"));
-    cfg.timeout = timeout;
+    cfg.timeout_s = timeout.as_secs_f64();
     HttpDetector::new(cfg)
 }
 
@@ -73,7 +73,13 @@ fn masks_arrive_decoded() {
 }
 
 fn agent(det: HttpDetector) -> Agent {
-    Agent::new(AgentConfig::default(), Category::Chair, Box::new(NearestFrontier), Box::new(det))
+    Agent::new(
+        AgentConfig::default(),
+        topvnav_core::BodyConfig::default(),
+        Category::Chair,
+        Box::new(NearestFrontier),
+        Box::new(det),
+    )
 }
 
 #[test]
@@ -115,7 +121,7 @@ fn slow_failing_and_babbling_servers_are_counted_and_survived() {
     assert_eq!(chairs, 1, "the fourth frame's chair arrived");
     // A server that is not there at all is a transport failure.
     let mut cfg = HttpDetectorConfig::new("http://127.0.0.1:9/detect");
-    cfg.timeout = Duration::from_millis(300);
+    cfg.timeout_s = 0.3;
     let mut dead = agent(HttpDetector::new(cfg));
     dead.act(&obs);
     assert_eq!(dead.detector_failures.get("transport"), Some(&1), "{:?}", dead.detector_failures);

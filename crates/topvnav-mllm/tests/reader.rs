@@ -1,13 +1,13 @@
 //! The picture reader (`--reasoner reader`): what it reads off rendered AVPG images, that it
 //! reads nothing else, and what it answers.
 
-use topvnav_core::avpg::{self, AvpgOptions, Layout, View, ViewExtent};
-use topvnav_core::frontier::Frontier;
-use topvnav_core::key_area::{KeyArea, Member};
-use topvnav_core::map::{cell_flags, MapConfig, TopViewMap};
-use topvnav_core::objects::ObjectInstance;
+use topvnav_core::perception::frontier::Frontier;
+use topvnav_core::perception::map::{cell_flags, MapConfig, TopViewMap};
+use topvnav_core::perception::objects::ObjectInstance;
 use topvnav_core::perception::Snapshot;
-use topvnav_core::reasoner::{Query, Reasoner, StepContext};
+use topvnav_core::prompting::avpg::{self, AvpgOptions, Layout, View, ViewExtent};
+use topvnav_core::prompting::key_area::{KeyArea, Member};
+use topvnav_core::reasoning::reasoner::{Query, Reasoner, StepContext};
 use topvnav_core::{Category, Pose, RgbImage, WorldPoint};
 use topvnav_mllm::prompts::{Prompts, Question};
 use topvnav_mllm::reader::{legibility, Reader, ReaderReasoner};

@@ -4,12 +4,12 @@
 use base64::Engine;
 use proptest::prelude::*;
 use std::time::Duration;
-use topvnav_core::avpg::{self, AvpgOptions, Layout};
-use topvnav_core::key_area::{KeyArea, Member};
-use topvnav_core::map::{cell_flags, MapConfig, TopViewMap};
-use topvnav_core::objects::ObjectInstance;
+use topvnav_core::perception::map::{cell_flags, MapConfig, TopViewMap};
+use topvnav_core::perception::objects::ObjectInstance;
 use topvnav_core::perception::Snapshot;
-use topvnav_core::reasoner::{Query, Reasoner, ReasonerError, StepContext};
+use topvnav_core::prompting::avpg::{self, AvpgOptions, Layout};
+use topvnav_core::prompting::key_area::{KeyArea, Member};
+use topvnav_core::reasoning::reasoner::{Query, Reasoner, ReasonerError, StepContext};
 use topvnav_core::{Category, Pose, RgbImage, WorldPoint};
 use topvnav_mllm::parse::{parse_point, parse_scores, Bounds};
 use topvnav_mllm::{CacheMode, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, WithFallback};
@@ -37,7 +37,7 @@ struct Fixture {
     map: TopViewMap,
     objects: Vec<ObjectInstance>,
     markers: Vec<KeyArea>,
-    frontiers: Vec<topvnav_core::frontier::Frontier>,
+    frontiers: Vec<topvnav_core::perception::frontier::Frontier>,
     image: RgbImage,
     layout: Layout,
 }
@@ -53,12 +53,12 @@ fn fixture() -> Fixture {
     let objects = vec![object(1, Category::Sink, 2.0, 1.0), object(2, Category::Sofa, -2.0, 1.0)];
     let cell = |x: f64, y: f64| g.cell_of(WorldPoint::new(x, y)).unwrap();
     let frontiers = vec![
-        topvnav_core::frontier::Frontier {
+        topvnav_core::perception::frontier::Frontier {
             cells: vec![cell(2.9, 1.5)],
             midpoint: cell(2.9, 1.5),
             midpoint_world: g.center(cell(2.9, 1.5)),
         },
-        topvnav_core::frontier::Frontier {
+        topvnav_core::perception::frontier::Frontier {
             cells: vec![cell(-2.9, 1.5)],
             midpoint: cell(-2.9, 1.5),
             midpoint_world: g.center(cell(-2.9, 1.5)),
@@ -110,8 +110,8 @@ fn query<'a>(f: &'a Fixture, goal: Category, history: &'a [WorldPoint]) -> Query
 
 fn client(url: &str) -> OpenAiReasoner {
     let mut cfg = OpenAiConfig::new(url, "qwen2.5-vl-7b-instruct");
-    cfg.timeout = Duration::from_millis(800);
-    cfg.backoff = Duration::from_millis(10);
+    cfg.timeout_s = 0.8;
+    cfg.backoff_s = 0.01;
     cfg.retries = 2;
     OpenAiReasoner::new(cfg, Prompts::default())
 }
@@ -185,7 +185,7 @@ fn a_server_that_never_answers_times_out() {
     let f = fixture();
     let s = serve(vec![(200, chat("{}"), Duration::from_secs(5)); 3]);
     let mut cfg = OpenAiConfig::new(&s.url, "m");
-    cfg.timeout = Duration::from_millis(300);
+    cfg.timeout_s = 0.3;
     cfg.retries = 0;
     let mut r = OpenAiReasoner::new(cfg, Prompts::default());
     assert_eq!(r.predict_target(&query(&f, Category::Toilet, H)).unwrap_err(), ReasonerError::Timeout);

@@ -4,15 +4,16 @@
 //! `cargo bench -p topvnav-sim --bench mapping`
 
 use divan::{black_box, Bencher};
-use topvnav_core::agent::{Agent, AgentConfig};
-use topvnav_core::avpg::{self, AvpgOptions};
-use topvnav_core::decision::{DecisionContext, GoalSelector, NearestFrontier};
-use topvnav_core::detection::{Detector, GroundTruthDetector};
-use topvnav_core::frontier::frontiers;
-use topvnav_core::key_area::{key_areas, markers_of, KeyAreaConfig};
-use topvnav_core::map::{MapConfig, TopViewMap};
+use topvnav_core::acting::agent::{Agent, AgentConfig};
+use topvnav_core::perception::detection::{Detector, GroundTruthDetector};
+use topvnav_core::perception::frontier::frontiers;
+use topvnav_core::perception::map::{MapConfig, TopViewMap};
 use topvnav_core::perception::Snapshot;
-use topvnav_core::topv::{TopVNav, TopVNavConfig};
+use topvnav_core::prompting::avpg::{self, AvpgOptions};
+use topvnav_core::prompting::key_area::{key_areas, markers_of, KeyAreaConfig};
+use topvnav_core::reasoning::decision::{DecisionContext, GoalSelector, NearestFrontier};
+use topvnav_core::reasoning::topv::{TopVNav, TopVNavConfig};
+use topvnav_core::BodyConfig;
 use topvnav_core::{Observation, WorldPoint};
 use topvnav_sim::{Env, HouseCache, SimConfig, Split};
 
@@ -26,11 +27,17 @@ fn explored() -> (Observation<'static>, Agent, Env) {
     let split = Split::named_or_file("val-mini").unwrap();
     let ep = split.episodes[3].clone();
     let cfg = SimConfig::default();
-    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
+    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.body).unwrap();
     let mut env = Env::new(house, cfg, ep.clone()).unwrap();
     // No step limit, so the step benchmark keeps exploring however often it runs.
-    let cfg_agent = AgentConfig { max_steps: u32::MAX, ..AgentConfig::default() };
-    let mut agent = Agent::new(cfg_agent, ep.goal, Box::new(NearestFrontier), Box::new(GroundTruthDetector::default()));
+    let body = BodyConfig { max_steps: usize::MAX, ..BodyConfig::default() };
+    let mut agent = Agent::new(
+        AgentConfig::default(),
+        body,
+        ep.goal,
+        Box::new(NearestFrontier),
+        Box::new(GroundTruthDetector::default()),
+    );
     for _ in 0..150 {
         let a = agent.act(env.observation());
         env.step(a);
@@ -68,10 +75,11 @@ fn walk_frames() -> Vec<Observation<'static>> {
     let split = Split::named_or_file("val-mini").unwrap();
     let ep = split.episodes[3].clone();
     let cfg = SimConfig::default();
-    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
+    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.body).unwrap();
     let mut env = Env::new(house, cfg, ep.clone()).unwrap();
     let mut agent = Agent::new(
         AgentConfig::default(),
+        BodyConfig::default(),
         ep.goal,
         Box::new(NearestFrontier),
         Box::new(GroundTruthDetector::default()),
@@ -144,7 +152,7 @@ fn agent_step_without_render(b: Bencher) {
 #[divan::bench]
 fn topvnav_decision_prior(b: Bencher) {
     let (_, agent, env) = explored();
-    let planner = topvnav_core::policy::Planner::default();
+    let planner = topvnav_core::planning::Planner::default();
     let mut sel = TopVNav::new(TopVNavConfig::default(), Box::new(topvnav_mllm::PriorReasoner::default()));
     let ctx = DecisionContext {
         now: Snapshot {
@@ -170,11 +178,12 @@ fn topvnav_agent_step(b: Bencher) {
     let split = Split::named_or_file("val-mini").unwrap();
     let ep = split.episodes[3].clone();
     let cfg = SimConfig::default();
-    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
+    let house = HouseCache::default().get(&ep.scene, std::path::Path::new("."), &cfg.body).unwrap();
     let mut env = Env::new(house, cfg, ep.clone()).unwrap();
-    let agent_cfg = AgentConfig { max_steps: u32::MAX, ..AgentConfig::default() };
+    let body = BodyConfig { max_steps: usize::MAX, ..BodyConfig::default() };
     let sel = TopVNav::new(TopVNavConfig::default(), Box::new(topvnav_mllm::PriorReasoner::default()));
-    let mut agent = Agent::new(agent_cfg, ep.goal, Box::new(sel), Box::new(GroundTruthDetector::default()));
+    let mut agent =
+        Agent::new(AgentConfig::default(), body, ep.goal, Box::new(sel), Box::new(GroundTruthDetector::default()));
     for _ in 0..150 {
         let a = agent.act(env.observation());
         env.step(a);
@@ -193,18 +202,18 @@ fn empty_map_allocation(b: Bencher) {
 #[divan::bench]
 fn wall_direction_one_frame(b: Bencher) {
     let (obs, _, _) = explored();
-    let cfg = topvnav_core::alignment::AlignmentConfig::default();
-    b.bench(|| topvnav_core::alignment::wall_direction(black_box(&obs), obs.camera.pose, &cfg));
+    let cfg = topvnav_core::perception::alignment::AlignmentConfig::default();
+    b.bench(|| topvnav_core::perception::alignment::wall_direction(black_box(&obs), obs.camera.pose, &cfg));
 }
 
 /// The planner's distance field from the centre of a 1000 × 1000 map that is all free floor
 /// (the equal-work case of scikit-fmm's `distance` on a 1000² grid, bench/compare/).
 #[divan::bench(sample_count = 10)]
 fn planner_distance_field_1000x1000(b: Bencher) {
-    use topvnav_core::map::cell_flags;
-    use topvnav_core::policy::{Planner, PlannerConfig};
+    use topvnav_core::perception::map::cell_flags;
+    use topvnav_core::planning::Planner;
     let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
     map.mark_where(|_| cell_flags::EXPLORED | cell_flags::FREE);
-    let planner = Planner::new(PlannerConfig::default());
+    let planner = Planner::default();
     b.bench(|| planner.costs_from(black_box(&map), WorldPoint::new(0.0, 0.0)).is_some());
 }

@@ -17,7 +17,7 @@ fn main() {
 fn fixture() -> (Arc<House>, CameraPose, Category) {
     let split = Split::generate(&topvnav_sim::episode::BUILTIN_SPLITS[0]);
     let ep = &split.episodes[4];
-    let house = Arc::new(House::new(ep.scene.load(std::path::Path::new(".")).unwrap(), &SimConfig::default().agent));
+    let house = Arc::new(House::new(ep.scene.load(std::path::Path::new(".")).unwrap(), &SimConfig::default().body));
     let cam = CameraPose { pose: ep.start, height: 0.88, pitch: 0.0 };
     (house, cam, ep.goal)
 }

@@ -1,7 +1,7 @@
 //! A simulated detector: the detections a real detector and a depth camera would give,
 //! made from the rendered frame with real detectors' mistakes.
 //!
-//! The ground-truth detector ([`topvnav_core::detection::GroundTruthDetector`]) hands the
+//! The ground-truth detector ([`topvnav_core::perception::detection::GroundTruthDetector`]) hands the
 //! agent every visible instance with its exact mask, which no robot has. This one starts
 //! from the same semantic image and then, per instance and per frame:
 //!
@@ -36,7 +36,7 @@
 //! `docs/detector-model.md` gives the model, its defaults and where they come from.
 
 use serde::{Deserialize, Serialize};
-use topvnav_core::detection::{bounding_box, Detection, Detector, DetectorError};
+use topvnav_core::perception::detection::{bounding_box, Detection, Detector, DetectorError};
 use topvnav_core::rng::fnv1a;
 use topvnav_core::{Category, Observation, Rng};
 

@@ -11,42 +11,9 @@ use serde::{Deserialize, Serialize};
 use topvnav_core::geometry::wrap_angle;
 use topvnav_core::{Action, Pose, WorldPoint};
 
-/// The agent's body and action sizes, with habitat-lab's ObjectNav values as defaults.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AgentConfig {
-    /// Radius of the agent's body, metres.
-    pub radius: f64,
-    /// Height of the body: furniture whose bottom is lower blocks it, metres.
-    pub height: f64,
-    /// Length of one `move_forward`, metres.
-    pub forward_step: f64,
-    /// One turn, degrees.
-    pub turn_deg: f64,
-    /// One camera tilt, degrees.
-    pub tilt_deg: f64,
-    /// The camera tilts at most this far up or down, degrees.
-    pub max_tilt_deg: f64,
-    /// The episode ends with a forced stop after this many actions.
-    pub max_steps: usize,
-    /// Whether a blocked step slides along the obstacle.
-    pub allow_sliding: bool,
-}
-
-impl Default for AgentConfig {
-    fn default() -> Self {
-        Self {
-            radius: 0.18,
-            height: 0.88,
-            forward_step: 0.25,
-            turn_deg: 30.0,
-            tilt_deg: 30.0,
-            max_tilt_deg: 60.0,
-            max_steps: 500,
-            allow_sliding: false,
-        }
-    }
-}
+/// The body and its actions: the one description the agent plans with too
+/// ([`topvnav_core::body`]).
+pub use topvnav_core::body::BodyConfig;
 
 /// Where the agent is and where its camera looks.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -70,7 +37,7 @@ pub struct StepOutcome {
 const SWEEP: f64 = 0.01;
 
 /// Applies `action` to `state` in `world`.
-pub fn apply(world: &World, cfg: &AgentConfig, state: &mut AgentState, action: Action) -> StepOutcome {
+pub fn apply(world: &World, cfg: &BodyConfig, state: &mut AgentState, action: Action) -> StepOutcome {
     let none = StepOutcome { moved: 0.0, collided: false };
     match action {
         Action::Stop => none,
@@ -105,7 +72,7 @@ pub fn apply(world: &World, cfg: &AgentConfig, state: &mut AgentState, action: A
 
 /// Moves from `from` by `d` until the body would touch an obstacle; the end point and
 /// whether it was blocked.
-fn sweep(world: &World, cfg: &AgentConfig, from: WorldPoint, d: WorldPoint) -> (WorldPoint, bool) {
+fn sweep(world: &World, cfg: &BodyConfig, from: WorldPoint, d: WorldPoint) -> (WorldPoint, bool) {
     let len = d.norm();
     if len == 0.0 {
         return (from, false);
@@ -123,7 +90,7 @@ fn sweep(world: &World, cfg: &AgentConfig, from: WorldPoint, d: WorldPoint) -> (
 }
 
 /// The unit tangent of the obstacle the body touches when moving along `d` from `p`.
-fn slide_direction(world: &World, cfg: &AgentConfig, p: WorldPoint, d: WorldPoint) -> Option<WorldPoint> {
+fn slide_direction(world: &World, cfg: &BodyConfig, p: WorldPoint, d: WorldPoint) -> Option<WorldPoint> {
     let probe = p + d * (SWEEP / d.norm());
     let nearest = world
         .prisms

@@ -1,7 +1,7 @@
 //! An ObjectNav environment: one episode in one house, stepped with discrete actions,
 //! observed through the RGB-D-semantic camera, scored with Habitat's metrics.
 
-use crate::dynamics::{apply, AgentConfig, AgentState, StepOutcome};
+use crate::dynamics::{apply, AgentState, BodyConfig, StepOutcome};
 use crate::episode::Episode;
 use crate::episode::SceneRef;
 use crate::goal::{GoalRegion, SuccessRule};
@@ -23,8 +23,8 @@ use topvnav_core::{Action, CameraPose, Observation, Pose, WorldPoint};
 pub struct SimConfig {
     /// The camera.
     pub sensors: SensorConfig,
-    /// The body and its actions.
-    pub agent: AgentConfig,
+    /// The body and its actions (`[sim.body]`; the agent plans with the same one).
+    pub body: BodyConfig,
     /// When a stop succeeds.
     pub success: SuccessRule,
 }
@@ -48,7 +48,7 @@ pub struct House {
 
 impl House {
     /// Compiles a scene for an agent with `agent`'s body.
-    pub fn new(scene: Scene, agent: &AgentConfig) -> Self {
+    pub fn new(scene: Scene, agent: &BodyConfig) -> Self {
         let world = World::new(scene);
         let grid = NavGrid::build(&world, agent.radius, agent.height, GRID_RESOLUTION);
         Self { world, grid }
@@ -67,7 +67,7 @@ type HouseSlot = OnceLock<Result<Arc<House>, String>>;
 
 impl HouseCache {
     /// The house of `scene` (files relative to `base`), built for `agent`'s body.
-    pub fn get(&self, scene: &SceneRef, base: &Path, agent: &AgentConfig) -> Result<Arc<House>, String> {
+    pub fn get(&self, scene: &SceneRef, base: &Path, agent: &BodyConfig) -> Result<Arc<House>, String> {
         let slot = {
             let mut slots = self.slots.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
             slots.entry(scene.clone()).or_default().clone()
@@ -139,7 +139,7 @@ impl Env {
             return Err(bad("goal", format!("the scene has no {}", episode.goal)));
         }
         let start = episode.start.position;
-        if house.world.disc_collides(start, cfg.agent.radius, cfg.agent.height)
+        if house.world.disc_collides(start, cfg.body.radius, cfg.body.height)
             || house.world.room_index_at(start).is_none()
         {
             return Err(bad("start", format!("({:.3}, {:.3}) is not navigable floor", start.x, start.y)));
@@ -198,7 +198,7 @@ impl Env {
             return StepResult { outcome: StepOutcome { moved: 0.0, collided: false }, end: self.end };
         }
         self.steps += 1;
-        let outcome = apply(&self.house.world, &self.cfg.agent, &mut self.state, action);
+        let outcome = apply(&self.house.world, &self.cfg.body, &mut self.state, action);
         self.path_length += outcome.moved;
         self.collisions += usize::from(outcome.collided);
         if action != Action::Stop {
@@ -217,7 +217,7 @@ impl Env {
         if action == Action::Stop {
             self.end = Some(EndReason::Stop);
             self.success = judge(self);
-        } else if self.steps >= self.cfg.agent.max_steps {
+        } else if self.steps >= self.cfg.body.max_steps {
             self.end = Some(EndReason::StepLimit);
             self.success = self.cfg.success.forced_stop_counts && judge(self);
         }

@@ -6,7 +6,7 @@ use crate::navgrid::NavGrid;
 use crate::procgen::generate_house;
 use crate::scene::{Scene, SceneError};
 use crate::world::World;
-use crate::{AgentConfig, SensorConfig};
+use crate::{BodyConfig, SensorConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use topvnav_core::category::{HM3D_GOALS, MP3D_GOALS};
@@ -214,7 +214,7 @@ impl Split {
     /// Generates a built-in split; the same spec always gives the same episodes.
     pub fn generate(spec: &SplitSpec) -> Split {
         let base = fnv1a(spec.name.as_bytes());
-        let agent = AgentConfig::default();
+        let agent = BodyConfig::default();
         let sensors = SensorConfig::default();
         let rule = SuccessRule::default();
         // Houses in parallel, each from its own seed: the result is the same in any order.

@@ -232,7 +232,7 @@ pub fn write_habitat_dataset(
                 scene: first.scene.to_string(),
                 message: e.to_string(),
             })?;
-            let house = Arc::new(House::new(scene, &cfg.agent));
+            let house = Arc::new(House::new(scene, &cfg.body));
             let stem = Path::new(id).file_name().map_or_else(|| id.clone(), |n| n.to_string_lossy().into_owned());
             let mut goals_by_category = Map::new();
             let (mut n_goals, mut n_views) = (0, 0);

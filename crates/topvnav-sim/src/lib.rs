@@ -23,7 +23,7 @@ pub mod scene;
 pub mod world;
 
 pub use detector::{SimulatedDetector, SimulatedDetectorConfig};
-pub use dynamics::{AgentConfig, AgentState};
+pub use dynamics::{AgentState, BodyConfig};
 pub use env::{Env, House, HouseCache, SimConfig};
 pub use episode::{Episode, SceneRef, Split};
 pub use goal::{GoalRegion, SuccessRule};

@@ -13,7 +13,7 @@ pub fn oracle_action(env: &Env) -> Action {
     let grid = &env.house().grid;
     let region = env.goal_region();
     let rule = &env.config().success;
-    let agent = &env.config().agent;
+    let agent = &env.config().body;
     let state = env.state();
     let p = state.pose.position;
     let half_turn = agent.turn_deg.to_radians() / 2.0;
@@ -103,7 +103,7 @@ fn escape(env: &Env, here: f64) -> Option<Action> {
     let world = &env.house().world;
     let grid = &env.house().grid;
     let region = env.goal_region();
-    let agent = &env.config().agent;
+    let agent = &env.config().body;
     let key = |s: &AgentState| {
         let h = (s.pose.heading / agent.turn_deg.to_radians()).round() as i64;
         ((s.pose.position.x * 100.0).round() as i64, (s.pose.position.y * 100.0).round() as i64, h)

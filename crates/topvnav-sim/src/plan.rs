@@ -4,7 +4,7 @@
 
 use crate::render::{category_colour, room_colour};
 use crate::world::{Surface, World};
-use topvnav_core::canvas::{Canvas, Colour, LabelStyle};
+use topvnav_core::prompting::canvas::{Canvas, Colour, LabelStyle};
 use topvnav_core::{Category, Pose, WorldPoint};
 
 /// The transform from world metres to plan pixels (north up).

@@ -2,7 +2,7 @@
 
 mod common;
 
-use topvnav_core::agent::AgentConfig;
+use topvnav_core::acting::agent::AgentConfig;
 use topvnav_core::Action;
 use topvnav_sim::{HouseCache, Split};
 
@@ -37,9 +37,15 @@ fn the_frontier_agent_finds_goals_and_repeats_itself_exactly() {
 /// A decision maker that names a place no path leads to (far outside the house).
 struct Unreachable;
 
-impl topvnav_core::decision::GoalSelector for Unreachable {
-    fn select(&mut self, _: &topvnav_core::decision::DecisionContext) -> Option<topvnav_core::decision::Decision> {
-        Some(topvnav_core::decision::Decision { goal: topvnav_core::WorldPoint::new(400.0, 400.0), tolerance: 0.3 })
+impl topvnav_core::reasoning::decision::GoalSelector for Unreachable {
+    fn select(
+        &mut self,
+        _: &topvnav_core::reasoning::decision::DecisionContext,
+    ) -> Option<topvnav_core::reasoning::decision::Decision> {
+        Some(topvnav_core::reasoning::decision::Decision {
+            goal: topvnav_core::WorldPoint::new(400.0, 400.0),
+            tolerance: 0.3,
+        })
     }
 
     fn name(&self) -> &'static str {
@@ -57,11 +63,12 @@ fn unreachable_decisions_end_in_a_squeeze_a_search_and_a_stop() {
     let (mut env, _) = common::frontier_episode(&HouseCache::default(), &ep, AgentConfig::default());
     let cfg = AgentConfig::default();
     // The episode's own goal: the split never starts where it is in view.
-    let mut agent = topvnav_core::agent::Agent::new(
+    let mut agent = topvnav_core::acting::agent::Agent::new(
         cfg,
+        topvnav_core::BodyConfig::default(),
         ep.goal,
         Box::new(Unreachable),
-        Box::new(topvnav_core::detection::GroundTruthDetector::default()),
+        Box::new(topvnav_core::perception::detection::GroundTruthDetector::default()),
     );
     let mut actions = Vec::new();
     while env.end().is_none() {

@@ -3,9 +3,9 @@
 
 mod common;
 
-use topvnav_core::agent::AgentConfig;
-use topvnav_core::alignment::quarter_turn_residue;
+use topvnav_core::acting::agent::AgentConfig;
 use topvnav_core::geometry::wrap_angle;
+use topvnav_core::perception::alignment::quarter_turn_residue;
 use topvnav_core::Action;
 use topvnav_sim::{HouseCache, Split};
 

@@ -5,7 +5,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use topvnav_core::detection::{Detector, GroundTruthDetector};
+use topvnav_core::perception::detection::{Detector, GroundTruthDetector};
 use topvnav_core::{Observation, Pose};
 use topvnav_sim::detector::{look_alikes, Truth};
 use topvnav_sim::dynamics::AgentState;

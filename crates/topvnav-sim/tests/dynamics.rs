@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use topvnav_core::{Action, Category, Pose};
-use topvnav_sim::dynamics::{apply, AgentConfig, AgentState};
+use topvnav_sim::dynamics::{apply, AgentState, BodyConfig};
 use topvnav_sim::World;
 
 fn room() -> World {
@@ -20,7 +20,7 @@ fn state(x: f64, y: f64, heading_deg: f64) -> AgentState {
 #[test]
 fn a_step_forward_moves_a_quarter_metre_along_the_heading() {
     let world = room();
-    let cfg = AgentConfig::default();
+    let cfg = BodyConfig::default();
     let mut s = state(2.0, 2.0, 30.0);
     let out = apply(&world, &cfg, &mut s, Action::MoveForward);
     assert!((out.moved - 0.25).abs() < 1e-12 && !out.collided);
@@ -31,7 +31,7 @@ fn a_step_forward_moves_a_quarter_metre_along_the_heading() {
 #[test]
 fn twelve_turns_come_back_to_the_start_heading() {
     let world = room();
-    let cfg = AgentConfig::default();
+    let cfg = BodyConfig::default();
     for turn in [Action::TurnLeft, Action::TurnRight] {
         let mut s = state(2.0, 2.0, 75.0);
         for k in 1..=12 {
@@ -49,7 +49,7 @@ fn twelve_turns_come_back_to_the_start_heading() {
 #[test]
 fn walking_into_a_wall_stops_at_the_wall_and_never_crosses() {
     let world = room();
-    let cfg = AgentConfig::default();
+    let cfg = BodyConfig::default();
     let mut s = state(5.0, 5.0, 0.0);
     let mut collided = 0;
     for _ in 0..20 {
@@ -73,7 +73,7 @@ fn walking_into_a_wall_stops_at_the_wall_and_never_crosses() {
 #[test]
 fn sliding_when_enabled_moves_along_the_wall() {
     let world = room();
-    let cfg = AgentConfig { allow_sliding: true, ..AgentConfig::default() };
+    let cfg = BodyConfig { allow_sliding: true, ..BodyConfig::default() };
     let mut s = state(6.8, 5.0, 45.0);
     let out = apply(&world, &cfg, &mut s, Action::MoveForward);
     assert!(out.collided);
@@ -81,14 +81,14 @@ fn sliding_when_enabled_moves_along_the_wall() {
     assert!(s.pose.position.x + cfg.radius <= 7.0 + 1e-9);
     // Without sliding the same step barely moves.
     let mut s = state(6.8, 5.0, 45.0);
-    apply(&world, &AgentConfig::default(), &mut s, Action::MoveForward);
+    apply(&world, &BodyConfig::default(), &mut s, Action::MoveForward);
     assert!(s.pose.position.y < 5.03);
 }
 
 #[test]
 fn tilt_is_clamped_to_sixty_degrees() {
     let world = room();
-    let cfg = AgentConfig::default();
+    let cfg = BodyConfig::default();
     let mut s = state(2.0, 2.0, 0.0);
     for _ in 0..5 {
         apply(&world, &cfg, &mut s, Action::LookDown);

@@ -14,7 +14,7 @@ fn setup(rule: SuccessRule) -> Env {
         vec![block(1, Category::Bed, (8.0, 5.0), [1.0, 1.0, 0.5])],
     );
     let cfg = SimConfig { success: rule, ..SimConfig::default() };
-    let house = Arc::new(House::new(scene, &cfg.agent));
+    let house = Arc::new(House::new(scene, &cfg.body));
     let episode = Episode {
         id: "hand".into(),
         scene: SceneRef::Seed(0),

@@ -33,7 +33,7 @@ fn every_val_mini_episode_is_playable_and_reachable() {
     let split = Split::named_or_file("val-mini").unwrap();
     let cfg = SimConfig::default();
     for ep in &split.episodes {
-        let house = std::sync::Arc::new(House::new(ep.scene.load(std::path::Path::new(".")).unwrap(), &cfg.agent));
+        let house = std::sync::Arc::new(House::new(ep.scene.load(std::path::Path::new(".")).unwrap(), &cfg.body));
         let env = Env::new(house, cfg, ep.clone()).unwrap();
         let d = env.metrics().geodesic_distance;
         assert!(d.is_finite(), "{}: unreachable goal", ep.id);
@@ -57,7 +57,7 @@ fn episodes_are_hm3d_like_in_distance_and_never_start_with_the_goal_in_view() {
         .episodes
         .par_iter()
         .filter(|ep| {
-            let house = houses.get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
+            let house = houses.get(&ep.scene, std::path::Path::new("."), &cfg.body).unwrap();
             let mut env = Env::new(house, cfg, (*ep).clone()).unwrap();
             for _ in 0..12 {
                 if env.goal_seen_at().is_some() {

@@ -63,7 +63,7 @@ fn a_split_becomes_habitat_objectnav_files_with_its_starts_goals_and_view_points
         assert_eq!(ep["object_category"], e.goal.name());
         // The goals: one per instance; their view points are exactly the goal region's cells.
         let goals = &content["goals_by_category"][format!("{stem}_{}", e.goal.name())];
-        let house = House::new(e.scene.load(Path::new("")).expect("house"), &cfg.agent);
+        let house = House::new(e.scene.load(Path::new("")).expect("house"), &cfg.body);
         let region = GoalRegion::new(&house.world, &house.grid, e.goal, &cfg.success, cfg.sensors.camera_height);
         let goals = goals.as_array().expect("goals");
         assert_eq!(goals.len(), region.objects.len());

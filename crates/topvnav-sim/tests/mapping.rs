@@ -2,13 +2,13 @@
 //! AVPG fed by a walk in the example house (the hand-computed cases are core's
 //! `tests/mapping.rs`).
 
-use topvnav_core::avpg::{self, AvpgOptions};
-use topvnav_core::detection::{Detector, GroundTruthDetector};
-use topvnav_core::frontier::frontiers;
-use topvnav_core::key_area::{markers_of, KeyAreaConfig};
-use topvnav_core::map::{MapConfig, TopViewMap};
-use topvnav_core::objects::{ObjectConfig, ObjectMap};
+use topvnav_core::perception::detection::{Detector, GroundTruthDetector};
+use topvnav_core::perception::frontier::frontiers;
+use topvnav_core::perception::map::{MapConfig, TopViewMap};
+use topvnav_core::perception::objects::{ObjectConfig, ObjectMap};
 use topvnav_core::perception::Snapshot;
+use topvnav_core::prompting::avpg::{self, AvpgOptions};
+use topvnav_core::prompting::key_area::{markers_of, KeyAreaConfig};
 use topvnav_core::{Action, Category, Pose, WorldPoint};
 use topvnav_sim::dynamics::AgentState;
 use topvnav_sim::env::observe;
@@ -26,7 +26,7 @@ fn the_simulator_feeds_the_map_detector_frontiers_and_markers() {
     let mut map = TopViewMap::new(MapConfig::default(), start);
     let mut objects = ObjectMap::default();
     let mut det = GroundTruthDetector::default();
-    let cfg = topvnav_sim::AgentConfig::default();
+    let cfg = topvnav_sim::BodyConfig::default();
     let mut state = AgentState { pose: Pose::new(start, 0.0), pitch: 0.0 };
     for step in 0..12 {
         let obs = observe(&world, &sensors, &state);

@@ -16,7 +16,7 @@ fn oracle_solves_val_mini() {
     for ep in &split.episodes {
         let house = houses
             .entry(ep.scene.to_string())
-            .or_insert_with(|| Arc::new(House::new(ep.scene.load(std::path::Path::new(".")).unwrap(), &cfg.agent)))
+            .or_insert_with(|| Arc::new(House::new(ep.scene.load(std::path::Path::new(".")).unwrap(), &cfg.body)))
             .clone();
         let mut env = Env::new(house, cfg, ep.clone()).unwrap();
         // The split's recorded geodesic is what the environment measures.

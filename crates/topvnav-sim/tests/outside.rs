@@ -2,16 +2,16 @@
 //! doorway the camera sees nothing in range, and the map marks no free cell there.
 
 use std::path::Path;
-use topvnav_core::map::{MapConfig, TopViewMap};
+use topvnav_core::perception::map::{MapConfig, TopViewMap};
 use topvnav_core::{Pose, WorldPoint};
-use topvnav_sim::dynamics::{AgentConfig, AgentState};
+use topvnav_sim::dynamics::{AgentState, BodyConfig};
 use topvnav_sim::env::observe;
 use topvnav_sim::render::EXTERIOR;
 use topvnav_sim::{House, Scene, SensorConfig};
 
 fn house() -> House {
     let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/windows.json")).unwrap();
-    House::new(scene, &AgentConfig::default())
+    House::new(scene, &BodyConfig::default())
 }
 
 fn inside(p: [f64; 3]) -> bool {

@@ -220,7 +220,7 @@ def _sim_toml(config: Any, sensors: Dict[str, Any], depth: Optional[Any]) -> str
                 "hfov_deg": float(first["hfov"]),
                 "camera_height": float(first["position"][1]),
             },
-            "agent": {
+            "body": {
                 "radius": float(agent.radius),
                 "height": float(agent.height),
                 "forward_step": float(config.forward_step_size),

@@ -3,9 +3,9 @@
 //! A real detector lies: a look-alike labelled as the goal, a box on a wall. A stop at a
 //! false detection ends the episode as a failure, so the agent believes an instance only
 //! when it was seen from several places, scored well and has a plausible size, and forgets
-//! a weakly seen one that near frames contradict ([`crate::objects::ObjectMap::note_misses`]).
+//! a weakly seen one that near frames contradict ([`crate::perception::objects::ObjectMap::note_misses`]).
 
-use crate::objects::ObjectInstance;
+use crate::perception::objects::ObjectInstance;
 use serde::{Deserialize, Serialize};
 
 /// What a goal instance must show before the agent believes it: a real detector lies (a
@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GoalCheck {
-    /// Sightings from different places ([`crate::objects::ObjectInstance::views`]) it needs
+    /// Sightings from different places ([`crate::perception::objects::ObjectInstance::views`]) it needs
     /// (0 or 1: any).
     pub min_views: u32,
     /// Its best detection score must reach this (0: any).
@@ -25,7 +25,7 @@ pub struct GoalCheck {
     /// of SR (docs/experiments.md, 2026-12-16).
     pub max_extent: f64,
     /// Forget an instance that frames which should have shown it missed this many times,
-    /// more often than they saw it ([`crate::objects::ObjectMap::note_misses`]; 0: never).
+    /// more often than they saw it ([`crate::perception::objects::ObjectMap::note_misses`]; 0: never).
     pub forget_misses: u32,
     /// Only frames within this distance of the instance count a miss, metres (nearer,
     /// a real instance is rarely missed).
@@ -66,8 +66,39 @@ impl GoalCheck {
         }
     }
 
+    /// The part of the checks that forgets instances frames contradict.
+    pub fn misses(&self) -> crate::perception::objects::MissRule {
+        crate::perception::objects::MissRule {
+            forget_misses: self.forget_misses,
+            miss_range: self.miss_range,
+            forget_below: self.forget_below,
+        }
+    }
+
     /// Whether `o` passes the checks.
     pub fn passes(&self, o: &ObjectInstance) -> bool {
         o.views >= self.min_views && o.best_score >= self.min_score && o.extent() <= self.max_extent
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::category::Category;
+    use crate::geometry::WorldPoint;
+
+    #[test]
+    fn the_goal_check_asks_for_views_score_and_a_plausible_size() {
+        let check = GoalCheck { max_extent: 3.5, ..GoalCheck::default() };
+        let ok =
+            ObjectInstance { best_score: 0.8, ..ObjectInstance::at_point(1, Category::Bed, WorldPoint::new(0.0, 0.0)) };
+        assert!(check.passes(&ok));
+        assert!(!check.passes(&ObjectInstance { views: 1, ..ok.clone() }), "one view");
+        assert!(!check.passes(&ObjectInstance { best_score: 0.45, ..ok.clone() }), "a low score");
+        // A 3 × 2 m box: diagonal 3.61 m > 3.5 m.
+        let big = ObjectInstance { max: WorldPoint::new(3.0, 2.0), ..ok.clone() };
+        assert!((big.extent() - 13f64.sqrt()).abs() < 1e-12);
+        assert!(!check.passes(&big), "too large for any goal");
+        assert!(GoalCheck::off().passes(&ObjectInstance { views: 0, best_score: 0.0, ..big }));
     }
 }

@@ -6,7 +6,7 @@
 //! Walls at 20° to a 5 cm grid come out as staircases, doors look narrower than they are,
 //! and the planner squeezes through fewer of them. Most houses are built at right angles,
 //! so one angle modulo 90° describes all their walls; the agent turns its frame by that
-//! angle before it maps anything ([`crate::agent::Agent`]).
+//! angle before it maps anything ([`crate::acting::agent::Agent`]).
 //!
 //! The estimate uses the rows near the horizon of a level camera: there a wall's pixels lie
 //! at camera height, their depths trace the wall's line on the floor plane, and the chords
@@ -14,7 +14,7 @@
 //! by length, in a histogram of angles modulo 90°; the peak is refined by a circular mean.
 
 use crate::geometry::{wrap_angle, Pose};
-use crate::observation::Observation;
+use crate::perception::observation::Observation;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
@@ -132,7 +132,7 @@ pub fn quarter_turn_residue(angle: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::geometry::WorldPoint;
-    use crate::observation::{CameraPose, DepthImage, Intrinsics, RgbImage};
+    use crate::perception::observation::{CameraPose, DepthImage, Intrinsics, RgbImage};
 
     /// A level camera facing `heading` before one straight wall whose floor line passes 2.5 m
     /// ahead, its normal at `wall_deg` to the camera's axis (so the wall runs at

@@ -2,7 +2,7 @@
 //! ground-truth detector that reads a simulator's semantic image.
 
 use crate::category::Category;
-use crate::observation::Observation;
+use crate::perception::observation::Observation;
 use serde::{Deserialize, Serialize};
 
 /// One detected object in one frame.

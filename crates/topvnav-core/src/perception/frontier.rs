@@ -2,7 +2,7 @@
 //! exploration can continue (paper, "Key Area Markers Generation").
 
 use crate::geometry::WorldPoint;
-use crate::map::{cell_flags, Cell, TopViewMap};
+use crate::perception::map::{cell_flags, Cell, TopViewMap};
 use serde::{Deserialize, Serialize};
 
 /// One frontier: an 8-connected group of frontier cells.
@@ -18,7 +18,7 @@ pub struct Frontier {
 }
 
 /// Whether `c` is a frontier cell: explored free floor with an unknown 4-neighbour (with
-/// [`crate::map::MapConfig::unseen_floor_is_frontier`], one whose floor is unknown).
+/// [`crate::perception::map::MapConfig::unseen_floor_is_frontier`], one whose floor is unknown).
 #[inline]
 pub fn is_frontier_cell(map: &TopViewMap, c: Cell) -> bool {
     let known = if map.config.unseen_floor_is_frontier {
@@ -162,7 +162,7 @@ impl FrontierDistance {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::map::{cell_flags, MapConfig};
+    use crate::perception::map::{cell_flags, MapConfig};
 
     /// A 3 m × 3 m room of free cells walled by obstacles, with a gap of `door` cells in
     /// its east wall; everything outside is unknown.

@@ -8,14 +8,14 @@ pub mod map;
 pub mod objects;
 pub mod observation;
 
-use crate::frontier::Frontier;
 use crate::geometry::{Pose, WorldPoint};
-use crate::map::TopViewMap;
-use crate::objects::ObjectInstance;
+use crate::perception::frontier::Frontier;
+use crate::perception::map::TopViewMap;
+use crate::perception::objects::ObjectInstance;
 
 /// What the agent knows at one step, in its map frame: the one snapshot that the decision
-/// ([`crate::decision::DecisionContext`]), the map image ([`crate::avpg::Scene`]) and the
-/// reasoner's questions ([`crate::reasoner::StepContext`]) all borrow.
+/// ([`crate::reasoning::decision::DecisionContext`]), the map image ([`crate::prompting::avpg::Scene`]) and the
+/// reasoner's questions ([`crate::reasoning::reasoner::StepContext`]) all borrow.
 #[derive(Debug, Clone, Copy)]
 pub struct Snapshot<'a> {
     /// The step number in the episode.

@@ -126,7 +126,21 @@ pub struct DepthImage<'a> {
     pub max: f32,
 }
 
+/// How far short of the sensor's maximum range a depth still counts as a surface, metres:
+/// a ray with no return reads the maximum, and nothing closer than this to it is taken for
+/// one (a 5 m sensor's surfaces end at 4.99 m).
+pub const NO_RETURN_MARGIN: f64 = 0.01;
+
 impl<'a> DepthImage<'a> {
+    /// The depths that are surfaces rather than "nothing seen", metres: above 0 and below
+    /// this frame's maximum range less [`NO_RETURN_MARGIN`]. Every reader of depth (the map,
+    /// object fusion) takes the range from the frame itself, so a 3 m sensor's no-return
+    /// pixels are as empty as a 5 m sensor's.
+    #[inline]
+    pub fn surface_range(&self) -> (f64, f64) {
+        (0.0, f64::from(self.max) - NO_RETURN_MARGIN)
+    }
+
     /// The image of a sensor's values in `encoding` (of a range `min..max` metres): metres
     /// that are all finite are borrowed as they are; otherwise the metres are decoded into
     /// an image of their own (one pass that vectorises), a value that is not finite reading

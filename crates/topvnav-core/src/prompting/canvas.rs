@@ -4,7 +4,7 @@
 //! Text uses DejaVu Sans, embedded in the binary (no system fonts), rasterised with
 //! ab_glyph and alpha-blended, so labels are crisp at 12 px and up.
 
-use crate::observation::RgbImage;
+use crate::perception::observation::RgbImage;
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
 use std::sync::OnceLock;
 

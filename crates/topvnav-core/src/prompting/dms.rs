@@ -3,8 +3,8 @@
 //! inside the map view; its zoom factor f_scale comes from how much the text boxes inside
 //! overlap their nearest neighbours, and the zoomed view is a real re-render (AVPG).
 
-use crate::avpg::{iou, Layout, View};
 use crate::geometry::WorldPoint;
+use crate::prompting::avpg::{iou, Layout, View};
 use serde::{Deserialize, Serialize};
 
 /// The largest zoom DMS applies (the paper bounds f_scale by 5).
@@ -43,7 +43,7 @@ pub fn scale_factor(layout: &Layout, region: &View) -> f64 {
         |p: WorldPoint| p.x >= region.min.x && p.x <= region.max.x && p.y >= region.min.y && p.y <= region.max.y;
     let inside: Vec<_> = layout.text_boxes.iter().filter(|b| within(b.world)).collect();
     let f_of = |o: f64| if o >= 1.0 - 1.0 / MAX_SCALE { MAX_SCALE } else { 1.0 / (1.0 - o) };
-    let r = crate::avpg::MARKER_RADIUS + 1.0;
+    let r = crate::prompting::avpg::MARKER_RADIUS + 1.0;
     let mut f: f64 = 1.0;
     for m in layout.markers.iter().filter(|m| within(m.world)) {
         let (x, y) = m.anchor;
@@ -100,9 +100,9 @@ fn clamp_or_mid(v: f64, lo: f64, hi: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::avpg::TextBox;
     use crate::category::Category;
-    use crate::map::{MapConfig, TopViewMap};
+    use crate::perception::map::{MapConfig, TopViewMap};
+    use crate::prompting::avpg::TextBox;
 
     fn layout(boxes: &[[f64; 4]]) -> Layout {
         let map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
@@ -117,7 +117,7 @@ mod tests {
             text_boxes: vec![],
             markers: vec![],
             agent: (500.0, 500.0),
-            drawn: crate::avpg::AvpgOptions::default(),
+            drawn: crate::prompting::avpg::AvpgOptions::default(),
         };
         for (i, r) in boxes.iter().enumerate() {
             let world = l.pixel_to_world(((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0));

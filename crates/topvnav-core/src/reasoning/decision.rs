@@ -1,19 +1,19 @@
 //! The decision seam (paper, Fig. 2: the step from the map to a moving location): what a
 //! decision sees ([`DecisionContext`]), what it yields ([`Decision`]), who makes it
 //! ([`GoalSelector`]: the nearest-frontier baseline here, TopV-Nav's MLLM-driven decision in
-//! [`crate::topv`]), and the record of one TopV-Nav decision ([`DecisionLog`]). The agent
-//! loop ([`crate::agent`]) and the selectors both depend on this module, and not on each other.
+//! [`crate::reasoning::topv`]), and the record of one TopV-Nav decision ([`DecisionLog`]). The agent
+//! loop ([`crate::acting::agent`]) and the selectors both depend on this module, and not on each other.
 
-use crate::avpg::Layout;
 use crate::category::Category;
-use crate::dms::Zoom;
 use crate::geometry::WorldPoint;
-use crate::key_area::KeyAreas;
-use crate::observation::RgbImage;
+use crate::perception::observation::RgbImage;
 use crate::perception::Snapshot;
-use crate::policy::Planner;
-use crate::ptd;
-use crate::reasoner::{MarkerScores, ReasonerStats, RegionAnswer, Reply, TargetAnswer};
+use crate::planning::Planner;
+use crate::prompting::avpg::Layout;
+use crate::prompting::dms::Zoom;
+use crate::prompting::key_area::KeyAreas;
+use crate::reasoning::ptd;
+use crate::reasoning::reasoner::{MarkerScores, ReasonerStats, RegionAnswer, Reply, TargetAnswer};
 use serde::{Deserialize, Serialize};
 
 /// How close to a frontier's midpoint counts as having reached it, metres.
@@ -108,7 +108,7 @@ pub struct DecisionLog {
     pub goal: Option<WorldPoint>,
     /// Why the decision fell back to the nearest frontier, if it did.
     pub fallback: Option<String>,
-    /// Whether the decision kept the moving location being followed ([`crate::topv::TopVNavConfig::commitment`]).
+    /// Whether the decision kept the moving location being followed ([`crate::reasoning::topv::TopVNavConfig::commitment`]).
     pub kept: bool,
 }
 
@@ -121,7 +121,7 @@ impl DecisionLog {
         let l = &self.full.1;
         let max = vm.values.iter().map(|v| v.2).fold(1e-12, f64::max);
         let half = l.scale / l.map.cells_per_meter / 2.0;
-        let mut canvas = crate::canvas::Canvas { image: self.full.0.clone() };
+        let mut canvas = crate::prompting::canvas::Canvas { image: self.full.0.clone() };
         for (_, w, v) in &vm.values {
             let (x, y) = l.world_to_pixel(*w);
             let t = (v / max).clamp(0.0, 1.0);
@@ -139,8 +139,8 @@ impl DecisionLog {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frontier::Frontier;
-    use crate::map::walled_area;
+    use crate::perception::frontier::Frontier;
+    use crate::perception::map::walled_area;
     use crate::Pose;
 
     #[test]

@@ -15,7 +15,7 @@
 //! target or the best marker wins.
 
 use crate::geometry::WorldPoint;
-use crate::map::Cell;
+use crate::perception::map::Cell;
 use serde::{Deserialize, Serialize};
 
 /// How scores and target become a moving location.
@@ -65,8 +65,8 @@ pub enum Spread {
 pub struct PtdConfig {
     /// Peak value of the target's bump (paper: 0.5).
     pub beta: f64,
-    /// Gaussian or Max.
-    pub fusion: Fusion,
+    /// How the bumps combine: Gaussian (Eq. 8's sum) or Max.
+    pub mode: Fusion,
     /// Width used when there is no other point to measure the spread by, metres.
     pub default_sigma: f64,
     /// Which other point each σ is measured to.
@@ -81,7 +81,7 @@ pub struct PtdConfig {
 
 impl Default for PtdConfig {
     fn default() -> Self {
-        Self { beta: 0.5, fusion: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest, max_sigma: 1.0 }
+        Self { beta: 0.5, mode: Fusion::Gaussian, default_sigma: 1.5, spread: Spread::Farthest, max_sigma: 1.0 }
     }
 }
 

@@ -4,12 +4,12 @@
 //! MLLM over HTTP, the built-in commonsense reasoner, a text-only LLM baseline — sits
 //! behind [`Reasoner`], and answers in world metres or marker ids.
 
-use crate::avpg::Layout;
 use crate::category::Category;
 use crate::geometry::WorldPoint;
-use crate::key_area::KeyArea;
-use crate::observation::RgbImage;
+use crate::perception::observation::RgbImage;
 use crate::perception::Snapshot;
+use crate::prompting::avpg::Layout;
+use crate::prompting::key_area::KeyArea;
 use serde::{Deserialize, Serialize};
 
 /// What the agent knows at a decision, besides the image.

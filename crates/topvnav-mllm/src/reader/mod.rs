@@ -29,8 +29,8 @@ use base64::Engine;
 use picture::{LabelReader, Picture};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
-use topvnav_core::avpg::Layout;
-use topvnav_core::reasoner::{
+use topvnav_core::prompting::avpg::Layout;
+use topvnav_core::reasoning::reasoner::{
     Legibility, MarkerScores, Query, Reasoner, ReasonerError, ReasonerStats, RegionAnswer, Reply, TargetAnswer,
 };
 use topvnav_core::RgbImage;

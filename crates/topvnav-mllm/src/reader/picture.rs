@@ -8,8 +8,8 @@
 //! it would for a careful human reader. Only the drawing conventions are known (the palette,
 //! the label styles, the marker size): never the layout record.
 
-use topvnav_core::avpg::{palette, text_box_style, AvpgOptions, GRID_LABEL, MARKER_FONT_PX, MARKER_RADIUS};
-use topvnav_core::canvas::{Canvas, Colour, LabelStyle};
+use topvnav_core::prompting::avpg::{palette, text_box_style, AvpgOptions, GRID_LABEL, MARKER_FONT_PX, MARKER_RADIUS};
+use topvnav_core::prompting::canvas::{Canvas, Colour, LabelStyle};
 use topvnav_core::{Category, RgbImage};
 
 /// An object label read off the picture.

@@ -38,16 +38,17 @@ pub fn block(id: u32, category: Category, center: (f64, f64), size: [f64; 3]) ->
 pub fn frontier_episode(
     houses: &topvnav_sim::HouseCache,
     ep: &topvnav_sim::Episode,
-    config: topvnav_core::agent::AgentConfig,
-) -> (topvnav_sim::Env, topvnav_core::agent::Agent) {
+    config: topvnav_core::acting::agent::AgentConfig,
+) -> (topvnav_sim::Env, topvnav_core::acting::agent::Agent) {
     let cfg = topvnav_sim::SimConfig::default();
-    let house = houses.get(&ep.scene, std::path::Path::new("."), &cfg.agent).unwrap();
+    let house = houses.get(&ep.scene, std::path::Path::new("."), &cfg.body).unwrap();
     let env = topvnav_sim::Env::new(house, cfg, ep.clone()).unwrap();
-    let agent = topvnav_core::agent::Agent::new(
+    let agent = topvnav_core::acting::agent::Agent::new(
         config,
+        cfg.body,
         ep.goal,
-        Box::new(topvnav_core::decision::NearestFrontier),
-        Box::new(topvnav_core::detection::GroundTruthDetector::default()),
+        Box::new(topvnav_core::reasoning::decision::NearestFrontier),
+        Box::new(topvnav_core::perception::detection::GroundTruthDetector::default()),
     );
     (env, agent)
 }

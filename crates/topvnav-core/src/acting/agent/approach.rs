@@ -4,12 +4,12 @@
 use super::Agent;
 use crate::action::Action;
 use crate::geometry::{wrap_angle, Pose, WorldPoint};
-use crate::map::TopViewMap;
-use crate::objects::ObjectInstance;
+use crate::perception::map::TopViewMap;
+use crate::perception::objects::ObjectInstance;
 
 impl Agent {
     /// The nearest goal instance that passes the goal checks (seen often enough,
-    /// [`crate::confirm::GoalCheck`]) and is not set aside.
+    /// [`crate::acting::confirm::GoalCheck`]) and is not set aside.
     pub(super) fn confirmed_goal(&mut self, p: WorldPoint) -> Option<ObjectInstance> {
         let step = self.step;
         self.set_aside.retain(|(_, until)| *until > step);
@@ -37,7 +37,7 @@ impl Agent {
         if o.distance(p) <= self.config.stop_distance && in_sight {
             let d = o.centroid - p;
             let err = wrap_angle(d.y.atan2(d.x) - pose.heading);
-            if err.abs() > self.config.planner.turn_deg.to_radians() / 2.0 {
+            if err.abs() > self.policy.turn / 2.0 {
                 self.looked_up = false;
                 return Some(if err > 0.0 { Action::TurnLeft } else { Action::TurnRight });
             }
@@ -77,7 +77,7 @@ impl Agent {
         let tolerance = if in_sight { self.config.stop_distance * 0.8 } else { 0.3 };
         let planner = self.escape.planner(self.step, &self.planner, &self.squeeze);
         if let Some(plan) = planner.plan(map, p, near, tolerance) {
-            if let Some(a) = planner.action(pose, &plan) {
+            if let Some(a) = self.policy.action(pose, &plan) {
                 return Some(a);
             }
         }

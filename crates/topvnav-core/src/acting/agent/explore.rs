@@ -1,14 +1,14 @@
-//! Exploration: decide where to go when needed (a [`crate::decision::GoalSelector`]),
+//! Exploration: decide where to go when needed (a [`crate::reasoning::decision::GoalSelector`]),
 //! follow the local policy there, drop a moving location the agent makes no progress
 //! towards, and climb the [`Escape`] ladder when nothing is reachable.
 
 use super::{Agent, AgentConfig};
 use crate::action::Action;
-use crate::decision::DecisionContext;
-use crate::frontier::frontiers;
 use crate::geometry::Pose;
+use crate::perception::frontier::frontiers;
 use crate::perception::Snapshot;
-use crate::policy::Planner;
+use crate::planning::Planner;
+use crate::reasoning::decision::DecisionContext;
 
 impl Agent {
     /// The next exploring action from `pose`: level the camera, detect being stuck, decide
@@ -54,13 +54,13 @@ impl Agent {
                 self.since_decision = 0;
             }
             let Some(goal) = self.current.clone() else {
-                match self.escape.next(&self.config, self.step) {
+                match self.escape.next(&self.config, self.planner.radius, self.step) {
                     Some(a) => return a,
                     None => continue,
                 }
             };
             if let Some(plan) = planner.plan(map, p, goal.goal, goal.tolerance) {
-                if let Some(a) = planner.action(pose, &plan) {
+                if let Some(a) = self.policy.action(pose, &plan) {
                     self.escape.reached();
                     self.since_decision += 1;
                     return a;
@@ -69,7 +69,7 @@ impl Agent {
             self.current = None;
         }
         // Every decision named a place no path leads to: the same as none at all.
-        self.escape.next(&self.config, self.step).unwrap_or(Action::TurnLeft)
+        self.escape.next(&self.config, self.planner.radius, self.step).unwrap_or(Action::TurnLeft)
     }
 }
 
@@ -103,10 +103,9 @@ impl Escape {
     /// narrower squeeze body for `squeeze_steps` (the map may draw a door or a gap between
     /// furniture a little narrower than it is; `None`: decide again now), then look around
     /// for `search_turns`, then give up with a stop.
-    pub(super) fn next(&mut self, cfg: &AgentConfig, step: u32) -> Option<Action> {
+    pub(super) fn next(&mut self, cfg: &AgentConfig, radius: f64, step: u32) -> Option<Action> {
         let squeeze = cfg.planner.squeeze_radius;
-        if step >= self.squeezing_until && cfg.squeeze_steps > 0 && squeeze > 0.0 && squeeze < cfg.planner.agent_radius
-        {
+        if step >= self.squeezing_until && cfg.squeeze_steps > 0 && squeeze > 0.0 && squeeze < radius {
             self.squeezing_until = step + cfg.squeeze_steps;
             return None;
         }

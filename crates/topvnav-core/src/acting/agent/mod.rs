@@ -1,7 +1,7 @@
 //! The navigation agent's step loop: map, detect, decide where to go, and walk there with
 //! the local policy; once the goal category is confirmed, go to it and stop.
 //!
-//! Where to go is a [`GoalSelector`]'s decision ([`crate::decision`]), made when the previous
+//! Where to go is a [`GoalSelector`]'s decision ([`crate::reasoning::decision`]), made when the previous
 //! goal is reached, becomes unreachable, or after a fixed number of steps: the
 //! nearest-frontier baseline, or TopV-Nav's MLLM-driven decision (AVPG, DMS, PTD).
 //!
@@ -17,18 +17,20 @@ pub use approach::line_of_sight;
 use explore::Escape;
 use perception::rotate;
 
+pub use crate::acting::confirm::GoalCheck;
+use crate::acting::policy::LocalPolicy;
 use crate::action::Action;
-use crate::alignment::AlignmentConfig;
+use crate::body::BodyConfig;
 use crate::category::Category;
-pub use crate::confirm::GoalCheck;
-use crate::decision::{Decision, GoalSelector, NearestFrontier};
-use crate::detection::Detector;
-use crate::frontier::Frontier;
 use crate::geometry::{Pose, WorldPoint};
-use crate::map::{cell_flags, MapConfig, TopViewMap};
-use crate::objects::{ObjectConfig, ObjectInstance, ObjectMap};
-use crate::observation::Observation;
-use crate::policy::{Planner, PlannerConfig};
+use crate::perception::alignment::AlignmentConfig;
+use crate::perception::detection::Detector;
+use crate::perception::frontier::Frontier;
+use crate::perception::map::{cell_flags, MapConfig, TopViewMap};
+use crate::perception::objects::{ObjectConfig, ObjectInstance, ObjectMap};
+use crate::perception::observation::Observation;
+use crate::planning::{Planner, PlannerConfig};
+use crate::reasoning::decision::{Decision, GoalSelector, NearestFrontier};
 use serde::{Deserialize, Serialize};
 
 /// How long a goal instance the agent cannot stand in view of (or, there, cannot see) is
@@ -68,10 +70,6 @@ pub struct AgentConfig {
     pub stuck_steps: u32,
     /// See `stuck_steps`, metres.
     pub stuck_distance: f64,
-    /// The action budget of an episode. The agent never stops because the budget is spent:
-    /// that forced stop is the environment's, judged by its own rule (habitat-lab's and the
-    /// simulator's: not a success), not the agent's claim to have found the goal.
-    pub max_steps: u32,
     /// Turns in place at the start of an episode, to see all around before deciding
     /// (12 × 30° is a full turn).
     pub initial_turns: u32,
@@ -81,7 +79,7 @@ pub struct AgentConfig {
     /// When no frontier is reachable with the agent's radius, plan with the planner's
     /// `squeeze_radius` for this many steps before searching and giving up (0: never).
     pub squeeze_steps: u32,
-    /// Lay the map's grid parallel to the walls ([`crate::alignment`]): the poses the agent
+    /// Lay the map's grid parallel to the walls ([`crate::perception::alignment`]): the poses the agent
     /// is given (relative to the episode's start, as in Habitat) are turned by the walls'
     /// direction, read off the first frame that shows a wall (at the latest after the
     /// initial turns; frames before it are mapped once it is known).
@@ -105,7 +103,6 @@ impl Default for AgentConfig {
             collision_move: 0.05,
             stuck_steps: 25,
             stuck_distance: 0.3,
-            max_steps: 500,
             initial_turns: 12,
             search_turns: 12,
             squeeze_steps: 100,
@@ -130,6 +127,11 @@ pub enum Mode {
 /// The agent of one episode.
 pub struct Agent {
     config: AgentConfig,
+    /// The body it moves (the simulator's, [`crate::body`]): its radius plans, its turn
+    /// steps the policy, its step budget bounds the initial turns. The budget's forced
+    /// stop is the environment's, never the agent's claim to have found the goal.
+    body: BodyConfig,
+    policy: LocalPolicy,
     goal: Category,
     selector: Box<dyn GoalSelector>,
     detector: Box<dyn Detector>,
@@ -157,7 +159,7 @@ pub struct Agent {
     /// Whether the agent's stop was its claim to be at a goal instance (not the end of a
     /// search that found nothing).
     pub stopped_at_goal: bool,
-    /// Frames the detector failed on, by cause ([`crate::detection::DetectorError::cause`]),
+    /// Frames the detector failed on, by cause ([`crate::perception::detection::DetectorError::cause`]),
     /// such a frame having no detections; and frames whose reply was cut to its limits
     /// (`detections_cut`, `masks_cut`).
     pub detector_failures: std::collections::BTreeMap<String, u32>,
@@ -188,16 +190,20 @@ pub struct Agent {
 }
 
 impl Agent {
-    /// An agent looking for `goal`, deciding with `selector`, seeing with `detector`.
+    /// An agent with `body` looking for `goal`, deciding with `selector`, seeing with
+    /// `detector`.
     pub fn new(
         config: AgentConfig,
+        body: BodyConfig,
         goal: Category,
         selector: Box<dyn GoalSelector>,
         detector: Box<dyn Detector>,
     ) -> Self {
         Self {
-            planner: Planner::new(config.planner),
-            squeeze: Planner::new(PlannerConfig { agent_radius: config.planner.squeeze_radius, ..config.planner }),
+            planner: Planner::for_body(config.planner, &body),
+            squeeze: Planner::new(config.planner, config.planner.squeeze_radius),
+            policy: LocalPolicy::new(&config.planner, &body),
+            body,
             squeezes: 0,
             forgotten: 0,
             stopped_at_goal: false,
@@ -238,9 +244,13 @@ impl Agent {
     pub fn reset(&mut self, goal: Category) {
         *self = Self::new(
             self.config,
+            self.body,
             goal,
             std::mem::replace(&mut self.selector, Box::new(NearestFrontier)),
-            std::mem::replace(&mut self.detector, Box::new(crate::detection::GroundTruthDetector::default())),
+            std::mem::replace(
+                &mut self.detector,
+                Box::new(crate::perception::detection::GroundTruthDetector::default()),
+            ),
         );
     }
 
@@ -297,7 +307,10 @@ impl Agent {
 
     /// What an AVPG picture of the agent's state shows, with `markers` numbered on it (none
     /// before the first mapped observation).
-    pub fn avpg_scene<'a>(&'a self, markers: &'a [crate::key_area::KeyArea]) -> Option<crate::avpg::Scene<'a>> {
+    pub fn avpg_scene<'a>(
+        &'a self,
+        markers: &'a [crate::prompting::key_area::KeyArea],
+    ) -> Option<crate::prompting::avpg::Scene<'a>> {
         let now = crate::perception::Snapshot {
             step: self.step,
             pose: self.pose?,
@@ -306,7 +319,7 @@ impl Agent {
             frontiers: &self.last_frontiers,
             history: &self.history,
         };
-        Some(crate::avpg::Scene { now, markers })
+        Some(crate::prompting::avpg::Scene { now, markers })
     }
 
     /// A point of the map's frame in the frame of the observations' poses.

@@ -4,10 +4,10 @@
 
 use super::Agent;
 use crate::action::Action;
-use crate::alignment::wall_direction;
 use crate::geometry::{wrap_angle, Pose, WorldPoint};
-use crate::map::{cell_flags, TopViewMap};
-use crate::observation::{CameraPose, Observation};
+use crate::perception::alignment::wall_direction;
+use crate::perception::map::{cell_flags, TopViewMap};
+use crate::perception::observation::{CameraPose, Observation};
 
 impl Agent {
     /// Initialise: until the map frame is aligned to a wall, frames wait and the agent
@@ -20,7 +20,9 @@ impl Agent {
             match found {
                 Some(a) => self.alignment = Some(a),
                 // No wall in sight yet: keep the frame and turn on, as the initial turns would.
-                None if self.step + 1 < cfg.initial_turns.min(cfg.max_steps) => {
+                None if self.step + 1
+                    < cfg.initial_turns.min(u32::try_from(self.body.max_steps).unwrap_or(u32::MAX)) =>
+                {
                     self.unaligned.push((obs.clone().into_owned(), self.step));
                     self.step += 1;
                     self.last_action = Some(Action::TurnLeft);
@@ -60,7 +62,7 @@ impl Agent {
             self.blocked_in_a_row = 0;
             self.pending = vec![Action::MoveForward, Action::TurnLeft, Action::TurnLeft, Action::TurnLeft];
         }
-        let ahead = pose.position + pose.forward() * (cfg.planner.agent_radius + 0.05);
+        let ahead = pose.position + pose.forward() * (self.planner.radius + 0.05);
         for side in [-0.1, 0.0, 0.1] {
             let q = ahead + pose.forward().perp() * side;
             if let Some(c) = map.geometry.cell_of(q) {
@@ -87,7 +89,7 @@ impl Agent {
                     }
                 }
                 let c = cfg.confirm;
-                let gone = self.objects.note_misses(obs, &camera, &self.seen_now, self.goal, &c);
+                let gone = self.objects.note_misses(obs, &camera, &self.seen_now, self.goal, &c.misses());
                 self.forgotten += gone.len() as u32;
             }
             Err(e) => {

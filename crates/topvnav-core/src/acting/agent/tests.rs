@@ -1,9 +1,10 @@
 use super::*;
-use crate::decision::DecisionContext;
-use crate::detection::GroundTruthDetector;
-use crate::map::walled_area;
-use crate::observation::CameraPose;
-use crate::observation::{DepthImage, Intrinsics, RgbImage};
+use crate::body::BodyConfig;
+use crate::perception::detection::GroundTruthDetector;
+use crate::perception::map::walled_area;
+use crate::perception::observation::CameraPose;
+use crate::perception::observation::{DepthImage, Intrinsics, RgbImage};
+use crate::reasoning::decision::DecisionContext;
 
 /// Names a place far outside any map.
 struct Unreachable;
@@ -41,7 +42,7 @@ fn toilet_ahead(p: WorldPoint, depth: f32) -> Observation<'static> {
             obs.depth.data.to_mut()[i] = depth;
         }
     }
-    obs.semantic = Some(crate::observation::SemanticImage {
+    obs.semantic = Some(crate::perception::observation::SemanticImage {
         width: w,
         height: h,
         ids: ids.into(),
@@ -56,7 +57,13 @@ fn the_agent_stops_only_when_the_frame_shows_the_goal_within_reach() {
     // The map believes the toilet reaches from x = 1.3 to 2.6 (points seen through a
     // doorway stretched it): 0.3 m from the agent at (1, 1), facing east.
     let agent_with_toilet = || {
-        let mut a = Agent::new(cfg, Category::Toilet, Box::new(Unreachable), Box::new(GroundTruthDetector::default()));
+        let mut a = Agent::new(
+            cfg,
+            BodyConfig::default(),
+            Category::Toilet,
+            Box::new(Unreachable),
+            Box::new(GroundTruthDetector::default()),
+        );
         a.map = Some(walled_area(|_| false));
         let mut o = ObjectInstance::at_point(1, Category::Toilet, WorldPoint::new(1.95, 1.0));
         (o.min, o.max) = (WorldPoint::new(1.3, 0.9), WorldPoint::new(2.6, 1.1));
@@ -82,6 +89,7 @@ fn facing_a_goal_detected_two_steps_ago_the_agent_stops_and_one_seen_long_ago_it
         let confirm = GoalCheck { stop_memory: memory, ..GoalCheck::default() };
         let mut agent = Agent::new(
             AgentConfig { confirm, ..cfg },
+            BodyConfig::default(),
             Category::Toilet,
             Box::new(Unreachable),
             Box::new(GroundTruthDetector::default()),
@@ -109,7 +117,13 @@ fn a_goal_in_reach_but_out_of_view_gets_one_tilt_search_then_is_set_aside() {
     // taken for a recent one.
     let confirm = GoalCheck { stop_memory: 1, ..GoalCheck::default() };
     let cfg = AgentConfig { initial_turns: 0, manhattan_alignment: false, confirm, ..AgentConfig::default() };
-    let mut agent = Agent::new(cfg, Category::Toilet, Box::new(Unreachable), Box::new(GroundTruthDetector::default()));
+    let mut agent = Agent::new(
+        cfg,
+        BodyConfig::default(),
+        Category::Toilet,
+        Box::new(Unreachable),
+        Box::new(GroundTruthDetector::default()),
+    );
     agent.map = Some(walled_area(|_| false));
     let mut o = ObjectInstance::at_point(1, Category::Toilet, WorldPoint::new(1.4, 1.0));
     o.observations = cfg.confirm_observations;
@@ -141,8 +155,10 @@ fn a_goal_in_reach_but_out_of_view_gets_one_tilt_search_then_is_set_aside() {
 fn the_agent_never_stops_because_the_budget_is_spent() {
     // A budget of 3 steps and 12 initial turns: past the budget the agent keeps turning
     // (the episode's forced stop is the environment's, not a claim of success).
-    let cfg = AgentConfig { initial_turns: 12, max_steps: 3, manhattan_alignment: false, ..AgentConfig::default() };
-    let mut agent = Agent::new(cfg, Category::Toilet, Box::new(Unreachable), Box::new(GroundTruthDetector::default()));
+    let cfg = AgentConfig { initial_turns: 12, manhattan_alignment: false, ..AgentConfig::default() };
+    let body = BodyConfig { max_steps: 3, ..BodyConfig::default() };
+    let mut agent =
+        Agent::new(cfg, body, Category::Toilet, Box::new(Unreachable), Box::new(GroundTruthDetector::default()));
     let actions: Vec<Action> = (0..6).map(|_| agent.act(&blank(WorldPoint::new(1.0, 1.0)))).collect();
     assert_eq!(actions, vec![Action::TurnLeft; 6]);
 }
@@ -150,7 +166,13 @@ fn the_agent_never_stops_because_the_budget_is_spent() {
 #[test]
 fn collision_marks_are_forgotten_when_the_squeeze_begins() {
     let cfg = AgentConfig { initial_turns: 0, manhattan_alignment: false, ..AgentConfig::default() };
-    let mut agent = Agent::new(cfg, Category::Toilet, Box::new(Unreachable), Box::new(GroundTruthDetector::default()));
+    let mut agent = Agent::new(
+        cfg,
+        BodyConfig::default(),
+        Category::Toilet,
+        Box::new(Unreachable),
+        Box::new(GroundTruthDetector::default()),
+    );
     // A room with three collision marks in it (a bumped door, say).
     let mut map = walled_area(|_| false);
     for x in [2.0, 2.05, 2.1] {

@@ -6,7 +6,7 @@
 //! so rows grow north and columns east. The map is centred on the agent's start.
 
 use crate::geometry::WorldPoint;
-use crate::observation::Observation;
+use crate::perception::observation::Observation;
 use serde::{Deserialize, Serialize};
 
 /// A cell of the top-view map: `row` counts north, `col` counts east from the map's
@@ -41,8 +41,6 @@ pub struct MapConfig {
     pub obstacle_height: f64,
     /// Use every n-th pixel in each direction of the depth image.
     pub stride: u32,
-    /// Depths at or beyond this are "nothing seen" (the sensor's clamp), metres.
-    pub max_depth: f64,
     /// Cells within this radius of the agent are known free (it stands there), metres.
     pub footprint_radius: f64,
     /// Whether a cell seen only above the agent's body (a door's lintel, a wall's top
@@ -60,7 +58,6 @@ impl Default for MapConfig {
             floor_height: 0.1,
             obstacle_height: 0.95,
             stride: 4,
-            max_depth: 4.99,
             footprint_radius: 0.2,
             unseen_floor_is_frontier: false,
         }
@@ -198,7 +195,9 @@ impl Bounds {
 /// and the map's side in cells.
 #[derive(Debug, Clone, Copy)]
 struct Bands {
-    max_depth: f64,
+    /// Depths are surfaces from above this to below `far` ([`crate::perception::observation::DepthImage::surface_range`]).
+    near: f64,
+    far: f64,
     floor_height: f64,
     obstacle_height: f64,
     size: u32,
@@ -241,7 +240,7 @@ impl Gathered {
         let mut last = (NO_CELL, 0u8);
         for j in 0..n {
             let (d, z, horizontal2, col, rw) = (p.d[j], zs[j], h2s[j], cols[j], rows[j]);
-            let hit = d > 0.0 && d < b.max_depth;
+            let hit = d > b.near && d < b.far;
             // On the map the offsets are non-negative, where truncation is the floor.
             if !(hit && col >= 0.0 && rw >= 0.0 && col < size && rw < size) {
                 continue;
@@ -399,7 +398,7 @@ impl TopViewMap {
     /// obstacles seen before this frame and at those of columns up to `u` in this one, so
     /// the obstacle marks wait in per-column lists and land just before their column's
     /// line of sight: the map is the one a column-by-column pass makes, cell for cell.
-    pub fn integrate_from(&mut self, obs: &Observation, cam: &crate::observation::CameraPose) {
+    pub fn integrate_from(&mut self, obs: &Observation, cam: &crate::perception::observation::CameraPose) {
         let cfg = self.config;
         let g = self.geometry;
         let k = &obs.intrinsics;
@@ -425,12 +424,9 @@ impl TopViewMap {
             obstacles: Vec::new(),
             seen: Bounds::default(),
         };
-        let bands = Bands {
-            max_depth: cfg.max_depth,
-            floor_height: cfg.floor_height,
-            obstacle_height: cfg.obstacle_height,
-            size: g.size,
-        };
+        let (near, far) = depth.surface_range();
+        let bands =
+            Bands { near, far, floor_height: cfg.floor_height, obstacle_height: cfg.obstacle_height, size: g.size };
         let sideways: Vec<f64> = slopes.iter().map(|&(_, a)| a).collect();
         let (mut ds, mut xs, mut ys, mut zs, mut h2s) =
             (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);

@@ -5,7 +5,7 @@
 
 use super::*;
 use crate::geometry::Pose;
-use crate::observation::{CameraPose, DepthImage, Intrinsics, RgbImage};
+use crate::perception::observation::{CameraPose, DepthImage, Intrinsics, RgbImage};
 use crate::rng::Rng;
 
 /// The map update as it was first written: column by column, each column's points marked
@@ -32,7 +32,8 @@ fn integrate_column_by_column(map: &mut TopViewMap, obs: &Observation) {
             let b = (f64::from(v) + 0.5 - f64::from(h) / 2.0) / fl;
             let (along, rise) = (cp + b * sp, sp - b * cp);
             let d = f64::from(depth.get(u, v));
-            if d > 0.0 && d < cfg.max_depth {
+            let (near, far) = depth.surface_range();
+            if d > near && d < far {
                 any_hit = true;
                 let z = cam.height + d * rise;
                 let p = o + f * (d * along) + right * (d * a);
@@ -149,4 +150,51 @@ fn a_full_resolution_frame_gives_the_column_pass_map() {
     integrate_column_by_column(&mut reference, &obs);
     assert!(map == reference);
     assert_eq!(map.explored_cell_bounds(), reference.explored_cell_bounds());
+}
+
+/// A level camera 0.88 m up looking at a wall (every pixel at `d` metres) of a sensor whose
+/// range ends at `max`.
+fn facing(d: f32, max: f32) -> Observation<'static> {
+    let k = Intrinsics { width: 64, height: 48, hfov: 79f64.to_radians() };
+    Observation {
+        rgb: RgbImage::new(0, 0),
+        depth: DepthImage { width: 64, height: 48, data: vec![d; 64 * 48].into(), min: 0.5, max },
+        semantic: None,
+        camera: CameraPose { pose: Pose::new(WorldPoint::new(0.0, 0.0), 0.0), height: 0.88, pitch: 0.0 },
+        intrinsics: k,
+    }
+}
+
+#[test]
+fn a_sensors_own_range_decides_what_no_return_is() {
+    let count = |m: &TopViewMap, flag: u8| m.raw().iter().filter(|f| **f & flag != 0).count();
+    let fresh = || TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(0.0, 0.0));
+    // A 3 m sensor that saw nothing reads 3.0 everywhere: no obstacle, and nothing explored
+    // beyond the agent's own footprint.
+    let mut empty = fresh();
+    empty.integrate(&facing(3.0, 3.0));
+    let footprint = {
+        let mut m = fresh();
+        m.mark_footprint(WorldPoint::new(0.0, 0.0), MapConfig::default().footprint_radius);
+        count(&m, cell_flags::EXPLORED)
+    };
+    assert_eq!(count(&empty, cell_flags::OBSTACLE), 0, "no-return pixels of a 3 m sensor made walls");
+    assert_eq!(count(&empty, cell_flags::EXPLORED), footprint);
+    // The same 3.0 m from a 5 m sensor is a wall 3 m ahead: each of the 16 columns read (64
+    // pixels at stride 4, 0.3 m apart at that range) marks its own obstacle cell, and every
+    // obstacle cell lies at x = 3.0 m.
+    let mut wall = fresh();
+    wall.integrate(&facing(3.0, 5.0));
+    assert!(count(&wall, cell_flags::OBSTACLE) >= 16, "{}", count(&wall, cell_flags::OBSTACLE));
+    let g = wall.geometry;
+    for (i, f) in wall.raw().iter().enumerate() {
+        if f & cell_flags::OBSTACLE != 0 {
+            let x = g.center(g.cell_at(i)).x;
+            assert!((2.9..3.1).contains(&x), "an obstacle cell at x = {x}");
+        }
+    }
+    // Just inside the 3 m sensor's range (2.98 m < 3.0 − 0.01) is a surface again.
+    let mut near = fresh();
+    near.integrate(&facing(2.98, 3.0));
+    assert!(count(&near, cell_flags::OBSTACLE) >= 16, "{}", count(&near, cell_flags::OBSTACLE));
 }

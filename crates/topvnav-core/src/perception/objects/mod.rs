@@ -3,10 +3,23 @@
 //! text boxes of AVPG are drawn from these).
 
 use crate::category::Category;
-use crate::detection::Detection;
 use crate::geometry::WorldPoint;
-use crate::observation::Observation;
+use crate::perception::detection::Detection;
+use crate::perception::observation::Observation;
 use serde::{Deserialize, Serialize};
+
+/// When frames that should have shown an instance and did not make it forgotten
+/// ([`ObjectMap::note_misses`]); the agent's goal checks hold it
+/// ([`crate::acting::confirm::GoalCheck::misses`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissRule {
+    /// Forget an instance missed this many times, more often than seen (0: never).
+    pub forget_misses: u32,
+    /// Only frames within this distance of the instance count a miss, metres.
+    pub miss_range: f64,
+    /// Only instances seen in at most this many frames can be forgotten.
+    pub forget_below: u32,
+}
 
 /// How detections become instances.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -17,15 +30,13 @@ pub struct ObjectConfig {
     pub fuse_distance: f64,
     /// Use every n-th pixel of a mask.
     pub stride: usize,
-    /// Mask pixels with depth at or beyond this are not projected, metres.
-    pub max_depth: f64,
     /// Detections with fewer projected points are ignored.
     pub min_points: usize,
 }
 
 impl Default for ObjectConfig {
     fn default() -> Self {
-        Self { fuse_distance: 0.6, stride: 7, max_depth: 4.99, min_points: 5 }
+        Self { fuse_distance: 0.6, stride: 7, min_points: 5 }
     }
 }
 
@@ -134,12 +145,14 @@ impl ObjectMap {
     pub fn integrate_from(
         &mut self,
         obs: &Observation,
-        camera: &crate::observation::CameraPose,
+        camera: &crate::perception::observation::CameraPose,
         detections: &[Detection],
         cfg: &ObjectConfig,
         step: u32,
     ) -> Vec<u32> {
         let mut touched = Vec::new();
+        // Mask pixels are projected only where the frame saw a surface.
+        let (near, far) = obs.depth.surface_range();
         for det in detections {
             let pixels = det.pixels(obs.depth.width);
             let mut pts = Vec::new();
@@ -149,7 +162,7 @@ impl ObjectMap {
                     continue;
                 }
                 let d = f64::from(obs.depth.get(u, v));
-                if d > 0.0 && d < cfg.max_depth {
+                if d > near && d < far {
                     let p = camera.unproject(&obs.intrinsics, u, v, d);
                     pts.push(WorldPoint::new(p[0], p[1]));
                 }
@@ -234,10 +247,10 @@ impl ObjectMap {
     pub fn note_misses(
         &mut self,
         obs: &Observation,
-        camera: &crate::observation::CameraPose,
+        camera: &crate::perception::observation::CameraPose,
         detected: &[u32],
         category: Category,
-        check: &crate::confirm::GoalCheck,
+        check: &MissRule,
     ) -> Vec<u32> {
         let (range, forget_misses) = (check.miss_range, check.forget_misses);
         if camera.pitch.abs() > 1e-6 || forget_misses == 0 {

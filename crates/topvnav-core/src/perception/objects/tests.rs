@@ -1,7 +1,6 @@
 use super::*;
-use crate::confirm::GoalCheck;
 use crate::geometry::Pose;
-use crate::observation::{CameraPose, DepthImage, Intrinsics, RgbImage};
+use crate::perception::observation::{CameraPose, DepthImage, Intrinsics, RgbImage};
 
 /// A level camera at the origin facing east whose every pixel reads `depth`.
 fn frame(depth: f32) -> Observation<'static> {
@@ -24,7 +23,7 @@ fn seen_once() -> ObjectMap {
 
 #[test]
 fn a_goal_the_frames_should_show_and_do_not_is_forgotten_after_three_misses() {
-    let check = GoalCheck::default();
+    let check = MissRule { forget_misses: 3, miss_range: 2.5, forget_below: 3 };
     let mut map = seen_once();
     let obs = frame(3.0);
     // Nothing in front (the centre row reads 3 m, beyond it): two misses keep it...
@@ -43,7 +42,7 @@ fn a_goal_the_frames_should_show_and_do_not_is_forgotten_after_three_misses() {
 
 #[test]
 fn a_miss_needs_the_goal_in_view_near_and_unhidden_and_a_goal_seen_often_stays() {
-    let check = GoalCheck::default();
+    let check = MissRule { forget_misses: 3, miss_range: 2.5, forget_below: 3 };
     let cam = frame(3.0).camera;
     // Something 1.0 m ahead hides a toilet at 1.5 m: no miss.
     let mut map = seen_once();
@@ -78,23 +77,8 @@ fn a_miss_needs_the_goal_in_view_near_and_unhidden_and_a_goal_seen_often_stays()
     assert_eq!(often.instances.len(), 1);
     // Forgetting off: nothing is ever counted.
     let mut off = seen_once();
-    off.note_misses(&frame(3.0), &cam, &[], Category::Toilet, &GoalCheck::off());
+    off.note_misses(&frame(3.0), &cam, &[], Category::Toilet, &MissRule { forget_misses: 0, ..check });
     assert_eq!(off.instances[0].misses, 0);
-}
-
-#[test]
-fn the_goal_check_asks_for_views_score_and_a_plausible_size() {
-    let check = GoalCheck { max_extent: 3.5, ..GoalCheck::default() };
-    let ok =
-        ObjectInstance { best_score: 0.8, ..ObjectInstance::at_point(1, Category::Bed, WorldPoint::new(0.0, 0.0)) };
-    assert!(check.passes(&ok));
-    assert!(!check.passes(&ObjectInstance { views: 1, ..ok.clone() }), "one view");
-    assert!(!check.passes(&ObjectInstance { best_score: 0.45, ..ok.clone() }), "a low score");
-    // A 3 × 2 m box: diagonal 3.61 m > 3.5 m.
-    let big = ObjectInstance { max: WorldPoint::new(3.0, 2.0), ..ok.clone() };
-    assert!((big.extent() - 13f64.sqrt()).abs() < 1e-12);
-    assert!(!check.passes(&big), "too large for any goal");
-    assert!(GoalCheck::off().passes(&ObjectInstance { views: 0, best_score: 0.0, ..big }));
 }
 
 #[test]

@@ -2,9 +2,9 @@
 //! coordinate grid and its labels, the legend.
 
 use super::{palette, AvpgOptions, Layout};
-use crate::canvas::{Canvas, Colour};
 use crate::geometry::WorldPoint;
-use crate::map::TopViewMap;
+use crate::perception::map::TopViewMap;
+use crate::prompting::canvas::{Canvas, Colour};
 
 /// Fills every pixel with the colour of the map cell under its centre.
 pub(super) fn draw_cells(c: &mut Canvas, map: &TopViewMap, layout: &Layout, opts: &AvpgOptions) {
@@ -44,7 +44,7 @@ pub(super) fn draw_cells(c: &mut Canvas, map: &TopViewMap, layout: &Layout, opts
 
 #[inline]
 fn cell_colour(f: u8, obstacles: bool) -> Colour {
-    use crate::map::cell_flags::*;
+    use crate::perception::map::cell_flags::*;
     if f & (OBSTACLE | BLOCKED) != 0 {
         if obstacles {
             palette::OBSTACLE

@@ -4,7 +4,7 @@
 use super::{AvpgOptions, View};
 use crate::category::Category;
 use crate::geometry::WorldPoint;
-use crate::map::{Cell, MapGeometry};
+use crate::perception::map::{Cell, MapGeometry};
 use serde::{Deserialize, Serialize};
 
 /// One object text box as drawn.

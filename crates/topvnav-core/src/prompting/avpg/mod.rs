@@ -9,11 +9,11 @@
 //! is a real re-render in which cells grow but text boxes keep their pixel size, so boxes
 //! that overlapped come apart.
 
-use crate::canvas::{Canvas, LabelStyle};
 use crate::geometry::WorldPoint;
-use crate::key_area::KeyArea;
-use crate::observation::RgbImage;
+use crate::perception::observation::RgbImage;
 use crate::perception::Snapshot;
+use crate::prompting::canvas::{Canvas, LabelStyle};
+use crate::prompting::key_area::KeyArea;
 use serde::{Deserialize, Serialize};
 
 mod draw;
@@ -89,7 +89,7 @@ pub enum ViewExtent {
 
 /// The colours of the map image, as the prompts describe them.
 pub mod palette {
-    use crate::canvas::Colour;
+    use crate::prompting::canvas::Colour;
     /// Never seen.
     pub const UNKNOWN: Colour = [200, 200, 200];
     /// Seen, navigable floor.

@@ -415,8 +415,8 @@ fn finish(points: &[WorldPoint], mut areas: Vec<Vec<usize>>, n_frontiers: usize,
 /// The markers of a decision: key areas over the frontier midpoints followed by the object
 /// centres (the order the member indices refer to, frontiers first).
 pub fn markers_of(
-    frontiers: &[crate::frontier::Frontier],
-    objects: &[crate::objects::ObjectInstance],
+    frontiers: &[crate::perception::frontier::Frontier],
+    objects: &[crate::perception::objects::ObjectInstance],
     cfg: &KeyAreaConfig,
 ) -> KeyAreas {
     let mut pts: Vec<WorldPoint> = frontiers.iter().map(|f| f.midpoint_world).collect();

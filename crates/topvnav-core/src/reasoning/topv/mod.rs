@@ -2,15 +2,15 @@
 //! Scaling, Potential Target Driven fusion, and the moving location — a [`GoalSelector`]
 //! for the agent loop, with every component switchable for the paper's ablations.
 
-use crate::avpg::{self, AvpgOptions};
-use crate::decision::{Decision, DecisionContext, DecisionLog, GoalSelector, NearestFrontier};
-use crate::dms;
-use crate::frontier::FrontierDistance;
 use crate::geometry::WorldPoint;
-use crate::key_area::{markers_of, KeyAreaConfig};
-use crate::map::Cell;
-use crate::ptd::{self, PtdConfig};
-use crate::reasoner::{Query, Reasoner, ReasonerStats, StepContext};
+use crate::perception::frontier::FrontierDistance;
+use crate::perception::map::Cell;
+use crate::prompting::avpg::{self, AvpgOptions};
+use crate::prompting::dms;
+use crate::prompting::key_area::{markers_of, KeyAreaConfig};
+use crate::reasoning::decision::{Decision, DecisionContext, DecisionLog, GoalSelector, NearestFrontier};
+use crate::reasoning::ptd::{self, PtdConfig};
+use crate::reasoning::reasoner::{Query, Reasoner, ReasonerStats, StepContext};
 use serde::{Deserialize, Serialize};
 
 /// Which parts of TopV-Nav are on; the defaults are the full method.
@@ -160,7 +160,7 @@ fn scored_markers(log: &DecisionLog) -> Vec<(WorldPoint, f64)> {
 impl TopVNav {
     /// The map image with `markers`, DMS's region and zoom, and PTD's target and marker
     /// scores on the (possibly zoomed) image: what the reasoner says, in a fresh log.
-    fn ask(&mut self, ctx: &DecisionContext, markers: crate::key_area::KeyAreas) -> DecisionLog {
+    fn ask(&mut self, ctx: &DecisionContext, markers: crate::prompting::key_area::KeyAreas) -> DecisionLog {
         let cfg = self.config;
         let scene = avpg::Scene { now: ctx.now, markers: &markers.areas };
         let full = avpg::render(&scene, avpg::default_view(&scene, &cfg.avpg), &cfg.avpg);
@@ -271,7 +271,7 @@ impl TopVNav {
         let p = ctx.now.pose.position;
         let target = log.target.as_ref().map(|t| t.answer.target);
         let goal = if cfg.ptd && (target.is_some() || !scored.is_empty()) {
-            let mut vm = ptd::ValueMap::new(ptd::bumps(scored, target, &cfg.fusion), candidates, cfg.fusion.fusion);
+            let mut vm = ptd::ValueMap::new(ptd::bumps(scored, target, &cfg.fusion), candidates, cfg.fusion.mode);
             if cfg.path_scale > 0.0 {
                 if let Some(field) = ctx.planner.costs_from(ctx.now.map, p) {
                     vm = vm.weighed(|c| (-field.at(c) / cfg.path_scale).exp());

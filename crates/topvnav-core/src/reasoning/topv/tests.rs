@@ -1,11 +1,11 @@
 use super::*;
 use crate::category::Category;
-use crate::frontier::Frontier;
 use crate::geometry::Pose;
-use crate::map::{walled_area, TopViewMap};
+use crate::perception::frontier::Frontier;
+use crate::perception::map::{walled_area, TopViewMap};
 use crate::perception::Snapshot;
-use crate::policy::Planner;
-use crate::reasoner::{MarkerScores, ReasonerError, RegionAnswer, Reply, TargetAnswer};
+use crate::planning::Planner;
+use crate::reasoning::reasoner::{MarkerScores, ReasonerError, RegionAnswer, Reply, TargetAnswer};
 
 /// Answers every question the same way: this target, α for every marker but the one
 /// at `best`'s place (within 0.1 m), which gets `best`'s score.
@@ -33,7 +33,7 @@ impl Reasoner for Scripted {
         Ok(Reply::plain(TargetAnswer { target: self.target }))
     }
     fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
-        let score = |m: &crate::key_area::KeyArea| match self.best {
+        let score = |m: &crate::prompting::key_area::KeyArea| match self.best {
             Some((at, a)) if m.centroid.distance(at) < 0.1 => a,
             _ => self.alpha,
         };
@@ -137,12 +137,12 @@ impl Reasoner for Recording {
 fn the_papers_setup_asks_three_questions_on_the_whole_map_at_20_px_per_metre() {
     // The default 1000-cell map at 20 cells/m (50 m across), a free 6 m x 4 m room
     // explored, two frontier cells 0.5 m apart (one key area).
-    let mut map = TopViewMap::new(crate::map::MapConfig::default(), WorldPoint::new(3.0, 2.0));
+    let mut map = TopViewMap::new(crate::perception::map::MapConfig::default(), WorldPoint::new(3.0, 2.0));
     let g = map.geometry;
     for y in 0..80 {
         for x in 0..120 {
             let c = g.cell_of(WorldPoint::new(x as f64 * 0.05 + 0.025, y as f64 * 0.05 + 0.025)).unwrap();
-            map.mark(c, crate::map::cell_flags::EXPLORED | crate::map::cell_flags::FREE);
+            map.mark(c, crate::perception::map::cell_flags::EXPLORED | crate::perception::map::cell_flags::FREE);
         }
     }
     let frontiers = [frontier_at(&map, WorldPoint::new(5.5, 3.5)), frontier_at(&map, WorldPoint::new(5.5, 3.0))];

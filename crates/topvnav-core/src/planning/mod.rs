@@ -1,25 +1,28 @@
-//! The local policy (paper, "Local Policy"): a shortest path on the top-view map, with
-//! obstacles inflated by the agent's radius, turned into discrete actions.
+//! Paths on the top-view map: the shortest path of the local policy (paper, "Local
+//! Policy"; [`crate::acting::policy`] turns it into actions), and the path costs by which a
+//! decision weighs its candidates ([`crate::reasoning`]). Both stages use it; it uses only
+//! the map.
 //!
-//! Unknown cells are traversable at a higher cost (the map grows as the agent moves),
-//! obstacles are not, and cells near obstacles cost more so paths keep off walls. The
-//! planner marches (fast marching, [`marching`]) over a window around the explored area, so
-//! path costs follow straight lines in any direction and a step stays cheap on the paper's
-//! 1000 × 1000 map.
+//! Obstacles are inflated by the body's radius. Unknown cells are traversable at a higher
+//! cost (the map grows as the agent moves), obstacles are not, and cells near obstacles cost
+//! more so paths keep off walls. The planner marches (fast marching, [`marching`]) over a
+//! window around the explored area, so path costs follow straight lines in any direction
+//! and a step stays cheap on the paper's 1000 × 1000 map.
 
-use crate::action::Action;
-use crate::geometry::{wrap_angle, Pose, WorldPoint};
-use crate::map::{cell_flags, Cell, MapGeometry, TopViewMap};
+use crate::body::BodyConfig;
+use crate::geometry::WorldPoint;
+use crate::perception::map::{cell_flags, Cell, MapGeometry, TopViewMap};
 use serde::{Deserialize, Serialize};
 
 mod marching;
 
-/// Settings of the local policy.
+/// Settings of the local policy's planner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlannerConfig {
-    /// The agent's radius: cells closer than this to an obstacle are impassable, metres.
-    pub agent_radius: f64,
+    /// Planned paths keep this much farther from obstacles than the body's radius (cells
+    /// closer than radius + margin are impassable), metres.
+    pub radius_margin: f64,
     /// Cells within this much more are passable at `near_obstacle_cost`, metres.
     pub clearance: f64,
     /// Cost multiplier of cells within the clearance band.
@@ -28,24 +31,21 @@ pub struct PlannerConfig {
     pub unknown_cost: f64,
     /// The policy aims this far along the path, metres.
     pub lookahead: f64,
-    /// One turn, degrees (the policy turns while the heading error exceeds half of it).
-    pub turn_deg: f64,
     /// The window planned over extends this far beyond the explored area, metres.
     pub window_margin: f64,
-    /// The narrower radius the agent plans with when nothing is reachable with
-    /// `agent_radius` (the map draws doors and gaps a little narrower than they are), metres.
+    /// The narrower radius the agent plans with when nothing is reachable with its own
+    /// (the map draws doors and gaps a little narrower than they are), metres.
     pub squeeze_radius: f64,
 }
 
 impl Default for PlannerConfig {
     fn default() -> Self {
         Self {
-            agent_radius: 0.18,
+            radius_margin: 0.0,
             clearance: 0.15,
             near_obstacle_cost: 4.0,
             unknown_cost: 2.0,
             lookahead: 0.45,
-            turn_deg: 30.0,
             window_margin: 3.0,
             squeeze_radius: 0.13,
         }
@@ -64,11 +64,20 @@ pub struct Plan {
     pub length: f64,
 }
 
-/// The local planner.
-#[derive(Debug, Clone, Copy, Default)]
+/// The planner of a body of one radius.
+#[derive(Debug, Clone, Copy)]
 pub struct Planner {
     /// Its settings.
     pub config: PlannerConfig,
+    /// Cells closer than this to an obstacle are impassable, metres.
+    pub radius: f64,
+}
+
+impl Default for Planner {
+    /// The default settings for the default body.
+    fn default() -> Self {
+        Self::for_body(PlannerConfig::default(), &BodyConfig::default())
+    }
 }
 
 /// The planning window: the map's cells from (`r0`, `c0`), `rows` × `cols`, indexed row-major
@@ -93,9 +102,19 @@ impl CostWindow {
 }
 
 impl Planner {
-    /// A planner with these settings.
-    pub fn new(config: PlannerConfig) -> Self {
-        Self { config }
+    /// A planner with these settings that keeps `radius` metres from obstacles.
+    pub fn new(config: PlannerConfig, radius: f64) -> Self {
+        Self { config, radius }
+    }
+
+    /// The planner of `body`: its radius plus the margin.
+    pub fn for_body(config: PlannerConfig, body: &BodyConfig) -> Self {
+        Self::new(config, body.radius + config.radius_margin)
+    }
+
+    /// The same planner for a body of `radius` metres.
+    pub fn with_radius(&self, radius: f64) -> Self {
+        Self::new(self.config, radius)
     }
 
     /// The planning window around the explored area and `pts`, with its cells' costs.
@@ -137,8 +156,8 @@ impl Planner {
             }
         }
         // Inflate obstacles: impassable within the radius, expensive within the clearance.
-        let hard = self.config.agent_radius * g.cells_per_meter;
-        let soft = (self.config.agent_radius + self.config.clearance) * g.cells_per_meter;
+        let hard = self.radius * g.cells_per_meter;
+        let soft = (self.radius + self.config.clearance) * g.cells_per_meter;
         let reach = soft.ceil() as i32;
         let offsets: Vec<(i32, i32, bool)> = (-reach..=reach)
             .flat_map(|dr| (-reach..=reach).map(move |dc| (dr, dc)))
@@ -181,7 +200,7 @@ impl Planner {
         let (w, mut cost) = self.window(map, pts);
         let start = g.cell_of(from)?;
         let si = w.idx(start)?;
-        let esc = (self.config.agent_radius * g.cells_per_meter * 0.6).ceil() as i32;
+        let esc = (self.radius * g.cells_per_meter * 0.6).ceil() as i32;
         for dr in -esc..=esc {
             for dc in -esc..=esc {
                 if let Some(i) = w.idx(Cell::new(start.row + dr, start.col + dc)) {
@@ -244,31 +263,6 @@ impl Planner {
         let (w, cost, si) = self.prepared(map, from, &[from])?;
         let (dist, _) = marching::march(&w, &cost, si, map.geometry.cell_size() as f32, &[]);
         Some(CostField { geometry: map.geometry, r0: w.r0, c0: w.c0, rows: w.rows, cols: w.cols, dist })
-    }
-
-    /// The action that follows `plan` from `pose`: turn while the heading error to the
-    /// point `lookahead` metres along the path exceeds half a turn, else move forward.
-    /// `None` when the path ends where the agent stands.
-    pub fn action(&self, pose: Pose, plan: &Plan) -> Option<Action> {
-        let p = pose.position;
-        let mut target = None;
-        for q in &plan.path {
-            if q.distance(p) >= self.config.lookahead {
-                target = Some(*q);
-                break;
-            }
-        }
-        let target = target.or_else(|| plan.path.last().copied().filter(|q| q.distance(p) > 0.1))?;
-        let d = target - p;
-        let err = wrap_angle(d.y.atan2(d.x) - pose.heading);
-        let half = self.config.turn_deg.to_radians() / 2.0;
-        Some(if err > half {
-            Action::TurnLeft
-        } else if err < -half {
-            Action::TurnRight
-        } else {
-            Action::MoveForward
-        })
     }
 }
 

@@ -15,7 +15,7 @@
 //! buckets: one pass over the window, O(1) a cell, no heap.
 
 use super::CostWindow;
-use crate::map::Cell;
+use crate::perception::map::Cell;
 use crate::queue::BucketQueue;
 
 /// Marches from window index `si` over the cell costs `cost` (`f32::INFINITY`: impassable),

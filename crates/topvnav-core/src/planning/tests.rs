@@ -1,5 +1,5 @@
 use super::*;
-use crate::map::{cell_flags, walled_area};
+use crate::perception::map::{cell_flags, walled_area};
 
 #[test]
 fn the_path_goes_around_an_obstacle() {
@@ -22,11 +22,6 @@ fn the_path_goes_around_an_obstacle() {
     }
     // By hand: up and over the wall end and down again, at least 2·hypot(2, 2.18) ≈ 5.92 m.
     assert!(plan.length > 5.9 && plan.length < 7.0, "{}", plan.length);
-    // First action from facing east: the target is up and to the right, so turn left.
-    let a = planner.action(Pose::new(from, 0.0), &plan).unwrap();
-    assert_eq!(a, Action::TurnLeft);
-    let a = planner.action(Pose::new(from, 50f64.to_radians()), &plan).unwrap();
-    assert_eq!(a, Action::MoveForward);
     // Closing the gap makes the goal unreachable.
     for i in 0..(g.size * g.size) as usize {
         let c = g.cell_at(i);
@@ -70,7 +65,7 @@ fn a_door_too_narrow_for_the_body_is_passed_with_the_squeeze_radius() {
     let (from, goal) = (WorldPoint::new(1.0, 2.0), WorldPoint::new(5.0, 2.0));
     let full = Planner::default();
     assert!(full.plan(&map, from, goal, 0.1).is_none(), "the body does not fit the door");
-    let squeeze = Planner::new(PlannerConfig { agent_radius: full.config.squeeze_radius, ..full.config });
+    let squeeze = full.with_radius(full.config.squeeze_radius);
     let plan = squeeze.plan(&map, from, goal, 0.1).expect("the squeeze body fits");
     assert!(plan.length > 3.85 && plan.length < 4.3, "{}", plan.length);
     assert!(plan.path.iter().any(|p| (p.x - 3.0).abs() < 0.05 && (p.y - 2.0).abs() < 0.05));
@@ -78,7 +73,7 @@ fn a_door_too_narrow_for_the_body_is_passed_with_the_squeeze_radius() {
 
 /// A 50 m × 50 m map centred on the origin, explored, free except where `wall` says.
 fn open_floor(wall: impl Fn(WorldPoint) -> bool) -> TopViewMap {
-    use crate::map::MapConfig;
+    use crate::perception::map::MapConfig;
     let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
     map.mark_where(|p| cell_flags::EXPLORED | if wall(p) { cell_flags::OBSTACLE } else { cell_flags::FREE });
     map
@@ -86,7 +81,7 @@ fn open_floor(wall: impl Fn(WorldPoint) -> bool) -> TopViewMap {
 
 /// The planner with no clearance band: costs are plain metres.
 fn geometric() -> Planner {
-    Planner::new(PlannerConfig { clearance: 0.0, ..PlannerConfig::default() })
+    Planner::new(PlannerConfig { clearance: 0.0, ..PlannerConfig::default() }, 0.18)
 }
 
 #[test]

@@ -1,0 +1,227 @@
+use super::*;
+use topvnav_core::prompting::avpg::ViewExtent;
+use topvnav_core::reasoning::ptd::Fusion;
+
+/// docs/config.md, with its generated parts (the defaults block, the ranges table) made
+/// anew when `TOPVNAV_BLESS_DOCS=1` (after a setting changed); the tests compare with it.
+fn config_doc() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/config.md");
+    let mut doc = std::fs::read_to_string(path).unwrap();
+    if std::env::var("TOPVNAV_BLESS_DOCS").is_ok_and(|v| v == "1") {
+        let start = doc.find("```toml\n").expect("a toml block") + "```toml\n".len();
+        let end = start + doc[start..].find("```").unwrap();
+        doc.replace_range(start..end, &toml::to_string(&EvalConfig::default()).unwrap());
+        let start = doc.find("| key | least | greatest |").expect("a ranges table");
+        let end = start + doc[start..].find("\n\n").unwrap_or(doc.len() - start) + 1;
+        doc.replace_range(start..end, &crate::ranges::markdown_table());
+        std::fs::write(path, &doc).unwrap();
+    }
+    doc
+}
+
+#[test]
+fn the_documented_default_configuration_is_the_default() {
+    let doc = config_doc();
+    let start = doc.find("```toml\n").expect("docs/config.md has a toml block") + "```toml\n".len();
+    let block = &doc[start..start + doc[start..].find("```").unwrap()];
+    // Regenerate with `TOPVNAV_BLESS_DOCS=1 cargo test -p topvnav-eval` when a setting changes.
+    assert_eq!(block, toml::to_string(&EvalConfig::default()).unwrap(), "docs/config.md is stale");
+}
+
+#[test]
+fn every_numeric_setting_has_a_documented_range_and_bad_numbers_are_named() {
+    let defaults = serde_json::to_value(EvalConfig::default()).unwrap();
+    let missing = crate::ranges::keys_without_range(&defaults);
+    assert!(missing.is_empty(), "{missing:?}");
+    let doc = config_doc();
+    let table = crate::ranges::markdown_table();
+    assert!(doc.contains(&table), "docs/config.md lacks the ranges table:\n{table}");
+    let files = topvnav_files::markdown_table();
+    assert!(doc.contains(&files), "docs/config.md lacks the file limits table:\n{files}");
+    EvalConfig::default().validate().unwrap();
+    for (text, key) in [
+        ("[reasoner.openai]\ntimeout_s = inf\n", "reasoner.openai.timeout_s"),
+        ("[reasoner.openai]\ntimeout_s = 1e20\n", "reasoner.openai.timeout_s"),
+        ("[reasoner.openai]\nretries = 20\n", "reasoner.openai.retries"),
+        ("[reasoner.prior]\ntried_weight = 2\n", "reasoner.prior.tried_weight"),
+        ("[detector.http]\nmax_polygon_vertices = 1e7\n", "detector.http.max_polygon_vertices"),
+        ("[topvnav.avpg]\nwidth = 0\n", "topvnav.avpg.width"),
+        ("[topvnav.avpg]\nfont_px = 1e9\n", "topvnav.avpg.font_px"),
+        ("[sim.sensors]\nmin_depth = 4.0\nmax_depth = 2.0\n", "sim.sensors.min_depth"),
+        ("[sim.sensors]\nwidth = 100000\n", "sim.sensors.width"),
+        ("[sim.sensors]\nhfov_deg = 180\n", "sim.sensors.hfov_deg"),
+        ("[sim.sensors]\nhfov_deg = nan\n", "sim.sensors.hfov_deg"),
+        ("[agent.map]\nsize = 1000000\n", "agent.map.size"),
+        ("[agent.map]\ncells_per_meter = 0\n", "agent.map.cells_per_meter"),
+        ("[topvnav.fusion]\nbeta = 2\n", "topvnav.fusion.beta"),
+        ("[topvnav.fusion]\ndefault_sigma = 0\n", "topvnav.fusion.default_sigma"),
+        ("[sim.body]\nradius = -0.1\n", "sim.body.radius"),
+        ("[sim.body]\nforward_step = 0\n", "sim.body.forward_step"),
+        ("[agent.planner]\nsqueeze_radius = 0.3\n", "agent.planner.squeeze_radius"),
+    ] {
+        let e = EvalConfig::from_toml(text, "c.toml").unwrap_err().to_string();
+        assert!(e.starts_with(&format!("c.toml: {key}: ")), "{text}: {e}");
+    }
+    // Numbers the TOML parser itself refuses are named by the key they stand at.
+    for (text, says) in [
+        (
+            "[reasoner.openai]\nretries = 99999999999999999999\n",
+            "c.toml: reasoner.openai.retries (line 2): number too large",
+        ),
+        ("# a comment\n[sim.body]\nradius = 0.2\nmax_steps = 1e400\n", "c.toml: sim.body.max_steps (line 4): "),
+        ("[[x]]\n", "c.toml: x: "),
+    ] {
+        let e = EvalConfig::from_toml(text, "c.toml").unwrap_err().to_string();
+        assert!(e.starts_with(says), "{text}: {e}");
+    }
+    // β's range is the one table's: a negative β and one above 1 are both refused.
+    for beta in ["-0.1", "1.5"] {
+        let e = EvalConfig::from_toml(&format!("[topvnav.fusion]\nbeta = {beta}\n"), "c.toml").unwrap_err().to_string();
+        assert!(e.starts_with("c.toml: topvnav.fusion.beta: ") && e.contains("outside the range 0 to 1"), "{e}");
+    }
+}
+
+#[test]
+fn the_first_difference_names_the_key_and_both_values() {
+    let a = EvalConfig::default();
+    assert_eq!(a.first_difference(&a.clone()), None);
+    let mut b = a.clone();
+    b.topvnav.fusion.beta = 0.6;
+    assert_eq!(a.first_difference(&b).as_deref(), Some("topvnav.fusion.beta (0.5 vs 0.6)"));
+    b.reasoner.openai.model = Some("m".into());
+    let d = a.first_difference(&b).unwrap();
+    assert!(d.starts_with("reasoner.openai.model (unset vs "), "{d}");
+}
+
+#[test]
+fn the_papers_constants_are_defaults_and_bad_keys_are_named() {
+    let c = EvalConfig::default();
+    assert_eq!(c.agent.map.size, 1000);
+    assert_eq!(c.agent.map.cells_per_meter, 20.0);
+    assert_eq!(c.topvnav.key_areas.eps, 1.3);
+    assert_eq!(c.topvnav.key_areas.min_pts, 2);
+    assert_eq!(c.topvnav.fusion.beta, 0.5);
+    assert!(c.topvnav.dms && c.topvnav.ptd);
+    assert_eq!(c.sim.success.view_distance, 1.0);
+    let e = EvalConfig::from_toml("[topvnav.fusion]\nbeta = 0.6\nbetta = 1\n", "c.toml").unwrap_err().to_string();
+    assert!(e.contains("c.toml") && e.contains("topvnav.fusion") && e.contains("betta"), "{e}");
+    let e = EvalConfig::from_toml("[agent]\ndecision_interval = \"often\"\n", "c.toml").unwrap_err().to_string();
+    assert!(e.contains("agent.decision_interval"), "{e}");
+    let ok = EvalConfig::from_toml("[topvnav]\ndms = false\n[topvnav.fusion]\nmode = \"max\"\n", "c.toml").unwrap();
+    assert!(!ok.topvnav.dms);
+    assert_eq!(ok.topvnav.fusion.mode, Fusion::Max);
+    let mut p = EvalConfig::default();
+    for preset in PRESETS {
+        p.apply_preset(preset.name).unwrap();
+    }
+    let e = p.apply_preset("paper,nope").unwrap_err().to_string();
+    assert!(e.contains("nope") && e.contains("no-grid"), "{e}");
+}
+
+#[test]
+fn the_paper_preset_sets_the_papers_setup_and_nothing_else() {
+    let full = EvalConfig::default();
+    let mut paper = EvalConfig::default();
+    paper.apply_preset("paper").unwrap();
+    let t = &paper.topvnav;
+    assert_eq!(t.avpg.view, ViewExtent::Full);
+    assert!(t.dms && t.ptd && !t.fused_query && !t.key_areas.lone_frontiers);
+    assert_eq!(t.fusion.mode, Fusion::Gaussian);
+    assert_eq!(
+        (t.fusion.max_sigma, t.min_goal_distance, t.visited_radius, t.frontier_reach, t.commitment),
+        (0.0, 0.0, 0.0, 0.0, 0.0)
+    );
+    assert_eq!((t.explore_below, t.path_scale), (0.0, 0.0));
+    assert_eq!((paper.reasoner.prior.tried_radius, paper.reasoner.prior.full_frontier), (0.0, 0.0));
+    // Each of those differs from the default (else the preset would claim a change it
+    // does not make), and everything else is the default.
+    let d = &full.topvnav;
+    assert_eq!(d.avpg.view, ViewExtent::Explored);
+    assert!(d.fused_query && d.key_areas.lone_frontiers);
+    assert!(d.fusion.max_sigma > 0.0 && d.min_goal_distance > 0.0 && d.visited_radius > 0.0 && d.commitment > 0.0);
+    assert!(full.reasoner.prior.tried_radius > 0.0);
+    let mut back = paper.clone();
+    let (bt, r) = (&mut back.topvnav, &mut back.reasoner);
+    bt.avpg.view = d.avpg.view;
+    bt.fused_query = d.fused_query;
+    bt.fusion.max_sigma = d.fusion.max_sigma;
+    bt.min_goal_distance = d.min_goal_distance;
+    bt.visited_radius = d.visited_radius;
+    bt.commitment = d.commitment;
+    bt.key_areas.lone_frontiers = d.key_areas.lone_frontiers;
+    r.prior.tried_radius = full.reasoner.prior.tried_radius;
+    r.prior.full_frontier = full.reasoner.prior.full_frontier;
+    assert_eq!(back, full);
+    // Presets compose left to right.
+    let mut both = EvalConfig::default();
+    both.apply_preset("paper, no-grid,max-fusion").unwrap();
+    assert!(!both.topvnav.avpg.grid && both.topvnav.avpg.view == ViewExtent::Full);
+    assert_eq!(both.topvnav.fusion.mode, Fusion::Max);
+}
+
+#[test]
+fn keys_of_earlier_versions_are_read_as_what_they_became_and_named() {
+    // A configuration as `OUT/config.toml` was written before the body, the clients' and
+    // the prior's settings and PTD's fusion mode moved.
+    let old = "[sim.agent]\nradius = 0.2\nturn_deg = 15.0\nmax_steps = 300\n\
+               [agent]\nmax_steps = 300\n[agent.map]\nmax_depth = 4.99\n[agent.objects]\nmax_depth = 4.99\n\
+               [agent.planner]\nagent_radius = 0.25\nturn_deg = 15.0\n\
+               [topvnav.fusion]\nfusion = \"max\"\n\
+               [reasoner]\nbase_url = \"http://localhost:8000/v1\"\nmodel = \"m\"\ntimeout_s = 5.0\n\
+               prior_tried_radius = 0.5\nprior_knowledge = \"uniform\"\n\
+               [detector]\nkind = \"http\"\nurl = \"http://localhost:8001/detect\"\nmax_detections = 7\n";
+    let mut notes = Vec::new();
+    let c = EvalConfig::from_toml_noting(old, "old.toml", &mut notes).unwrap();
+    assert_eq!((c.sim.body.radius, c.sim.body.turn_deg, c.sim.body.max_steps), (0.2, 15.0, 300));
+    assert!((c.agent.planner.radius_margin - 0.05).abs() < 1e-12, "{}", c.agent.planner.radius_margin);
+    assert_eq!(c.topvnav.fusion.mode, Fusion::Max);
+    assert_eq!(c.reasoner.openai.base_url.as_deref(), Some("http://localhost:8000/v1"));
+    assert_eq!((c.reasoner.openai.model.as_deref(), c.reasoner.openai.timeout_s), (Some("m"), 5.0));
+    assert_eq!((c.reasoner.prior.tried_radius, c.reasoner.prior.uniform), (0.5, true));
+    assert_eq!(
+        (c.detector.http.url.as_deref(), c.detector.http.max_detections),
+        (Some("http://localhost:8001/detect"), 7)
+    );
+    // Each old key is named once, with what to write instead.
+    for says in [
+        "sim.agent is now sim.body",
+        "topvnav.fusion.fusion is now topvnav.fusion.mode",
+        "reasoner.timeout_s is now reasoner.openai.timeout_s",
+        "detector.url is now detector.http.url",
+        "reasoner.prior_knowledge = \"uniform\" is now reasoner.prior.uniform = true",
+        "agent.planner.agent_radius = 0.25 is now agent.planner.radius_margin = 0.05",
+        "agent.max_steps is no longer a setting",
+        "agent.planner.turn_deg is no longer a setting",
+        "agent.map.max_depth is no longer a setting",
+        "agent.objects.max_depth is no longer a setting",
+    ] {
+        assert_eq!(notes.iter().filter(|n| n.starts_with(says)).count(), 1, "{says}: {notes:#?}");
+    }
+    // The same settings written today load without a note, into the same configuration.
+    let mut again = Vec::new();
+    let today = EvalConfig::from_toml_noting(&toml::to_string(&c).unwrap(), "new.toml", &mut again).unwrap();
+    assert!(again.is_empty(), "{again:?}");
+    assert_eq!(today, c);
+    // An old key beside its new one is refused, naming both.
+    let e = EvalConfig::from_toml("[sim.agent]\nradius = 0.2\n[sim.body]\nradius = 0.3\n", "c.toml").unwrap_err();
+    assert!(e.to_string().contains("both sim.agent and sim.body are given"), "{e}");
+    // A planning radius below the body's was refused before and still is.
+    let e = EvalConfig::from_toml("[agent.planner]\nagent_radius = 0.1\n", "c.toml").unwrap_err();
+    assert!(
+        e.to_string().contains("c.toml: agent.planner.agent_radius: 0.1 is smaller than the body's radius 0.18"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_agent_plans_with_the_simulators_body() {
+    // One body: the planner keeps its radius (plus the margin), the policy turns by its turn.
+    let mut c = EvalConfig::default();
+    c.sim.body.radius = 0.25;
+    c.sim.body.turn_deg = 15.0;
+    c.agent.planner.radius_margin = 0.05;
+    let planner = topvnav_core::planning::Planner::for_body(c.agent.planner, &c.sim.body);
+    assert!((planner.radius - 0.30).abs() < 1e-12);
+    let policy = topvnav_core::acting::policy::LocalPolicy::new(&c.agent.planner, &c.sim.body);
+    assert!((policy.turn - 15f64.to_radians()).abs() < 1e-12);
+}
