@@ -8,8 +8,9 @@ parts that do the work replaced by nothing:
     preallocated depth and semantic arrays, the agent never moves, every geodesic distance
     is 1 m (so habitat-lab's `distance_to_goal` even skips its update: this undercounts
     habitat-lab's cost, never overcounts it);
-  * the agent by a replay of the actions of an earlier run (`OUT/actions.jsonl` of
-    `python -m topvnav.habitat`), so the episodes take the same number of steps.
+  * the agent by a replay of the actions of an earlier run (`--replay RUN` of
+    `python -m topvnav.habitat`: each episode's `RUN/maps/EPISODE/trajectory.json`), so the
+    episodes take the same number of steps.
 
 What is left is habitat-lab (importing it, composing its Hydra config, loading the dataset,
 `Env.reset` / `Env.step` with the task's sensors and measures) plus the backend's and the
@@ -18,7 +19,7 @@ episodes, no backend can add less than that share.
 
 Usage (from the repository root, Python 3.11+, habitat-lab installed, the topvnav package built):
 
-  python bench/habitat/alone.py --actions RUN/actions.jsonl [--eval-split ten.json] -- \\
+  python bench/habitat/alone.py --replay RUN [--eval-split ten.json] -- \\
       --config benchmark/nav/objectnav/objectnav_hm3d.yaml \\
       --override habitat.simulator.type=TopvnavSim-v0 --override habitat.dataset.split=ten \\
       --override habitat.dataset.data_path=DIR/ten/ten.json.gz --out /tmp/alone
@@ -34,20 +35,16 @@ import time
 STARTED = time.perf_counter()
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import os  # noqa: E402
 import sys  # noqa: E402
 import tomllib  # noqa: E402  (Python 3.11+)
-from typing import Any, Dict, List, Optional  # noqa: E402
+from typing import Any, List, Optional  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 import topvnav  # noqa: E402
 import topvnav.habitat as runner  # noqa: E402
 from versus import time_eval  # noqa: E402  (this folder's other script: one way to time eval)
-
-ACTION_INDEX = {name: i for i, name in enumerate(topvnav.ACTIONS)}
-
 
 class NullSim:
     """`topvnav._native.NativeSim`'s interface, doing nothing: same frame every step, the
@@ -119,54 +116,21 @@ class NullNative:
 REAL_NATIVE = topvnav._native
 
 
-class Replay:
-    """An agent that plays back each episode's recorded actions (by episode id)."""
+class Timed(runner.HabitatEpisodes):
+    """The runner's adapter of habitat-lab's Env, noting when the first episode starts and
+    counting the steps."""
 
-    def __init__(self, actions: Dict[str, List[int]]) -> None:
-        self._actions = actions
-        self._left: List[int] = []
-        self._next = 0
-        self.first_reset: Optional[float] = None
-        self.steps = 0
+    first_reset: Optional[float] = None
+    steps = 0
 
-    def reset(self, goal: Any = None, semantic_categories: Any = None, episode_id: Optional[str] = None) -> None:
-        if self.first_reset is None:
-            self.first_reset = time.perf_counter()
-        if episode_id not in self._actions:
-            raise SystemExit(f"--actions has no episode {episode_id!r}: record it with the same dataset first")
-        self._left, self._next = self._actions[episode_id], 0
+    def reset(self) -> Any:
+        if Timed.first_reset is None:
+            Timed.first_reset = time.perf_counter()
+        return super().reset()
 
-    def act(self, observations: Any) -> int:
-        self.steps += 1
-        self._next += 1
-        return self._left[self._next - 1] if self._next <= len(self._left) else 0
-
-    def stats(self) -> dict:
-        return {"decisions": 0, "reasoner_calls": 0, "fallbacks": {}, "detector_failures": {}}
-
-    def config_toml(self) -> str:
-        return ""
-
-    @property
-    def label(self) -> str:
-        return "replay"
-
-
-def read_actions(path: str) -> Dict[str, List[int]]:
-    out: Dict[str, List[int]] = {}
-    try:
-        with open(path, encoding="utf-8") as f:
-            for n, line in enumerate(f, 1):
-                if not line.strip():
-                    continue
-                try:
-                    row = json.loads(line)
-                    out[str(row["episode_id"])] = [ACTION_INDEX[a] for a in row["actions"]]
-                except (ValueError, KeyError, TypeError) as e:
-                    raise SystemExit(f"{path}:{n}: not an actions line ({e})")
-    except OSError as e:
-        raise SystemExit(f"--actions {path}: {e}")
-    return out
+    def step(self, action: int) -> Any:
+        Timed.steps += 1
+        return super().step(action)
 
 
 def main() -> int:
@@ -174,22 +138,21 @@ def main() -> int:
     rest = argv[argv.index("--") + 1:] if "--" in argv else []
     own = argv[: argv.index("--")] if "--" in argv else argv
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--actions", required=True, help="actions.jsonl of an earlier run on the same dataset")
+    p.add_argument("--replay", required=True, help="an earlier run of the runner on the same dataset (its folder)")
     p.add_argument("--eval-split", help="also time `topvnav eval --split S --jobs 1` and print the share")
     p.add_argument("--topvnav", default="target/release/topvnav", help="the topvnav binary for --eval-split")
     args = p.parse_args(own)
-    replay = Replay(read_actions(args.actions))
     topvnav._native = NullNative()  # what habitat_backend.simulator binds when it is imported
-    runner._agent = lambda *a, **k: replay
-    code = runner.main(rest + ["--fresh"])
+    runner.HabitatEpisodes = Timed
+    code = runner.main(rest + ["--fresh", "--quiet", "--replay", args.replay])
     done = time.perf_counter()
-    if code != 0 or replay.first_reset is None:
+    if code != 0 or Timed.first_reset is None:
         print("the runner ran no episode", file=sys.stderr)
         return code or 1
-    startup, loop = replay.first_reset - STARTED, done - replay.first_reset
+    startup, loop = Timed.first_reset - STARTED, done - Timed.first_reset
     total = done - STARTED
     print(f"habitat-lab alone: {total:.2f} s = start-up {startup:.2f} s (import, Hydra config, dataset, Env) "
-          f"+ {replay.steps} steps in {loop:.2f} s ({1000 * loop / max(replay.steps, 1):.2f} ms a step)")
+          f"+ {Timed.steps} steps in {loop:.2f} s ({1000 * loop / max(Timed.steps, 1):.2f} ms a step)")
     if args.eval_split:
         if not os.path.exists(args.topvnav):
             raise SystemExit(f"--topvnav {args.topvnav}: no such binary (cargo build --release -p topvnav-cli)")

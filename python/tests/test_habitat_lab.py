@@ -107,10 +107,10 @@ def runs(data):
         cmd += ["--override", o]
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    actions = {a["episode_id"]: a["actions"] for a in map(json.loads, (out / "actions.jsonl").read_text().splitlines())}
     return {
         "habitat": records(out),
-        "habitat_actions": actions,
+        "habitat_lines": (out / "episodes.jsonl").read_text().splitlines(),
+        "habitat_actions": {eid: cli_actions(out, eid) for eid in records(out)},
         "habitat_out": out,
         "eval": cli_eval(data["split_file"], root / "eval-habitat-rule", "--config", data["rule"]),
         "eval_out": root / "eval-habitat-rule",
@@ -162,23 +162,55 @@ def test_the_dataset_round_trips_through_habitat_labs_loader(data):
             [[list(v.agent_state.position) for v in g.view_points] for g in ep.goals]
 
 
-def test_habitat_lab_gives_the_actions_and_scores_of_topvnav_eval(runs):
+def without_seconds(line: str) -> dict:
+    return {k: v for k, v in json.loads(line).items() if not k.startswith("seconds")}
+
+
+def test_habitat_lab_gives_the_records_and_configuration_of_topvnav_eval(runs):
+    """One evaluation loop: the same ten episodes through habitat-lab over TopvnavSim-v0
+    (the runner reads the body, the camera and the success rule off habitat-lab's
+    configuration) and through `topvnav eval` under habitat-lab's rule give the same
+    config.toml and the same records, field for field (the times aside), in the same order."""
     h, c = runs["habitat"], runs["eval"]
     assert sorted(h) == sorted(c) and len(h) == EPISODES
-    for eid, r in h.items():
+    assert (runs["habitat_out"] / "config.toml").read_text() == (runs["eval_out"] / "config.toml").read_text()
+    ours = (runs["eval_out"] / "episodes.jsonl").read_text().splitlines()
+    theirs = runs["habitat_lines"]
+    assert sorted(map(json.dumps, map(without_seconds, theirs))) == sorted(map(json.dumps, map(without_seconds, ours)))
+    for eid in h:
         assert runs["habitat_actions"][eid] == cli_actions(runs["eval_out"], eid), eid
-        ours = c[eid]
-        # habitat-lab's own measures (success, spl, soft_spl, distance_to_goal) against our
-        # records under the same (habitat-lab's) success rule.
-        for key in ["spl", "soft_spl", "distance_to_goal", "geodesic_distance", "path_length"]:
-            assert abs(r[key] - ours[key]) <= 1e-4, (eid, key, r[key], ours[key])
-        for key in ["success", "steps", "collisions", "end_reason"]:
-            assert r[key] == ours[key], (eid, key, r[key], ours[key])
+    # The fields the runner once left empty are the agent's and the simulator's now.
+    assert all(r["claimed_goal"] is not None for r in h.values())
+    assert any(r["goal_seen_step"] is not None for r in h.values())
+    assert all(r["scene"].startswith("seed:") for r in h.values())
     # The episodes measure something: some succeed, some do not, all walk.
     assert 0 < sum(r["success"] for r in h.values()) < EPISODES
     assert all(r["path_length"] > 0 for r in h.values())
     summary = json.loads((runs["habitat_out"] / "summary.json").read_text())
     assert summary["episodes"] == EPISODES
+
+
+def test_a_resumed_habitat_run_takes_the_lock_and_refuses_another_configuration(data, runs, tmp_path):
+    out = runs["habitat_out"]
+    cmd = [sys.executable, "-m", "topvnav.habitat", "--config", CONFIG, "--out", str(out), "--quiet"]
+    for o in overrides(data):
+        cmd += ["--override", o]
+    # Everything is done: a rerun runs nothing and leaves the records as they were.
+    before = (out / "episodes.jsonl").read_bytes()
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "resuming: 10 of 10 episodes" in done.stderr, done.stderr
+    assert (out / "episodes.jsonl").read_bytes() == before
+    # Another configuration is refused, naming the setting.
+    done = subprocess.run(cmd + ["--preset", "no-grid"], capture_output=True, text=True)
+    assert done.returncode != 0 and "topvnav.avpg.grid" in done.stderr, done.stderr
+    # A folder in use by a live process is refused.
+    (out / ".lock").write_text(f"{os.getpid()}\n")
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        assert done.returncode != 0 and f"in use by process {os.getpid()}" in done.stderr, done.stderr
+    finally:
+        (out / ".lock").unlink()
 
 
 def test_the_papers_success_rule_differs_from_habitat_labs_only_in_its_definition(runs):
@@ -308,7 +340,7 @@ def test_habitat_labs_own_cost_is_measured_on_the_same_steps_with_nothing_simula
     must run the same episodes for the same number of steps, the agent never moving."""
     script = os.path.join(os.path.dirname(__file__), "..", "..", "bench", "habitat", "alone.py")
     out = tmp_path / "alone"
-    cmd = [sys.executable, script, "--actions", str(runs["habitat_out"] / "actions.jsonl"), "--",
+    cmd = [sys.executable, script, "--replay", str(runs["habitat_out"]), "--",
            "--config", CONFIG, "--out", str(out)]
     for o in overrides(data):
         cmd += ["--override", o]

@@ -135,6 +135,36 @@ def _scalar(x: Any, name: str) -> float:
     return float(a[0])
 
 
+def _frame(observations: Mapping[str, Any]) -> tuple:
+    """habitat-lab's observation dictionary as the arrays the native side reads: ``(rgb or
+    None, depth, (gps forward, gps right), compass, semantic or None)``, each contiguous and
+    of the dtype it expects (habitat-lab's int32 semantic ids viewed as uint32, no copy)."""
+    for key in ("depth", "gps", "compass"):
+        if key not in observations:
+            raise ValueError(f"observations lack {key!r} (have {sorted(observations)})")
+    rgb = observations.get("rgb")
+    if rgb is not None:
+        rgb = np.asarray(rgb)
+        if rgb.ndim == 3 and rgb.shape[-1] == 4:
+            rgb = rgb[..., :3]
+        rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
+    depth = np.ascontiguousarray(observations["depth"], dtype=np.float32)
+    gps = np.asarray(observations["gps"], dtype=np.float32).reshape(-1)
+    if gps.size != 2:
+        raise ValueError(f"gps must be [forward, right], got shape {np.shape(observations['gps'])}")
+    compass = _scalar(np.asarray(observations["compass"], dtype=np.float32), "compass")
+    semantic = observations.get("semantic")
+    if semantic is not None:
+        semantic = np.asarray(semantic)
+        if semantic.dtype == np.int32 and semantic.flags.c_contiguous:
+            # habitat-lab's int32 ids, read in place (ids are never negative; one that
+            # were would read as an id no category has)
+            semantic = semantic.view(np.uint32)
+        else:
+            semantic = np.ascontiguousarray(semantic, dtype=np.uint32)
+    return rgb, depth, (float(gps[0]), float(gps[1])), compass, semantic
+
+
 class Agent:
     """The TopV-Nav agent (or, with ``config={"reasoner": {"kind": "frontier"}}``, the
     frontier baseline), with habitat-lab's ``reset()`` / ``act(observations)``.
@@ -197,30 +227,7 @@ class Agent:
             self._goal = self._goal_name(observations["objectgoal"])
             self._native.reset(self._goal, self._semantic, self._episode)
             self._started = True
-        for key in ("depth", "gps", "compass"):
-            if key not in observations:
-                raise ValueError(f"observations lack {key!r} (have {sorted(observations)})")
-        rgb = observations.get("rgb")
-        if rgb is not None:
-            rgb = np.asarray(rgb)
-            if rgb.ndim == 3 and rgb.shape[-1] == 4:
-                rgb = rgb[..., :3]
-            rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
-        depth = np.ascontiguousarray(observations["depth"], dtype=np.float32)
-        gps = np.asarray(observations["gps"], dtype=np.float32).reshape(-1)
-        if gps.size != 2:
-            raise ValueError(f"gps must be [forward, right], got shape {np.shape(observations['gps'])}")
-        compass = _scalar(np.asarray(observations["compass"], dtype=np.float32), "compass")
-        semantic = observations.get("semantic")
-        if semantic is not None:
-            semantic = np.asarray(semantic)
-            if semantic.dtype == np.int32 and semantic.flags.c_contiguous:
-                # habitat-lab's int32 ids, read in place (ids are never negative; one that
-                # were would read as an id no category has)
-                semantic = semantic.view(np.uint32)
-            else:
-                semantic = np.ascontiguousarray(semantic, dtype=np.uint32)
-        return self._native.act(rgb, depth, (float(gps[0]), float(gps[1])), compass, semantic)
+        return self._native.act(*_frame(observations))
 
     def last_decision(self) -> Optional[dict]:
         """The latest decision: ``step``, ``layout``, ``zoom``, ``markers``, the reasoner's

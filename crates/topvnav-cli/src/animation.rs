@@ -9,6 +9,7 @@ use std::path::Path;
 use topvnav_core::acting::agent::Agent;
 use topvnav_core::prompting::avpg::{self, AvpgOptions};
 use topvnav_core::Observation;
+use topvnav_eval::run::{EnvError, Watcher};
 use topvnav_files::Streamed;
 
 /// An animation being written.
@@ -89,6 +90,11 @@ impl Animation {
         Ok(())
     }
 
+    /// An animation at `path` as the evaluation loop's watcher of an episode.
+    pub fn watcher(path: &std::path::Path) -> Result<Box<dyn Watcher>, EnvError> {
+        Ok(Box::new(Self::create(path).map_err(|e| EnvError(format!("{e:#}")))?))
+    }
+
     /// Finishes the file; returns the number of frames.
     pub fn finish(self) -> Result<usize> {
         // Dropping the encoder writes the GIF's end and flushes the buffer into the file.
@@ -98,5 +104,15 @@ impl Animation {
             f.finish()?;
         }
         Ok(self.frames)
+    }
+}
+
+impl Watcher for Animation {
+    fn after_step(&mut self, obs: &Observation, agent: &Agent) -> Result<(), EnvError> {
+        self.frame(obs, agent).map_err(|e| EnvError(format!("{e:#}")))
+    }
+
+    fn finish(self: Box<Self>) -> Result<(), EnvError> {
+        (*self).finish().map(drop).map_err(|e| EnvError(format!("{e:#}")))
     }
 }

@@ -1,25 +1,13 @@
 //! Turning simulator images into PNG files a person can look at.
 
 use anyhow::{Context, Result};
-use image::{ImageBuffer, Luma, Rgb};
+use image::{ImageBuffer, Luma};
 use std::path::Path;
 use topvnav_core::{DepthImage, RgbImage, SemanticImage};
 use topvnav_sim::render::category_colour;
 
-/// Writes an RGB image as PNG (whole, through a temporary file; never through a link).
-pub fn save_rgb(img: &RgbImage, path: &Path) -> Result<()> {
-    let buf: ImageBuffer<Rgb<u8>, Vec<u8>> =
-        ImageBuffer::from_raw(img.width, img.height, img.data.clone()).context("image buffer has the wrong size")?;
-    save_png(image::DynamicImage::ImageRgb8(buf), path)
-}
-
-/// Encodes `img` as PNG and writes it as `path` with [`topvnav_files::write_atomic`].
-fn save_png(img: image::DynamicImage, path: &Path) -> Result<()> {
-    let mut bytes = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
-        .with_context(|| format!("cannot encode {}", path.display()))?;
-    Ok(topvnav_files::write_atomic(path, &bytes)?)
-}
+use topvnav_eval::pictures::save_png;
+pub use topvnav_eval::pictures::save_rgb;
 
 /// Writes depth colour-mapped for people (near = warm, far = cool; the sensor's range
 /// spans the whole map) and raw as a 16-bit PNG in millimetres.
@@ -33,7 +21,7 @@ pub fn save_depth(depth: &DepthImage, coloured: &Path, raw_mm: &Path) -> Result<
     let mm: Vec<u16> = depth.data.iter().map(|d| (d * 1000.0).round().clamp(0.0, 65535.0) as u16).collect();
     let buf: ImageBuffer<Luma<u16>, Vec<u16>> =
         ImageBuffer::from_raw(depth.width, depth.height, mm).context("depth buffer has the wrong size")?;
-    save_png(image::DynamicImage::ImageLuma16(buf), raw_mm)
+    Ok(save_png(image::DynamicImage::ImageLuma16(buf), raw_mm)?)
 }
 
 /// Writes a semantic image: each instance in its category's colour, shaded by instance id
@@ -51,7 +39,7 @@ pub fn save_semantic(sem: &SemanticImage, path: &Path) -> Result<()> {
             ]);
         }
     }
-    save_rgb(&rgb, path)
+    Ok(save_rgb(&rgb, path)?)
 }
 
 /// A compact approximation of the Turbo colour map, `t` in [0, 1].

@@ -1,9 +1,11 @@
 //! `topvnav`: evaluate, render and make episodes on the built-in simulator.
 
 mod animation;
+mod demo;
 mod eval;
 mod images;
 mod map_cmd;
+mod merge;
 mod render_cmd;
 mod report;
 mod split_cmd;
@@ -33,9 +35,9 @@ enum Command {
     /// Explore one episode and write the AVPG map image and layout at every decision.
     Map(map_cmd::MapArgs),
     /// Join the results of `eval --shard` runs.
-    Merge(eval::MergeArgs),
+    Merge(merge::MergeArgs),
     /// One episode with pictures of every decision and of the trajectory.
-    Demo(eval::DemoArgs),
+    Demo(demo::DemoArgs),
     /// An HTML report of an evaluation, or a comparison of two.
     Report(report::ReportArgs),
 }
@@ -48,8 +50,8 @@ fn main() -> Result<()> {
         Command::Render(a) => render_cmd::run(a),
         Command::Episodes(a) => split_cmd::run(a),
         Command::Map(a) => map_cmd::run(a),
-        Command::Merge(a) => eval::merge(a),
-        Command::Demo(a) => eval::demo(a),
+        Command::Merge(a) => merge::merge(a),
+        Command::Demo(a) => demo::demo(a),
         Command::Report(a) => report::run(a),
     }
 }

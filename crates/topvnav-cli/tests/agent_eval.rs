@@ -50,9 +50,15 @@ fn the_prior_reasoner_succeeds_end_to_end_and_saves_its_maps() {
                 && e.file_name().to_string_lossy().ends_with(".json")
         })
         .collect();
+    // One answer file per decision, each with a moving location on the map it was drawn
+    // on, chosen at a step the episode reached.
+    assert_eq!(jsons.len() as u64, r["decisions"].as_u64().unwrap(), "{r}");
     let d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(jsons[0].path()).unwrap()).unwrap();
     assert!(d["layout"]["scale"].as_f64().unwrap() > 0.0);
-    assert!(d.get("goal").is_some());
+    let goal = &d["goal"];
+    let (x, y) = (goal[0].as_f64().expect("a goal x"), goal[1].as_f64().expect("a goal y"));
+    assert!(x.is_finite() && y.is_finite() && x.hypot(y) < 50.0, "{d}");
+    assert!(d["step"].as_u64().unwrap() < r["steps"].as_u64().unwrap(), "{d}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -201,6 +201,9 @@ fn a_model_bound_run_keeps_several_questions_in_flight_and_its_results_do_not_de
             "{waited} s for {} calls",
             a["reasoner_calls"]
         );
-        assert!(a["seconds_agent"].as_f64().unwrap() >= 0.0);
+        // The agent's computing and its waiting on the server are parts of the episode's
+        // wall time, apart: each positive, together no more than the whole.
+        let (computed, whole) = (a["seconds_agent"].as_f64().unwrap(), a["seconds"].as_f64().unwrap());
+        assert!(computed > 0.0 && computed + waited <= whole + 1e-6, "{computed} + {waited} s of {whole} s");
     }
 }

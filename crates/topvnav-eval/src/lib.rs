@@ -6,8 +6,10 @@
 
 pub mod assemble;
 pub mod config;
+pub mod pictures;
 pub mod ranges;
 pub mod record;
+pub mod run;
 pub mod run_dir;
 pub mod stats;
 

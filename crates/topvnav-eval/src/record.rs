@@ -407,18 +407,21 @@ pub struct Timing {
     pub total: f64,
 }
 
-/// The record of an episode `agent` finished in `env` on the built-in simulator: the one
-/// place `topvnav eval` and the Python runner's built-in path build it.
-pub fn record_of(env: &topvnav_sim::Env, agent: &topvnav_core::acting::agent::Agent, timing: Timing) -> EpisodeRecord {
-    let ep = env.episode();
+/// The record of an episode: what its environment measured (`outcome`) and what `agent`
+/// counted, with its timing; the one place every runner builds it.
+pub fn record_of(
+    outcome: crate::run::Outcome,
+    agent: &topvnav_core::acting::agent::Agent,
+    timing: Timing,
+) -> EpisodeRecord {
     let stats = agent.selector().stats();
     EpisodeRecord {
-        episode_id: ep.id.clone(),
-        scene: ep.scene.to_string(),
-        goal_category: ep.goal.name().to_string(),
-        metrics: env.metrics(),
-        collisions: env.collisions(),
-        end_reason: env.end().unwrap_or(EndReason::StepLimit),
+        episode_id: outcome.episode_id,
+        scene: outcome.scene,
+        goal_category: outcome.goal_category,
+        metrics: outcome.metrics,
+        collisions: outcome.collisions,
+        end_reason: outcome.end_reason,
         decisions: agent.decisions,
         reasoner_calls: stats.calls,
         fallbacks: stats.fallbacks,
@@ -429,8 +432,8 @@ pub fn record_of(env: &topvnav_sim::Env, agent: &topvnav_core::acting::agent::Ag
         seconds_agent: (timing.agent - stats.seconds_model).max(0.0),
         seconds_model: stats.seconds_model,
         seconds: timing.total,
-        goal_seen_step: env.goal_seen_at(),
-        stopped_at_false_detection: env.stopped_at_false_detection(agent.stopped_at_goal),
+        goal_seen_step: outcome.goal_seen_step,
+        stopped_at_false_detection: outcome.stopped_at_false_detection,
         claimed_goal: Some(agent.stopped_at_goal),
         goals_forgotten: agent.forgotten,
         legibility: stats.legibility,

@@ -249,12 +249,8 @@ impl Env {
             return false;
         }
         let Some(sem) = self.last.semantic.as_ref() else { return false };
-        let near = sem
-            .ids
-            .iter()
-            .zip(self.last.depth.data.iter())
-            .filter(|(id, d)| **d <= FALSE_STOP_DEPTH && self.region.instance_ids.contains(id))
-            .count();
+        let near =
+            crate::goal::near_goal_pixels(&sem.ids, &self.last.depth.data, &self.region.instance_ids, FALSE_STOP_DEPTH);
         near < self.cfg.success.min_visible_pixels
     }
 

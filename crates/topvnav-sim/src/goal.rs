@@ -14,6 +14,19 @@ use crate::world::World;
 use serde::{Deserialize, Serialize};
 use topvnav_core::{Category, SemanticImage, WorldPoint};
 
+/// How many pixels of a semantic frame (`ids`, instance ids) show one of the goal's
+/// instances `goal` (the privileged check of "goal in view", for every simulator).
+pub fn goal_pixels(ids: &[u32], goal: &[u32]) -> usize {
+    ids.iter().filter(|id| goal.contains(id)).count()
+}
+
+/// How many pixels show one of the goal's instances nearer than `max` metres (`depth` in
+/// metres, pixel for pixel with `ids`): what tells a stop at a false detection from one at
+/// a real goal too far away.
+pub fn near_goal_pixels(ids: &[u32], depth: &[f32], goal: &[u32], max: f32) -> usize {
+    ids.iter().zip(depth).filter(|(id, d)| **d <= max && goal.contains(id)).count()
+}
+
 /// When a stop counts as a success.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -149,7 +162,7 @@ impl GoalRegion {
 
     /// How many pixels of the last frame show an instance of the goal.
     pub fn visible_pixels(&self, semantic: &SemanticImage) -> usize {
-        semantic.ids.iter().filter(|id| self.instance_ids.contains(id)).count()
+        goal_pixels(&semantic.ids, &self.instance_ids)
     }
 
     /// Whether some point of a goal instance's footprint within `view_distance` (straight

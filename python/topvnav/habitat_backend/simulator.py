@@ -44,6 +44,7 @@ from habitat.core.simulator import (
 )
 
 from .. import _native, config_text
+from ..habitat_config import body_of
 from . import SIMULATOR
 
 try:  # real magnum with a real habitat-sim; the stand-in's otherwise
@@ -211,7 +212,6 @@ def _sim_toml(config: Any, sensors: Dict[str, Any], depth: Optional[Any]) -> str
                 )
         if any(float(v) != 0.0 for v in c.get("orientation", [0.0, 0.0, 0.0])):
             raise ValueError(f"{SIMULATOR}: sim_sensors.{key}.orientation must be [0, 0, 0] (tilt with look_up/look_down)")
-    agent = get_agent_config(config)
     cfg: Dict[str, Any] = {
         "sim": {
             "sensors": {
@@ -220,13 +220,7 @@ def _sim_toml(config: Any, sensors: Dict[str, Any], depth: Optional[Any]) -> str
                 "hfov_deg": float(first["hfov"]),
                 "camera_height": float(first["position"][1]),
             },
-            "body": {
-                "radius": float(agent.radius),
-                "height": float(agent.height),
-                "forward_step": float(config.forward_step_size),
-                "turn_deg": float(config.turn_angle),
-                "allow_sliding": bool(config.habitat_sim_v0.allow_sliding),
-            },
+            "body": body_of(config),
         }
     }
     if depth is not None:

@@ -5,7 +5,7 @@
 
 use super::*;
 use crate::geometry::Pose;
-use crate::perception::observation::{CameraPose, DepthImage, Intrinsics, RgbImage};
+use crate::perception::observation::{CameraPose, DepthImage, Intrinsics, Observation, RgbImage};
 use crate::rng::Rng;
 
 /// The map update as it was first written: column by column, each column's points marked

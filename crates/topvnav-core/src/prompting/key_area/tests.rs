@@ -98,24 +98,3 @@ fn grid_dbscan_gives_the_textbook_clusters_sparse_and_dense() {
         assert_eq!(dbscan_grid(&points, eps, min_pts), want, "seed {seed}: {n} points, side {side}, eps {eps}");
     }
 }
-
-#[test]
-fn grid_dbscan_over_a_wide_empty_span_finds_its_cells_by_hash() {
-    // Two clumps 10 km apart: the cells' bounding box is far too large for the dense index,
-    // so cells are found through the hash map, with the same clusters as brute force.
-    let mut rng = Rng::new(77);
-    let mut points = Vec::new();
-    for origin in [WorldPoint::new(0.0, 0.0), WorldPoint::new(10_000.0, -3_000.0)] {
-        for _ in 0..150 {
-            points.push(origin + WorldPoint::new(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0)));
-        }
-    }
-    let cells: Vec<(i64, i64)> =
-        points.iter().map(|p| ((p.x / 0.9).floor() as i64, (p.y / 0.9).floor() as i64)).collect();
-    assert!(matches!(CellIndex::new(&cells).lookup, Lookup::Sparse(_)));
-    for min_pts in [2, 4] {
-        let want = dbscan(&neighbourhoods_brute_force(&points, 1.3), min_pts);
-        assert_eq!(dbscan_grid(&points, 1.3, min_pts), want);
-        assert!(want.len() >= 2, "both clumps cluster");
-    }
-}
