@@ -79,7 +79,8 @@ impl Evaluation {
     }
 
     /// Runs the episodes still to run through `adapter` (`reset()` → (frame, info),
-    /// `step(action)` → frame, `over()`, `position()`, `collided()`, `metrics()`), which must
+    /// `step(action)` → (frame, position, collided, over), `metrics()` → (success,
+    /// distance to goal)), which must
     /// give them in the order of [`Self::todo`]; with `replay` (a run folder) each episode
     /// plays back that run's actions instead of asking the agent. Ends the run and returns
     /// the summary as JSON.
@@ -252,19 +253,21 @@ impl<'py> HabitatEnv<'py> {
     }
 
     fn try_step(&mut self, action: Action) -> PyResult<()> {
-        self.frame = self.adapter.call_method1("step", (action.index(),))?;
+        let (frame, position, collided, over): (Bound<'py, PyAny>, [f64; 3], bool, bool) =
+            self.adapter.call_method1("step", (action.index(),))?.extract()?;
+        self.frame = frame;
         self.steps += 1;
         self.last = Some(action);
-        let p = world_of(self.adapter.call_method0("position")?.extract()?);
+        let p = world_of(position);
         self.path_length += p.distance(self.position);
         self.position = p;
-        self.collisions += usize::from(self.adapter.call_method0("collided")?.extract::<bool>()?);
+        self.collisions += usize::from(collided);
         let b = &self.config.sim.body;
         self.pitch = tilt_after(self.pitch, action, b.tilt_deg, b.max_tilt_deg);
         if action != Action::Stop {
             self.note_goal_in_view()?;
         }
-        self.over = self.adapter.call_method0("over")?.extract()?;
+        self.over = over;
         if self.over {
             let (success, distance): (f64, f64) = self.adapter.call_method0("metrics")?.extract()?;
             self.end_metrics = (success > 0.5, distance);

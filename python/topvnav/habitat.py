@@ -83,7 +83,8 @@ def habitat_episode_id(e: Any) -> str:
 class HabitatEpisodes:
     """habitat-lab's ``Env`` as the evaluation loop reads it (``topvnav._native.Evaluation``
     calls these): each ``reset()`` starts the next episode and returns its first frame and
-    what the loop must know of it; ``step(action)`` returns the next frame."""
+    what the loop must know of it; ``step(action)`` returns the next frame and what the step
+    did; ``metrics()`` habitat-lab's measures at the end."""
 
     def __init__(self, env: Any, use_semantic: bool) -> None:
         self.env = env
@@ -122,17 +123,13 @@ class HabitatEpisodes:
             "distance_to_goal": float(self.env.get_metrics().get("distance_to_goal", 0.0)),
         }
 
-    def step(self, action: int) -> tuple:
-        return _frame(self.env.step(int(action)))
-
-    def over(self) -> bool:
-        return bool(self.env.episode_over)
-
-    def position(self) -> List[float]:
-        return [float(v) for v in self.env.sim.get_agent_state().position]
-
-    def collided(self) -> bool:
-        return bool(self.env.sim.previous_step_collided)
+    def step(self, action: int) -> Tuple[tuple, List[float], bool, bool]:
+        """One action: the next frame, the agent's position, whether the step collided and
+        whether the episode is over (one call a step)."""
+        frame = _frame(self.env.step(int(action)))
+        sim = self.env.sim
+        position = [float(v) for v in sim.get_agent_state().position]
+        return frame, position, bool(sim.previous_step_collided), bool(self.env.episode_over)
 
     def metrics(self) -> Tuple[float, float]:
         """habitat-lab's ``success`` and ``distance_to_goal`` now."""

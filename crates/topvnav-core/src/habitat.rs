@@ -198,9 +198,18 @@ impl DepthEncoding {
     }
 
     /// Metres for every value of an encoded depth image (a value that is not finite reads
-    /// as `max`: no return), in one pass that the compiler vectorises.
+    /// as `max`: no return), in one pass that the compiler vectorises: the encoding is
+    /// chosen once outside the loop, and the function is compiled here once (never inlined
+    /// into a caller, where the loop was found compiled value by value, 2–3 times slower).
+    #[inline(never)]
     pub fn decode_all(self, values: &[f32], min: f32, max: f32) -> Vec<f32> {
-        values.iter().map(|&v| if v.is_finite() { self.decode(v, min, max) } else { max }).collect()
+        let span = max - min;
+        match self {
+            DepthEncoding::Metres => values.iter().map(|&v| if v.is_finite() { v } else { max }).collect(),
+            DepthEncoding::Normalized => {
+                values.iter().map(|&v| if v.is_finite() { min + v.clamp(0.0, 1.0) * span } else { max }).collect()
+            }
+        }
     }
 }
 

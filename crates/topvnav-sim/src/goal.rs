@@ -17,7 +17,24 @@ use topvnav_core::{Category, SemanticImage, WorldPoint};
 /// How many pixels of a semantic frame (`ids`, instance ids) show one of the goal's
 /// instances `goal` (the privileged check of "goal in view", for every simulator).
 pub fn goal_pixels(ids: &[u32], goal: &[u32]) -> usize {
-    ids.iter().filter(|id| goal.contains(id)).count()
+    let mut distinct = goal.to_vec();
+    distinct.sort_unstable();
+    distinct.dedup();
+    match distinct.last() {
+        None => 0,
+        // A few instances: one equality pass each, which vectorises (a frame of 307,200
+        // ids in tens of microseconds); a search of `goal` per pixel does not.
+        Some(_) if distinct.len() <= 4 => distinct.iter().map(|g| ids.iter().filter(|&&i| i == *g).count()).sum(),
+        // Many: one pass through a table of the ids that are goal instances.
+        Some(&max) if max < 1 << 20 => {
+            let mut table = vec![false; max as usize + 1];
+            for &g in &distinct {
+                table[g as usize] = true;
+            }
+            ids.iter().filter(|&&i| table.get(i as usize).copied().unwrap_or(false)).count()
+        }
+        Some(_) => ids.iter().filter(|i| distinct.binary_search(i).is_ok()).count(),
+    }
 }
 
 /// How many pixels show one of the goal's instances nearer than `max` metres (`depth` in
@@ -25,6 +42,28 @@ pub fn goal_pixels(ids: &[u32], goal: &[u32]) -> usize {
 /// a real goal too far away.
 pub fn near_goal_pixels(ids: &[u32], depth: &[f32], goal: &[u32], max: f32) -> usize {
     ids.iter().zip(depth).filter(|(id, d)| **d <= max && goal.contains(id)).count()
+}
+
+#[cfg(test)]
+mod pixel_tests {
+    use super::*;
+
+    #[test]
+    fn goal_pixels_count_each_pixel_of_any_goal_instance_once() {
+        let ids = [0, 3, 3, 7, 9, 3, 7, 1, 0];
+        assert_eq!(goal_pixels(&ids, &[]), 0);
+        assert_eq!(goal_pixels(&ids, &[3]), 3);
+        assert_eq!(goal_pixels(&ids, &[7, 3]), 5);
+        // An instance named twice is still counted once a pixel.
+        assert_eq!(goal_pixels(&ids, &[3, 7, 3]), 5);
+        assert_eq!(goal_pixels(&ids, &[4, 5]), 0);
+        // Many instances (a table), and ids beyond any table (a search): the same counts.
+        assert_eq!(goal_pixels(&ids, &[1, 3, 7, 9, 11, 13]), 7);
+        assert_eq!(goal_pixels(&[5_000_000, 3, 5_000_000], &[1, 2, 3, 4, 5, 5_000_000]), 3);
+        // Near pixels: only those at most 2 m away.
+        let depth = [1.0, 1.0, 3.0, 2.0, 1.0, 2.5, 0.5, 1.0, 1.0];
+        assert_eq!(near_goal_pixels(&ids, &depth, &[3, 7], 2.0), 3);
+    }
 }
 
 /// When a stop counts as a success.
