@@ -12,6 +12,7 @@ import math
 import os
 import subprocess
 import sys
+import tomllib
 
 import numpy as np
 import pytest
@@ -268,6 +269,36 @@ def test_a_habitat_config_with_another_resolution_and_hfov_reaches_renderer_and_
     assert done.returncode == 0, done.stderr
     agent_config = (out / "config.toml").read_text()
     assert "width = 320" in agent_config and "height = 240" in agent_config and "hfov_deg = 90.0" in agent_config
+
+
+def test_the_agent_plans_with_the_body_habitat_lab_moves(data, tmp_path):
+    """The runner reads the turn, the forward step, the tilt, the radius and the step limit
+    off habitat-lab's config into the agent's [sim.body]; a --topvnav-config that says
+    otherwise is refused, naming both values."""
+    extra = [
+        "habitat.simulator.turn_angle=15",
+        "habitat.simulator.forward_step_size=0.2",
+        "habitat.task.actions.look_up.tilt_angle=20",
+        "habitat.task.actions.look_down.tilt_angle=20",
+        "habitat.simulator.agents.main_agent.radius=0.2",
+        "habitat.environment.max_episode_steps=40",
+    ]
+    out = tmp_path / "body"
+    cmd = [sys.executable, "-m", "topvnav.habitat", "--config", CONFIG, "--out", str(out), "--limit", "1", "--quiet"]
+    for o in overrides(data, *extra):
+        cmd += ["--override", o]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    body = tomllib.loads((out / "config.toml").read_text())["sim"]["body"]
+    assert (body["turn_deg"], body["forward_step"], body["tilt_deg"], body["radius"], body["max_steps"]) == \
+        (15.0, 0.2, 20.0, 0.2, 40), body
+    assert records(out)[next(iter(records(out)))]["steps"] <= 40
+    # A topvnav configuration that turns otherwise cannot run against this habitat-lab.
+    mine = tmp_path / "mine.toml"
+    mine.write_text("[sim.body]\nturn_deg = 30.0\n")
+    done = subprocess.run(cmd + ["--fresh", "--topvnav-config", str(mine)], capture_output=True, text=True)
+    assert done.returncode != 0
+    assert "sim.body.turn_deg = 30.0 but habitat-lab's configuration says 15.0" in done.stderr, done.stderr
 
 
 class GreedyFollower(habitat.Agent):
