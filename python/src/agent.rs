@@ -161,6 +161,15 @@ impl NativeAgent {
         .to_string()
     }
 
+    /// The top-view map's cells so far as (explored, free, obstacle) counts (None before the
+    /// first step): what a frame's depth marked, for tests and diagnostics.
+    fn map_cells(&self) -> Option<(usize, usize, usize)> {
+        use topvnav_core::perception::map::cell_flags;
+        let raw = self.agent.as_ref()?.map()?.raw();
+        let count = |flag: u8| raw.iter().filter(|f| **f & flag != 0).count();
+        Some((count(cell_flags::EXPLORED), count(cell_flags::FREE), count(cell_flags::OBSTACLE)))
+    }
+
     /// The resolved configuration as TOML.
     fn config_toml(&self) -> String {
         toml::to_string(&self.config).unwrap_or_default()

@@ -136,6 +136,27 @@ impl Evaluation {
     }
 }
 
+/// The scene's instances by category, sorted by id: the episode's goal instances are its
+/// goal whatever their annotation calls them (habitat-lab defines the goal per instance);
+/// every other instance by its (already aliased) name, and the count of those whose name
+/// is none of topvnav's categories.
+fn categories_of(goal: Category, goal_ids: &[u32], named: Vec<(u32, String)>) -> (Vec<(u32, Category)>, u32) {
+    let mut categories: Vec<(u32, Category)> = goal_ids.iter().map(|&i| (i, goal)).collect();
+    let mut unmapped = 0u32;
+    for (i, name) in named {
+        if goal_ids.contains(&i) {
+            continue;
+        }
+        match name.parse() {
+            Ok(c) => categories.push((i, c)),
+            Err(_) => unmapped += 1,
+        }
+    }
+    categories.sort_by_key(|(i, _)| *i);
+    categories.dedup_by_key(|(i, _)| *i);
+    (categories, unmapped)
+}
+
 /// One habitat-lab episode in the loop, through the Python adapter.
 struct HabitatEnv<'py> {
     adapter: Bound<'py, PyAny>,
@@ -148,6 +169,8 @@ struct HabitatEnv<'py> {
     goal: Category,
     /// The scene's instance ids by category, the episode's goal instances marked first.
     categories: Vec<(u32, Category)>,
+    /// The scene's instances whose names mean none of topvnav's categories.
+    unmapped_instances: u32,
     goal_ids: Vec<u32>,
     start: Pose,
     position: WorldPoint,
@@ -188,10 +211,7 @@ impl<'py> HabitatEnv<'py> {
         let goal_ids: Vec<u32> = get("goal_ids")?.extract()?;
         let named: Option<Vec<(u32, String)>> = get("semantic")?.extract()?;
         // The episode's own goal instances are its goal, whatever the annotation calls them.
-        let mut categories: Vec<(u32, Category)> = goal_ids.iter().map(|&i| (i, goal)).collect();
-        categories.extend(named.unwrap_or_default().into_iter().filter_map(|(i, n)| Some((i, n.parse().ok()?))));
-        categories.sort_by_key(|(i, _)| *i);
-        categories.dedup_by_key(|(i, _)| *i);
+        let (categories, unmapped_instances) = categories_of(goal, &goal_ids, named.unwrap_or_default());
         let mut env = Self {
             adapter: adapter.clone(),
             frame,
@@ -201,6 +221,7 @@ impl<'py> HabitatEnv<'py> {
             scene_id: get("scene_id")?.extract()?,
             goal,
             categories,
+            unmapped_instances,
             goal_ids,
             start,
             position: start.position,
@@ -330,6 +351,7 @@ impl Environment for HabitatEnv<'_> {
             end_reason: if stopped { EndReason::Stop } else { EndReason::StepLimit },
             goal_seen_step: self.goal_seen_at,
             stopped_at_false_detection: false_stop,
+            unmapped_instances: self.unmapped_instances,
         }
     }
 }

@@ -13,12 +13,14 @@ mod agent;
 mod env;
 mod evaluation;
 mod frame;
+mod pathfinder;
 mod sim;
 
 use numpy::ndarray::Array3;
 use numpy::{IntoPyArray, PyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use topvnav_core::category::Category;
 use topvnav_core::habitat::{DepthEncoding, HabitatPose};
 use topvnav_core::RgbImage;
 use topvnav_eval::EvalConfig;
@@ -72,13 +74,17 @@ fn habitat_to_world(position: [f64; 3], rotation: [f64; 4]) -> (f64, f64, f64) {
     (p.position.x, p.position.y, p.heading)
 }
 
-/// The goal names of the HM3D (6) or MP3D (21) ObjectNav datasets, in their index order.
+/// The goal names of the HM3D (6) or MP3D (21) ObjectNav datasets, in their index order, or
+/// (`"all"`) every category topvnav knows.
 #[pyfunction]
 fn dataset_categories(name: &str) -> PyResult<Vec<&'static str>> {
     match name {
+        "all" => Ok(Category::ALL.iter().map(|c| c.name()).collect()),
         "hm3d" => Ok(topvnav_core::category::HM3D_GOALS.iter().map(|c| c.name()).collect()),
         "mp3d" => Ok(topvnav_core::category::MP3D_GOALS.iter().map(|c| c.name()).collect()),
-        other => Err(value_error(format!("categories must be \"hm3d\", \"mp3d\" or a list of names, not {other:?}"))),
+        other => Err(value_error(format!(
+            "categories must be \"hm3d\", \"mp3d\", \"all\" or a list of names, not {other:?}"
+        ))),
     }
 }
 
@@ -94,6 +100,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::NativeEnv>()?;
     m.add_class::<sim::NativeSim>()?;
     m.add_class::<evaluation::Evaluation>()?;
+    m.add_class::<pathfinder::NativePathFinder>()?;
     m.add_function(wrap_pyfunction!(evaluation::run_builtin, m)?)?;
     m.add_function(wrap_pyfunction!(scene_name, m)?)?;
     m.add_function(wrap_pyfunction!(habitat_to_world, m)?)?;

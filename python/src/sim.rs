@@ -30,6 +30,8 @@ pub struct NativeSim {
     collided: bool,
     last: Option<Observation<'static>>,
     view_points: Option<(Vec<GridCell>, ViewPoints)>,
+    /// The goal of the greedy follower and its distance field.
+    follow: Option<(Vec<GridCell>, ViewPoints)>,
     /// The cells of the house's largest connected floor, found on the first draw.
     navigable: Option<Vec<u32>>,
     rng: Rng,
@@ -55,6 +57,7 @@ impl NativeSim {
             collided: false,
             last: None,
             view_points: None,
+            follow: None,
             navigable: None,
             rng: Rng::new(0),
         })
@@ -72,6 +75,7 @@ impl NativeSim {
         let house = self.houses.get(&scene, Path::new(""), &self.config.body).map_err(value_error)?;
         self.house = Some(house);
         self.view_points = None;
+        self.follow = None;
         self.navigable = None;
         self.last = None;
         Ok(())
@@ -193,9 +197,42 @@ impl NativeSim {
         }
     }
 
-    /// Whether a Habitat point is navigable floor for the agent's body (on our grid).
+    /// Whether the agent's body can stand at a Habitat point
+    /// ([`crate::pathfinder::navigable_at`]): true wherever the dynamics have put it.
     fn is_navigable(&self, p: [f64; 3]) -> PyResult<bool> {
-        Ok(self.house()?.grid.is_navigable_at(world_of(p)))
+        Ok(crate::pathfinder::navigable_at(&*self.house()?, &self.config.body, world_of(p)))
+    }
+
+    /// The path finder of the house loaded now (habitat-sim's `sim.pathfinder`).
+    fn pathfinder(&self) -> PyResult<crate::pathfinder::NativePathFinder> {
+        Ok(crate::pathfinder::NativePathFinder::new(self.house()?, self.config.body))
+    }
+
+    /// The next action of a greedy walker from the agent's pose to the Habitat point
+    /// `goal` (habitat-sim's `GreedyGeodesicFollower.next_action_along`): 0 stop once
+    /// within `radius` metres (geodesic) of it, else 1 move_forward, 2 turn_left or 3
+    /// turn_right, chosen on the true dynamics as the built-in oracle chooses
+    /// ([`topvnav_sim::oracle::greedy_step`]); None where no action gets closer.
+    fn greedy_action(&mut self, goal: [f64; 3], radius: f64) -> PyResult<Option<usize>> {
+        let house = self.house()?;
+        let grid = &house.grid;
+        let cells: Vec<GridCell> = grid
+            .cell_of(world_of(goal))
+            .filter(|c| grid.is_navigable(*c))
+            .or_else(|| grid.nearest_navigable(world_of(goal), 1.0))
+            .into_iter()
+            .collect();
+        if self.follow.as_ref().is_none_or(|(k, _)| *k != cells) {
+            self.follow = Some((cells.clone(), ViewPoints::new(grid, cells)));
+        }
+        let Some((_, view)) = &self.follow else { return Ok(None) };
+        let distance = |p: WorldPoint| view.distance_near(grid, p);
+        if distance(self.state.pose.position) <= radius {
+            return Ok(Some(Action::Stop.index()));
+        }
+        let level = AgentState { pitch: 0.0, ..self.state };
+        let step = topvnav_sim::oracle::greedy_step(&house.world, &self.config.body, &level, &distance, radius);
+        Ok(step.map(Action::index))
     }
 
     /// A navigable Habitat point, uniformly over the navigable cells of the largest

@@ -365,6 +365,86 @@ def test_habitat_labs_benchmark_evaluates_an_agent_that_is_not_ours(data, tmp_pa
     assert metrics["distance_to_goal"] < 0.2, metrics
 
 
+def test_habitat_labs_shortest_path_follower_walks_on_topvnavs_path_finding(data):
+    """habitat-lab's own ShortestPathFollower (built on sim.make_greedy_follower) reaches
+    the nearest view point of 9 episodes of 10 or more; find_path's points are as long as
+    the simulator's geodesic (within 2%); the body stands on navigable floor after every
+    step, collisions included."""
+    from habitat.tasks.nav.shortest_path_follower import ShortestPathFollower
+    import habitat_sim
+
+    config = habitat.get_config(CONFIG, overrides(data, "habitat.environment.iterator_options.shuffle=False"))
+    dataset = habitat.make_dataset(config.habitat.dataset.type, config=config.habitat.dataset)
+    env = habitat.Env(config=config, dataset=dataset)
+    reached, off_floor, lengths = 0, 0, []
+    try:
+        for _ in range(EPISODES):
+            env.reset()
+            sim, ep = env.sim, env.current_episode
+            views = [v.agent_state.position for g in ep.goals for v in g.view_points]
+            path = habitat_sim.MultiGoalShortestPath()
+            path.requested_start = sim.get_agent_state().position
+            path.requested_ends = views
+            assert sim.pathfinder.find_path(path)
+            walked = sum(float(np.linalg.norm(np.asarray(a) - np.asarray(b))) for a, b in zip(path.points, path.points[1:]))
+            geodesic = sim.geodesic_distance(path.requested_start, views)
+            lengths.append((walked, geodesic, path.geodesic_distance))
+            follower = ShortestPathFollower(sim, goal_radius=0.1, return_one_hot=False)
+            goal = path.points[-1]
+            while not env.episode_over:
+                action = follower.get_next_action(goal)
+                env.step(action)
+                off_floor += not sim.pathfinder.is_navigable(sim.get_agent_state().position)
+            reached += env.get_metrics()["success"] > 0.5
+    finally:
+        env.close()
+    print(f"the follower reached {reached} of {EPISODES}; path lengths against geodesics: {lengths}")
+    assert reached >= 9, f"{reached} of {EPISODES} reached"
+    assert off_floor == 0, f"{off_floor} steps left the body off navigable floor"
+    for walked, geodesic, reported in lengths:
+        assert abs(reported - geodesic) < 1e-6
+        assert abs(walked - geodesic) <= 0.02 * geodesic + 0.05, (walked, geodesic)
+
+
+def test_the_path_finder_answers_as_habitat_sims_does(data):
+    config = habitat.get_config(CONFIG, overrides(data, "habitat.environment.iterator_options.shuffle=False"))
+    dataset = habitat.make_dataset(config.habitat.dataset.type, config=config.habitat.dataset)
+    env = habitat.Env(config=config, dataset=dataset)
+    try:
+        env.reset()
+        pf = env.sim.pathfinder
+        lo, hi = pf.get_bounds()
+        assert all(lo[k] <= hi[k] for k in range(3)) and lo[1] == hi[1] == 0.0
+        assert pf.navigable_area > 10.0
+        pf.seed(5)
+        draws = [pf.get_random_navigable_point() for _ in range(5)]
+        pf.seed(5)
+        assert all(np.array_equal(a, pf.get_random_navigable_point()) for a in draws)
+        assert all(pf.is_navigable(p) for p in draws)
+        # A point on the floor snaps to itself; one inside a wall to navigable floor nearby;
+        # one far outside the house to nothing (NaN, as habitat-sim answers).
+        here = env.sim.get_agent_state().position
+        assert np.allclose(pf.snap_point(here), here, atol=1e-6)
+        outside = np.asarray(hi) + np.array([50.0, 0.0, 50.0])
+        assert np.isnan(pf.snap_point(outside)).all() and not pf.is_navigable(outside)
+        assert pf.island_radius(here) > 1.0 and pf.island_radius(outside) == 0.0
+        # Our own agent's body is on navigable floor after every step, collisions included.
+        agent = topvnav.Agent(categories="hm3d", depth="normalized")
+        checked = collided = 0
+        for _ in range(3):
+            obs = env.reset()
+            semantic = {int(o.semantic_id): o.category.name() for o in env.sim.semantic_annotations().objects}
+            agent.reset(semantic_categories=semantic)
+            while not env.episode_over:
+                obs = env.step(agent.act(obs))
+                checked += 1
+                collided += env.sim.previous_step_collided
+                assert pf.is_navigable(env.sim.get_agent_state().position), checked
+        assert checked > 100 and collided > 0, (checked, collided)
+    finally:
+        env.close()
+
+
 def test_habitat_labs_own_cost_is_measured_on_the_same_steps_with_nothing_simulated(data, runs, tmp_path):
     """bench/habitat/alone.py (habitat-lab's share of the backend's speed figure): the
     runner with a simulator that does nothing and the agent's recorded actions replayed
@@ -456,3 +536,142 @@ def test_without_a_start_state_the_agent_starts_on_this_scenes_floor(data):
             previous = start
     finally:
         env.close()
+
+
+def run_in_process(data, out, *extra: str) -> tuple:
+    """The runner called in this process (so that a test can change the simulator under
+    it): its exit code and its summary or error text."""
+    argv = ["--config", CONFIG, "--out", str(out), "--quiet"]
+    for o in overrides(data, *extra):
+        argv += ["--override", o]
+    return topvnav.habitat.main(argv)
+
+
+def test_a_scene_without_semantic_objects_stops_with_the_scene_dataset_override(data, tmp_path, monkeypatch, capsys):
+    """habitat-sim with habitat-lab's default scene dataset loads no HM3D semantics: the
+    runner stops at the first reset, naming the scene, the scene dataset config and the
+    override that fixes it; nothing is recorded as if the agent had run blind."""
+    from topvnav.habitat_backend.simulator import TopvnavSim, _SemanticScene
+
+    monkeypatch.setattr(TopvnavSim, "semantic_annotations", lambda self: _SemanticScene([]))
+    out = tmp_path / "blind"
+    assert run_in_process(data, out) == 2
+    err = capsys.readouterr().err
+    config = habitat.get_config(CONFIG, overrides(data))
+    first = habitat.make_dataset(config.habitat.dataset.type, config=config.habitat.dataset).episodes[0]
+    assert f"scene {first.scene_id} has no semantic objects" in err and "'default'" in err, err
+    assert "habitat.simulator.scene_dataset=data/scene_datasets/hm3d/hm3d_annotated_basis.scene_dataset_config.json" \
+        in err, err
+    assert not (out / "episodes.jsonl").exists() or not (out / "episodes.jsonl").read_text().strip()
+
+
+def test_an_episodes_goal_instances_are_its_goal_whatever_their_annotation_says(data, runs, tmp_path, monkeypatch):
+    """Every instance renamed to a label no alias knows: the goal instances are still found
+    through the episode's goals[*].object_id (the agent still succeeds), and every other
+    instance is counted in the record, none silently dropped."""
+    from topvnav.habitat_backend.simulator import TopvnavSim, _Category
+
+    real = TopvnavSim.semantic_annotations
+
+    def unlabelled(self):
+        scene = real(self)
+        for o in scene.objects:
+            o.category = _Category("some annotators' word")
+        return scene
+
+    monkeypatch.setattr(TopvnavSim, "semantic_annotations", unlabelled)
+    out = tmp_path / "unlabelled"
+    assert run_in_process(data, out) == 0
+    got = records(out)
+    config = habitat.get_config(CONFIG, overrides(data))
+    dataset = habitat.make_dataset(config.habitat.dataset.type, config=config.habitat.dataset)
+    for ep in dataset.episodes:
+        sim = topvnav._native.NativeSim("", "test")
+        sim.load(ep.scene_id)
+        goal_ids = {int(g.object_id) for g in ep.goals}
+        expected = len(sim.objects()) - len(goal_ids)
+        assert got[ep.info["episode_id"]]["unmapped_instances"] == expected, ep.info["episode_id"]
+    labelled = sum(r["success"] for r in runs["habitat"].values())
+    blind = sum(r["success"] for r in got.values())
+    print(f"successes: {blind} unlabelled against {labelled} labelled")
+    # Without the goals' object ids no detector would see a goal, and no stop would succeed.
+    assert blind >= max(3, labelled // 2), (blind, labelled)
+    # Labelled instances are not counted (the ordinary run's records have no such field).
+    assert all("unmapped_instances" not in r for r in runs["habitat"].values())
+
+
+def test_each_benchmark_loads_with_habitat_labs_own_config_reader(data, tmp_path):
+    """--benchmark hm3d-v1, hm3d-v2 and mp3d through habitat-lab's get_config: the camera,
+    the actions, the success distance, the episodes' path and the scene dataset the paper's
+    benchmarks need (the scenes themselves are not here)."""
+    from topvnav.benchmarks import BENCHMARKS
+    from topvnav.habitat_config import agent_settings
+
+    expected = {
+        "hm3d-v1": ("data/datasets/objectnav/hm3d/v1/val/val.json.gz",
+                    "data/scene_datasets/hm3d/hm3d_annotated_basis.scene_dataset_config.json"),
+        "hm3d-v2": ("data/datasets/objectnav/hm3d/v2/val/val.json.gz",
+                    "data/scene_datasets/hm3d_v0.2/hm3d_annotated_basis.scene_dataset_config.json"),
+        "mp3d": ("data/datasets/objectnav/mp3d/v1/val/val.json.gz", "default"),
+    }
+    assert sorted(BENCHMARKS) == sorted(expected)
+    for name, (episodes, scene_dataset) in expected.items():
+        args = BENCHMARKS[name].arguments()
+        config = habitat.get_config(args[1], args[3::2] + ["habitat.simulator.type=TopvnavSim-v0"])
+        h = config.habitat
+        depth = h.simulator.agents.main_agent.sim_sensors.depth_sensor
+        assert (depth.width, depth.height, depth.hfov, depth.min_depth, depth.max_depth) == (640, 480, 79, 0.5, 5.0)
+        assert list(depth.position) == [0, 0.88, 0] and depth.normalize_depth
+        assert list(h.task.actions) == ["stop", "move_forward", "turn_left", "turn_right", "look_up", "look_down"]
+        assert h.task.measurements.success.success_distance == 0.1
+        assert h.environment.max_episode_steps == 500
+        assert h.dataset.type == "ObjectNav-v1" and h.dataset.split == "val"
+        assert h.dataset.data_path.format(split=h.dataset.split) == episodes, name
+        assert h.simulator.scene_dataset == scene_dataset, name
+        assert sorted(h.task.lab_sensors) == ["compass_sensor", "gps_sensor", "objectgoal_sensor"]
+        body = agent_settings(config)["sim"]["body"]
+        assert (body["turn_deg"], body["forward_step"], body["radius"], body["max_steps"]) == (30.0, 0.25, 0.18, 500)
+    listed = subprocess.run([sys.executable, "-m", "topvnav.habitat", "--list-benchmarks"], capture_output=True,
+                            text=True)
+    assert listed.returncode == 0, listed.stderr
+    for name in expected:
+        assert f"--benchmark {name}" in listed.stdout
+    assert "--uids hm3d_val_v0.1" in listed.stdout and "--uids hm3d_val_v0.2" in listed.stdout
+    assert "objectnav_mp3d_v1.zip" in listed.stdout
+    # The user's overrides come after the benchmark's: hm3d-v2 on the built-in houses.
+    out = tmp_path / "v2-here"
+    cmd = [sys.executable, "-m", "topvnav.habitat", "--benchmark", "hm3d-v2", "--out", str(out), "--limit", "1",
+           "--quiet"]
+    for o in overrides(data):
+        cmd += ["--override", o]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert len(records(out)) == 1
+    both = subprocess.run(cmd + ["--config", CONFIG], capture_output=True, text=True)
+    assert both.returncode != 0 and "not both" in both.stderr, both.stderr
+
+
+def test_habitat_sims_holes_clipped_to_min_depth_paint_no_walls():
+    """A frame as habitat-lab's depth sensor gives it: habitat-sim's holes (0) clipped up to
+    min_depth 0.5 m and normalised to 0. The agent marks no obstacle for them; a wall 2 m
+    ahead in the other half of the frame it does mark."""
+    def frame(raw):
+        d = np.clip(raw, 0.5, 5.0)
+        d = (d - 0.5) / (5.0 - 0.5)
+        return {"depth": d[:, :, None].astype(np.float32), "gps": np.zeros(2, np.float32),
+                "compass": np.zeros(1, np.float32)}
+
+    cells = {}
+    for name, raw in {
+        "holes": np.zeros((480, 640), np.float32),
+        "holes and a wall": np.where(np.arange(640)[None, :] < 320, 0.0, 2.0).astype(np.float32) * np.ones((480, 1)),
+        "a wall": np.full((480, 640), 2.0, np.float32),
+    }.items():
+        agent = topvnav.Agent(categories="hm3d", depth="normalized", config={"agent": {"manhattan_alignment": False}})
+        agent.reset("chair")
+        agent.act(frame(raw))
+        cells[name] = agent.map_cells()
+    print(cells)
+    assert cells["holes"]["obstacle"] == 0, cells
+    assert cells["holes and a wall"]["obstacle"] > 0
+    assert cells["holes and a wall"]["obstacle"] < cells["a wall"]["obstacle"], cells

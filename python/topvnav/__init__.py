@@ -247,6 +247,12 @@ class Agent:
         """Decisions, reasoner calls, fallbacks and detector failures of this episode."""
         return json.loads(self._native.stats_json())
 
+    def map_cells(self) -> Optional[dict]:
+        """How many cells of the top-view map are explored, free and obstacles so far (None
+        before the first step): what the frames' depth has marked."""
+        cells = self._native.map_cells()
+        return None if cells is None else dict(zip(("explored", "free", "obstacle"), cells))
+
     def config_toml(self) -> str:
         """The resolved configuration as TOML (what ``topvnav eval --print-config`` prints)."""
         return self._native.config_toml()

@@ -6,13 +6,14 @@ Rust crate ``topvnav-eval``'s), so ``topvnav report`` and ``topvnav merge`` read
     python -m topvnav.habitat --config benchmark/nav/objectnav/objectnav_hm3d.yaml \\
         --override habitat.simulator.type=TopvnavSim-v0 --override habitat.dataset.split=val-mini \\
         --override habitat.dataset.data_path=data/topvnav/val-mini/val-mini.json.gz --out runs/hm
-    python -m topvnav.habitat --config benchmark/nav/objectnav/objectnav_hm3d.yaml --out runs/hm3d
+    python -m topvnav.habitat --benchmark hm3d-v1 --out runs/hm3d --limit 20
     python -m topvnav.habitat --simulator topvnav-sim --split val-mini --out runs/sim
 
 The first runs habitat-lab's own Env, task and measures over the built-in simulator
 (``TopvnavSim-v0``, :mod:`topvnav.habitat_backend`; the dataset comes from ``topvnav
-episodes --habitat-dataset``); the second needs habitat-sim for HM3D's scenes; the third
-needs no habitat-lab. Tested with habitat-lab 0.3.320260507 (PyPI); see docs/habitat.md.
+episodes --habitat-dataset``); the second needs habitat-sim and HM3D's scenes
+(``--list-benchmarks`` names the three benchmarks, their overrides and their data,
+:mod:`topvnav.benchmarks`); the third needs no habitat-lab. Tested with habitat-lab 0.3.320260507 (PyPI); see docs/habitat.md.
 
 The agent's body, depth camera and success rule are read from habitat-lab's configuration
 (:mod:`topvnav.habitat_config`) and written to ``OUT/config.toml``; habitat-lab's measures
@@ -32,21 +33,10 @@ import sys
 from typing import Any, Dict, Iterable, List, Optional, Tuple
 
 from . import _frame, _native, config_text
+from .benchmarks import BENCHMARKS, describe
+from .semantics import check_loaded, load_aliases, scene_instances
 
 __all__ = ["HabitatEpisodes", "habitat_episode_id", "main", "shard_of"]
-
-#: Names in HM3D / MP3D semantic annotations that mean one of topvnav's categories.
-SEMANTIC_ALIASES: Dict[str, str] = {
-    "tv": "tv_monitor",
-    "television": "tv_monitor",
-    "monitor": "tv_monitor",
-    "couch": "sofa",
-    "potted plant": "plant",
-    "plant": "plant",
-    "chest of drawers": "chest_of_drawers",
-    "gym equipment": "gym_equipment",
-}
-
 
 def shard_of(text: Optional[str]) -> Optional[Tuple[int, int]]:
     """Parses ``I/N`` with 0 <= I < N."""
@@ -86,24 +76,30 @@ class HabitatEpisodes:
     what the loop must know of it; ``step(action)`` returns the next frame and what the step
     did; ``metrics()`` habitat-lab's measures at the end."""
 
-    def __init__(self, env: Any, use_semantic: bool) -> None:
+    def __init__(self, env: Any, use_semantic: bool, aliases: Optional[Dict[str, str]] = None,
+                 scene_dataset: str = "default", check_semantics: bool = True) -> None:
         self.env = env
         self.use_semantic = use_semantic
+        #: Whether a scene without semantic objects is refused (not when replaying actions:
+        #: no detector looks).
+        self.check_semantics = check_semantics
+        self.aliases = load_aliases() if aliases is None else aliases
+        self.scene_dataset = scene_dataset
+        #: The current scene's id and its instances (a scene's annotation is read once).
+        self._scene: Optional[Tuple[str, List[Tuple[int, str]]]] = None
 
-    def _semantic(self) -> Optional[List[Tuple[int, str]]]:
-        """The scene's semantic instances as (id, category name), names mapped through
-        :data:`SEMANTIC_ALIASES`."""
+    def _semantic(self, scene_id: str) -> Optional[List[Tuple[int, str]]]:
+        """The scene's semantic instances as (id, name), names read as topvnav's categories
+        through the alias table (:mod:`topvnav.semantics`); a scene without semantic objects
+        is refused with the fix."""
         if not self.use_semantic:
             return None
-        out = []
-        for obj in self.env.sim.semantic_annotations().objects:
-            if obj is None or obj.category is None:
-                continue
-            name = obj.category.name().lower().strip()
-            name = SEMANTIC_ALIASES.get(name, name.replace(" ", "_"))
-            sid = getattr(obj, "semantic_id", None)
-            out.append((int(sid) if sid is not None else int(obj.id.split("_")[-1]), name))
-        return out
+        if self._scene is None or self._scene[0] != scene_id:
+            annotations = self.env.sim.semantic_annotations()
+            if self.check_semantics:
+                check_loaded(annotations, scene_id, self.scene_dataset)
+            self._scene = (scene_id, scene_instances(annotations, self.aliases))
+        return self._scene[1]
 
     def reset(self) -> Tuple[tuple, Dict[str, Any]]:
         obs = self.env.reset()
@@ -119,7 +115,7 @@ class HabitatEpisodes:
             "start_rotation": [float(v) for v in ep.start_rotation],
             "start_heading": None if heading is None else float(heading),
             "goal_ids": goal_ids,
-            "semantic": self._semantic(),
+            "semantic": self._semantic(ep.scene_id),
             "distance_to_goal": float(self.env.get_metrics().get("distance_to_goal", 0.0)),
         }
 
@@ -230,6 +226,7 @@ def _topvnav_sim(args: argparse.Namespace) -> dict:
 
 
 def _habitat(args: argparse.Namespace) -> dict:
+    aliases = load_aliases(args.aliases)
     habitat = _import_habitat(args.override)
     from habitat.config import read_write
     from habitat.config.default import get_config
@@ -271,7 +268,9 @@ def _habitat(args: argparse.Namespace) -> dict:
     env = habitat.Env(config=config, dataset=dataset)
     _freeze_start_up()
     try:
-        return json.loads(evaluation.run(HabitatEpisodes(env, use_semantic), args.replay))
+        episodes = HabitatEpisodes(env, use_semantic, aliases, str(config.habitat.simulator.scene_dataset),
+                                   check_semantics=not args.replay)
+        return json.loads(evaluation.run(episodes, args.replay))
     finally:
         env.close()
 
@@ -284,13 +283,17 @@ def parser() -> argparse.ArgumentParser:
         "choose the built-in simulator as habitat-lab's: --override habitat.simulator.type=TopvnavSim-v0 with a "
         "dataset from `topvnav episodes --habitat-dataset DIR` (docs/habitat.md).",
     )
+    p.add_argument("--benchmark", choices=sorted(BENCHMARKS),
+                   help="one of the paper's benchmarks: its habitat-lab config and overrides (--list-benchmarks "
+                   "shows them and where the data comes from); --override adds to them")
+    p.add_argument("--list-benchmarks", action="store_true", help="print the benchmarks, their commands and data")
     p.add_argument("--config", help="habitat-lab task config, e.g. benchmark/nav/objectnav/objectnav_hm3d.yaml")
     p.add_argument("--override", action="append",
                    help="a habitat config override, e.g. habitat.dataset.split=val or "
                    "habitat.simulator.type=TopvnavSim-v0 (repeat for several)")
     p.add_argument("--simulator", choices=["habitat", "topvnav-sim"], default="habitat")
     p.add_argument("--split", default=None, help="with --simulator topvnav-sim: val-mini, val, val-mp3d or a split file")
-    p.add_argument("--out", required=True, help="output folder (resumed if it holds results)")
+    p.add_argument("--out", help="output folder (resumed if it holds results)")
     p.add_argument("--limit", type=int, help="only the first N episodes")
     p.add_argument("--shard", help="only shard I of N, e.g. 3/8")
     p.add_argument("--fresh", action="store_true", help="discard earlier results in OUT")
@@ -302,6 +305,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--detector", choices=["simulated", "ground_truth", "http"])
     p.add_argument("--detector-url", help="detection server endpoint (docs/detector-protocol.md)")
     p.add_argument("--topvnav-config", help="a topvnav TOML configuration file")
+    p.add_argument("--aliases", metavar="FILE",
+                   help="the table that reads semantic annotations' names as topvnav's categories (default: the "
+                   "package's semantic_aliases.json; docs/habitat.md)")
     p.add_argument("--replay", metavar="RUN",
                    help="play back the actions of an earlier run's episodes (RUN/maps/*/trajectory.json) instead "
                    "of asking the agent: the same walks, measured again by habitat-lab")
@@ -310,13 +316,24 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Iterable[str]] = None) -> int:
     args = parser().parse_args(None if argv is None else list(argv))
+    if args.list_benchmarks:
+        print(describe())
+        return 0
+    if not args.out:
+        raise SystemExit("--out is required: the folder the records go to")
+    if args.benchmark:
+        if args.config:
+            raise SystemExit(f"--benchmark {args.benchmark} names its config; give --config or --benchmark, not both")
+        given = BENCHMARKS[args.benchmark].arguments()
+        args.config = given[1]
+        args.override = given[3::2] + (args.override or [])
     try:
         if args.simulator == "topvnav-sim":
             args.split = args.split or "val-mini"
             summary = _topvnav_sim(args)
         else:
             if not args.config:
-                raise SystemExit("--config is required with --simulator habitat")
+                raise SystemExit("--config or --benchmark is required with --simulator habitat")
             summary = _habitat(args)
     except (ValueError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -72,7 +72,10 @@ fn a_model_server_answers_the_pipeline_and_a_broken_one_is_counted() {
     let calls = r["reasoner_calls"].as_u64().unwrap();
     assert!(calls >= 2, "{r}");
     assert!(hits.hits() as u64 >= calls);
-    assert!(r["fallbacks"].as_object().unwrap().is_empty(), "{r}");
+    // No question fell back because of the model (TopV-Nav's own hand-overs to the nearest
+    // frontier, when every key area was visited, may happen: they are the method's).
+    let failures = topvnav_eval::record::MODEL_FAILURES;
+    assert!(r["fallbacks"].as_object().unwrap().keys().all(|k| !failures.contains(&k.as_str())), "{r}");
     assert!(!err.contains("warning"), "{err}");
     assert_eq!(summary["fallback_share"].as_f64(), Some(0.0));
     // A model that answers nonsense: every question falls back to the prior, counted, and

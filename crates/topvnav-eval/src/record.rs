@@ -80,6 +80,14 @@ pub struct EpisodeRecord {
     /// (`--reasoner reader`); absent for the others.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<Legibility>,
+    /// The scene's semantic instances whose annotated names mean none of topvnav's
+    /// categories, so that no detector saw them (habitat-sim's scenes; absent when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub unmapped_instances: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 /// Mean metrics over a set of episodes.
@@ -437,6 +445,7 @@ pub fn record_of(
         claimed_goal: Some(agent.stopped_at_goal),
         goals_forgotten: agent.forgotten,
         legibility: stats.legibility,
+        unmapped_instances: outcome.unmapped_instances,
     }
 }
 

@@ -304,6 +304,36 @@ impl NavGrid {
         None
     }
 
+    /// The shortest path from `from` down `field` to one of its sources: at every cell the
+    /// move whose end plus its length is least (the move Dijkstra settled the cell by), so
+    /// the path's length is the field's distance at `from`. `None` when `from` is not
+    /// reached by the field.
+    pub fn descend(&self, field: &DistanceField, from: GridCell) -> Option<Vec<GridCell>> {
+        let mut here = from;
+        if !field.at(self, here).is_finite() {
+            return None;
+        }
+        let mut path = vec![here];
+        while field.at(self, here) > 0.0 {
+            let mut best: Option<(f32, GridCell)> = None;
+            self.for_each_move(here, |n, len| {
+                let v = field.at(self, n) + len;
+                if v.is_finite() && best.is_none_or(|(b, _)| v < b) {
+                    best = Some((v, n));
+                }
+            });
+            let (_, next) = best?;
+            // Every move is at least a cell long: the distance falls at every step, so the
+            // walk ends (the bound only guards against a field that is not this grid's).
+            if field.at(self, next) >= field.at(self, here) || path.len() > self.navigable.len() {
+                return None;
+            }
+            path.push(next);
+            here = next;
+        }
+        Some(path)
+    }
+
     /// Labels of 8-connected navigable components (0 = not navigable), and their sizes
     /// (index 0 unused).
     pub fn components(&self) -> (Vec<u32>, Vec<usize>) {
@@ -416,6 +446,30 @@ mod tests {
                 assert!(fast.iter().zip(&slow).all(|(a, b)| a.to_bits() == b.to_bits()), "seed {seed}");
             }
         }
+    }
+
+    #[test]
+    fn a_descent_walks_the_fields_shortest_path_and_measures_its_distance() {
+        let world = World::new(crate::procgen::generate_house(40_004));
+        let grid = NavGrid::build(&world, 0.18, 0.88, 0.05);
+        let cells: Vec<GridCell> = grid.navigable_cells().collect();
+        let (goal, start) = (cells[cells.len() / 3], cells[2 * cells.len() / 3]);
+        let field = grid.distance_field(&[goal]);
+        let path = grid.descend(&field, start).expect("a path");
+        assert_eq!((path[0], *path.last().unwrap()), (start, goal));
+        // Each hop is one of the grid's moves, and their lengths add up to the distance.
+        let mut length = 0.0f64;
+        for w in path.windows(2) {
+            let (dx, dy) = (w[1].x as i32 - w[0].x as i32, w[1].y as i32 - w[0].y as i32);
+            assert!(dx.abs() <= 3 && dy.abs() <= 3 && (dx, dy) != (0, 0));
+            assert!(grid.is_navigable(w[1]));
+            length += grid.center(w[0]).distance(grid.center(w[1]));
+        }
+        let d = f64::from(field.at(&grid, start));
+        assert!((length - d).abs() < 1e-3 * d.max(1.0), "{length} vs {d}");
+        // A cell the field never reached has no path.
+        let walled = grid.distance_field(&[]);
+        assert!(grid.descend(&walled, start).is_none());
     }
 
     #[test]

@@ -3,8 +3,9 @@
 //! goal. It uses privileged information (the goal region's distance field) and exists to
 //! validate dynamics, geodesics and metrics: on `val-mini` it must reach SR 100%.
 
-use crate::dynamics::{apply, AgentState};
+use crate::dynamics::{apply, AgentState, BodyConfig};
 use crate::env::Env;
+use crate::world::World;
 use topvnav_core::geometry::wrap_angle;
 use topvnav_core::{Action, WorldPoint};
 
@@ -57,62 +58,74 @@ pub fn oracle_action(env: &Env) -> Action {
     if state.pitch.abs() > 1e-9 {
         return if state.pitch < 0.0 { Action::LookUp } else { Action::LookDown };
     }
-    // Greedy on the true dynamics: for every number of turns k (left or right), simulate
-    // k turns and then one or two forward steps, and score the geodesic distance reached;
-    // a small cost per turn prefers going straight. The first action of the best plan wins.
-    let here = region.distance_near(grid, p);
-    let turns = (180.0 / agent.turn_deg).round() as i32;
+    let distance = |q: WorldPoint| region.distance_near(grid, q);
+    // Its own stop is decided above, so the search never ends early on reaching the region.
+    greedy_step(world, agent, state, &distance, f64::NEG_INFINITY).unwrap_or(Action::TurnLeft)
+}
+
+/// The next move of a walker going down `distance` (geodesic metres to its goal) with the
+/// body `body` from `state`, level camera assumed: greedy on the true dynamics (for every
+/// number of turns k, left or right, simulate k turns and one or two forward steps and
+/// score the distance reached; a small cost per turn prefers going straight), and where no
+/// short plan makes progress (a corner, a tight door, a goal nearer than a step) the first
+/// action of the shortest sequence that ends 0.2 m closer or within `done` metres of the
+/// goal. `None` when nothing found gets closer. The oracle's walk and the habitat-lab
+/// backend's greedy follower are this.
+pub fn greedy_step(
+    world: &World,
+    body: &BodyConfig,
+    state: &AgentState,
+    distance: &dyn Fn(WorldPoint) -> f64,
+    done: f64,
+) -> Option<Action> {
+    let here = distance(state.pose.position);
+    let turns = (180.0 / body.turn_deg).round() as i32;
     let mut best: Option<(f64, i32)> = None;
     for k in -turns..=turns {
         let mut s = *state;
         let turn = if k > 0 { Action::TurnLeft } else { Action::TurnRight };
         for _ in 0..k.abs() {
-            apply(world, agent, &mut s, turn);
+            apply(world, body, &mut s, turn);
         }
-        let first = apply(world, agent, &mut s, Action::MoveForward);
+        let first = apply(world, body, &mut s, Action::MoveForward);
         if first.moved < 1e-6 {
             continue;
         }
-        let d1 = region.distance_near(grid, s.pose.position);
-        apply(world, agent, &mut s, Action::MoveForward);
-        let d2 = region.distance_near(grid, s.pose.position);
+        let d1 = distance(s.pose.position);
+        apply(world, body, &mut s, Action::MoveForward);
+        let d2 = distance(s.pose.position);
         let score = d1.min(d2 + 0.05) + TURN_COST * f64::from(k.abs());
         if best.is_none_or(|(b, _)| score < b - 1e-9) {
             best = Some((score, k));
         }
     }
     match best {
-        Some((score, 0)) if score < here - 0.01 => Action::MoveForward,
-        Some((score, k)) if score < here - 0.01 => {
-            if k > 0 {
-                Action::TurnLeft
-            } else {
-                Action::TurnRight
-            }
-        }
-        // No short plan makes progress (a corner or a tight door): search deeper.
-        _ => escape(env, here).unwrap_or(Action::TurnLeft),
+        Some((score, 0)) if score < here - 0.01 => Some(Action::MoveForward),
+        Some((score, k)) if score < here - 0.01 => Some(if k > 0 { Action::TurnLeft } else { Action::TurnRight }),
+        _ => escape(world, body, state, distance, (here - 0.2).max(done)),
     }
 }
 
 /// Breadth-first search over action sequences (forward, left, right) on the true
-/// dynamics for the first action of the shortest sequence that ends 0.2 m closer to the
-/// goal; `None` if none is found within the budget.
-fn escape(env: &Env, here: f64) -> Option<Action> {
+/// dynamics for the first action of the shortest sequence that ends with the goal nearer
+/// than `target` metres; `None` if none is found within the budget.
+fn escape(
+    world: &World,
+    body: &BodyConfig,
+    state: &AgentState,
+    distance: &dyn Fn(WorldPoint) -> f64,
+    target: f64,
+) -> Option<Action> {
     use std::collections::{HashSet, VecDeque};
-    let world = &env.house().world;
-    let grid = &env.house().grid;
-    let region = env.goal_region();
-    let agent = &env.config().body;
     let key = |s: &AgentState| {
-        let h = (s.pose.heading / agent.turn_deg.to_radians()).round() as i64;
+        let h = (s.pose.heading / body.turn_deg.to_radians()).round() as i64;
         ((s.pose.position.x * 100.0).round() as i64, (s.pose.position.y * 100.0).round() as i64, h)
     };
     let mut seen = HashSet::new();
     let mut queue = VecDeque::new();
-    seen.insert(key(env.state()));
+    seen.insert(key(state));
     for a in [Action::MoveForward, Action::TurnLeft, Action::TurnRight] {
-        queue.push_back((*env.state(), a, a));
+        queue.push_back((*state, a, a));
     }
     let mut budget = 20_000;
     while let Some((mut s, first, a)) = queue.pop_front() {
@@ -120,11 +133,11 @@ fn escape(env: &Env, here: f64) -> Option<Action> {
         if budget == 0 {
             return None;
         }
-        apply(world, agent, &mut s, a);
+        apply(world, body, &mut s, a);
         if !seen.insert(key(&s)) {
             continue;
         }
-        if region.distance_near(grid, s.pose.position) < here - 0.2 {
+        if distance(s.pose.position) < target {
             return Some(first);
         }
         for next in [Action::MoveForward, Action::TurnLeft, Action::TurnRight] {

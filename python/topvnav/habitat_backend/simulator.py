@@ -15,7 +15,11 @@ What habitat-lab 0.3's ObjectNav path calls, and what each does here:
 * ``get_agent_state`` (position, ``np.quaternion`` rotation), ``set_agent_state``,
   ``get_observations_at``, ``geodesic_distance`` (to a point or to the nearest of many
   view points, on our 5 cm grid), ``sample_navigable_point``, ``is_navigable``,
-  ``previous_step_collided``, ``semantic_annotations``, ``seed``, ``close``, ``render``.
+  ``previous_step_collided``, ``semantic_annotations``, ``seed``, ``close``, ``render``;
+* habitat-sim's path finding: ``pathfinder`` (``is_navigable``, ``snap_point``,
+  ``get_random_navigable_point``, ``find_path`` of a ``ShortestPath`` or
+  ``MultiGoalShortestPath``, ``island_radius``, ``navigable_area``, ``get_bounds``,
+  ``seed``) and ``make_greedy_follower``, as habitat-lab's ``ShortestPathFollower`` uses it.
 
 Every frame conversion happens in the Rust core (``topvnav_core::habitat``,
 ``topvnav_sim::habitat_dataset``).
@@ -279,6 +283,7 @@ class TopvnavSim(Simulator):
         self._collided = False
         self._cached: Optional[tuple] = None
         self._targets: Optional[tuple] = None
+        self._pathfinder = _PathFinder(self)
         self.reconfigure(config)
 
     # --- configuration and episodes ---------------------------------------------------
@@ -300,6 +305,7 @@ class TopvnavSim(Simulator):
             self._native.load(str(habitat_config.scene))
             self._scene = habitat_config.scene
             self._targets = None
+            self._pathfinder.scene_changed()
         agent = get_agent_config(habitat_config)
         if agent.is_set_start_state:
             self._start = (list(agent.start_position), list(agent.start_rotation))
@@ -431,6 +437,31 @@ class TopvnavSim(Simulator):
     def is_navigable(self, point: Sequence[float]) -> bool:
         return bool(self._native.is_navigable([float(v) for v in point]))
 
+    @property
+    def pathfinder(self) -> "_PathFinder":
+        """habitat-sim's ``sim.pathfinder``: one object for the simulator's life, answering
+        for the house loaded now (as habitat-sim's reloads its navmesh with the scene)."""
+        return self._pathfinder
+
+    def make_greedy_follower(
+        self,
+        agent_id: int = 0,
+        goal_radius: Optional[float] = None,
+        *,
+        stop_key: Any = None,
+        forward_key: Any = None,
+        left_key: Any = None,
+        right_key: Any = None,
+        fix_thrashing: bool = True,
+        thrashing_threshold: int = 16,
+    ) -> "_GreedyFollower":
+        """habitat-sim's ``make_greedy_follower``, as habitat-lab's
+        ``ShortestPathFollower`` calls it: a follower whose ``next_action_along(goal)``
+        gives the key of the next action towards ``goal``."""
+        radius = 0.1 if goal_radius is None else float(goal_radius)
+        keys = {0: stop_key, 1: forward_key, 2: left_key, 3: right_key}
+        return _GreedyFollower(self, radius, keys)
+
     def semantic_annotations(self) -> _SemanticScene:
         return _SemanticScene([_Object(i, c, ctr, size) for i, c, ctr, size in self._native.objects()])
 
@@ -453,6 +484,88 @@ class TopvnavSim(Simulator):
         """The sensors' readings of the latest frame (rendered by whatever moved the agent
         or its camera last; a stop renders nothing and reads the same frame)."""
         return self._sensor_suite.get_observations()
+
+
+class _PathFinder:
+    """The subset of habitat-sim's ``habitat_sim.nav.PathFinder`` that habitat-lab and its
+    users call, over the built-in simulator's grid (``NativePathFinder``)."""
+
+    is_loaded = True
+
+    def __init__(self, sim: "TopvnavSim") -> None:
+        self._sim = sim
+        self._house: Any = None
+        self._seed: Optional[int] = None
+
+    def scene_changed(self) -> None:
+        """The simulator loaded another house: answer for that one from now on."""
+        self._house = None
+
+    @property
+    def _native(self) -> Any:
+        if self._house is None:
+            self._house = self._sim._native.pathfinder()
+            if self._seed is not None:
+                self._house.seed(self._seed)
+        return self._house
+
+    def is_navigable(self, pt: Sequence[float], max_y_delta: float = 0.5) -> bool:
+        return bool(self._native.is_navigable([float(v) for v in pt]))
+
+    def snap_point(self, point: Sequence[float], island_index: int = -1) -> np.ndarray:
+        snapped = self._native.snap_point([float(v) for v in point])
+        return np.array(snapped if snapped is not None else [math.nan] * 3, dtype=np.float32)
+
+    def get_random_navigable_point(self, max_tries: int = 10, island_index: int = -1) -> np.ndarray:
+        return np.array(self._native.random_navigable_point(), dtype=np.float32)
+
+    def seed(self, new_seed: int) -> None:
+        self._seed = int(new_seed)
+        self._native.seed(self._seed)
+
+    def find_path(self, path: Any) -> bool:
+        """Fills ``path.points`` and ``path.geodesic_distance`` of a ``ShortestPath``
+        (``requested_end``) or ``MultiGoalShortestPath`` (``requested_ends``); whether a
+        path was found."""
+        ends = getattr(path, "requested_ends", None)
+        if ends is None:
+            ends = [path.requested_end]
+        points, distance = self._native.find_path(
+            [float(v) for v in path.requested_start], [[float(v) for v in e] for e in ends]
+        )
+        path.points = [np.array(p, dtype=np.float32) for p in points]
+        path.geodesic_distance = float(distance)
+        return math.isfinite(distance)
+
+    def island_radius(self, pt: Sequence[float]) -> float:
+        return float(self._native.island_radius([float(v) for v in pt]))
+
+    @property
+    def navigable_area(self) -> float:
+        return float(self._native.navigable_area())
+
+    def get_bounds(self) -> tuple:
+        lo, hi = self._native.bounds()
+        return np.array(lo, dtype=np.float32), np.array(hi, dtype=np.float32)
+
+
+class _GreedyFollower:
+    """habitat-sim's ``GreedyGeodesicFollower`` over the built-in simulator: the next
+    action towards a goal point, chosen on the true dynamics (``NativeSim.greedy_action``,
+    the oracle's own step)."""
+
+    def __init__(self, sim: "TopvnavSim", goal_radius: float, keys: Dict[int, Any]) -> None:
+        self._sim = sim
+        self._radius = goal_radius
+        self._keys = keys
+
+    def next_action_along(self, goal_pos: Sequence[float]) -> Any:
+        action = self._sim._native.greedy_action([float(v) for v in goal_pos], self._radius)
+        if action is None:
+            import habitat_sim
+
+            raise habitat_sim.errors.GreedyFollowerError("no action gets closer to the goal")
+        return self._keys[int(action)]
 
 
 _ = habitat  # habitat-lab is imported for its registry before the class registers

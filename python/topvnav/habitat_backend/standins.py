@@ -5,10 +5,11 @@ habitat-lab imports the three modules at import time, all over its package, thou
 ObjectNav task, dataset, sensors and measures need none of them once the simulator is
 another one (``TopvnavSim-v0``). The stand-ins answer every attribute with an inert
 placeholder class, so those imports and class definitions succeed; calling into
-habitat-sim through them is never meaningful. Two things are real, because habitat-lab's
-``look_up`` / ``look_down`` actions use them at run time on any simulator: magnum's
-``Deg``, ``Rad``, ``Vector3`` and ``Quaternion`` (rotation about an axis, product,
-``angle``), enough to tilt a sensor.
+habitat-sim through them is never meaningful. A few things are real, because habitat-lab uses them at run time on any simulator:
+magnum's ``Deg``, ``Rad``, ``Vector3`` and ``Quaternion`` (rotation about an axis, product,
+``angle``), enough for the look actions to tilt a sensor; and habitat-sim's path requests
+``ShortestPath`` and ``MultiGoalShortestPath`` and ``errors.GreedyFollowerError``, which
+habitat-lab's ``ShortestPathFollower`` and users of ``sim.pathfinder`` build and catch.
 
 Opt in explicitly, before habitat-lab is first imported::
 
@@ -90,6 +91,8 @@ class _StandInModule(types.ModuleType):
         full = f"{self.__name__}.{name}"
         if full in sys.modules:
             return sys.modules[full]
+        if full in _REAL:  # a submodule with real pieces: the module itself
+            return importlib.import_module(full)
         value = _placeholder(full)
         setattr(self, name, value)
         return value
@@ -184,7 +187,43 @@ class Quaternion(metaclass=_Placeholder):
         return f"Quaternion({tuple(self.vector)}, {self.scalar})"
 
 
-_REAL = {"magnum": {"Rad": Rad, "Deg": Deg, "Vector3": Vector3, "Quaternion": Quaternion}}
+# habitat-sim's few real pieces --------------------------------------------------------
+
+
+class ShortestPath:
+    """A path request (habitat-sim's ``ShortestPath``): fill ``requested_start`` and
+    ``requested_end``; a simulator's ``pathfinder.find_path`` fills ``points`` and
+    ``geodesic_distance``."""
+
+    def __init__(self) -> None:
+        self.requested_start = Vector3()
+        self.requested_end = Vector3()
+        self.points: list = []
+        self.geodesic_distance = math.inf
+
+
+class MultiGoalShortestPath:
+    """A path request to the nearest of several ends (habitat-sim's
+    ``MultiGoalShortestPath``): ``requested_start`` and ``requested_ends``."""
+
+    def __init__(self) -> None:
+        self.requested_start = Vector3()
+        self.requested_ends: list = []
+        self.points: list = []
+        self.geodesic_distance = math.inf
+
+
+class GreedyFollowerError(RuntimeError):
+    """habitat-sim's ``errors.GreedyFollowerError``: a greedy follower found no action that
+    gets closer (habitat-lab's ``ShortestPathFollower`` catches it)."""
+
+
+_REAL = {
+    "magnum": {"Rad": Rad, "Deg": Deg, "Vector3": Vector3, "Quaternion": Quaternion},
+    "habitat_sim": {"ShortestPath": ShortestPath, "MultiGoalShortestPath": MultiGoalShortestPath},
+    "habitat_sim.errors": {"GreedyFollowerError": GreedyFollowerError},
+    "habitat_sim.nav": {"ShortestPath": ShortestPath, "MultiGoalShortestPath": MultiGoalShortestPath},
+}
 
 
 class _Finder(importlib.abc.MetaPathFinder, importlib.abc.Loader):

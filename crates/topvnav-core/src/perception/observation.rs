@@ -132,13 +132,17 @@ pub struct DepthImage<'a> {
 pub const NO_RETURN_MARGIN: f64 = 0.01;
 
 impl<'a> DepthImage<'a> {
-    /// The depths that are surfaces rather than "nothing seen", metres: above 0 and below
-    /// this frame's maximum range less [`NO_RETURN_MARGIN`]. Every reader of depth (the map,
-    /// object fusion) takes the range from the frame itself, so a 3 m sensor's no-return
-    /// pixels are as empty as a 5 m sensor's.
+    /// The depths that are surfaces rather than "nothing seen", metres: above this frame's
+    /// minimum range and below its maximum range less [`NO_RETURN_MARGIN`] (both ends
+    /// excluded). Every reader of depth (the map, object fusion) takes the range from the
+    /// frame itself, so a 3 m sensor's no-return pixels are as empty as a 5 m sensor's. A
+    /// value at the minimum is no return either: habitat-lab's depth sensor clips habitat-
+    /// sim's holes (a ray that hit no mesh reads 0) up to `min_depth`, where they cannot be
+    /// told from a surface nearer than the sensor's range, and such a surface, read at the
+    /// minimum, would place its obstacle behind itself and mark free the floor it stands on.
     #[inline]
     pub fn surface_range(&self) -> (f64, f64) {
-        (0.0, f64::from(self.max) - NO_RETURN_MARGIN)
+        (f64::from(self.min).max(0.0), f64::from(self.max) - NO_RETURN_MARGIN)
     }
 
     /// The image of a sensor's values in `encoding` (of a range `min..max` metres): metres

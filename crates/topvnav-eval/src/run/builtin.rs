@@ -52,6 +52,7 @@ impl Environment for BuiltinEnv {
             end_reason: env.end().unwrap_or(topvnav_sim::env::EndReason::StepLimit),
             goal_seen_step: env.goal_seen_at(),
             stopped_at_false_detection: env.stopped_at_false_detection(claimed),
+            unmapped_instances: 0,
         }
     }
 

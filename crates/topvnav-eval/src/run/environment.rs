@@ -32,6 +32,9 @@ pub struct Outcome {
     pub goal_seen_step: Option<usize>,
     /// Whether a failed stop the agent claimed was at a false detection (privileged).
     pub stopped_at_false_detection: bool,
+    /// The scene's semantic instances whose annotated names mean none of topvnav's
+    /// categories (no detector sees them; 0 on the built-in simulator).
+    pub unmapped_instances: u32,
 }
 
 /// An episode's world, stepped by the loop.

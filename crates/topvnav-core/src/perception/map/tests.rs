@@ -198,3 +198,47 @@ fn a_sensors_own_range_decides_what_no_return_is() {
     near.integrate(&facing(2.98, 3.0));
     assert!(count(&near, cell_flags::OBSTACLE) >= 16, "{}", count(&near, cell_flags::OBSTACLE));
 }
+
+/// A frame as habitat-lab hands it over: habitat-sim renders 0 where a ray hit no mesh (a
+/// hole in a scan, a window), habitat-lab clips it up to `min_depth` (0.5 m) and normalises;
+/// such pixels are no return, not a surface half a metre ahead.
+#[test]
+fn habitat_sims_holes_clipped_to_min_depth_mark_nothing() {
+    use crate::habitat::DepthEncoding;
+    let count = |m: &TopViewMap, flag: u8| m.raw().iter().filter(|f| **f & flag != 0).count();
+    let fresh = || TopViewMap::new(MapConfig { size: 200, ..MapConfig::default() }, WorldPoint::new(0.0, 0.0));
+    let (w, h, min, max) = (64usize, 48usize, 0.5f32, 5.0f32);
+    // Left half holes (0), right half a wall 2.0 m ahead, as habitat-sim renders them.
+    let raw: Vec<f32> = (0..w * h).map(|i| if i % w < w / 2 { 0.0 } else { 2.0 }).collect();
+    for encoding in [DepthEncoding::Normalized, DepthEncoding::Metres] {
+        let mut sensor = raw.clone();
+        encoding.encode_clipped(&mut sensor, min, max);
+        let metres = encoding.decode_all(&sensor, min, max);
+        assert_eq!(metres[0], min, "{encoding:?}: a hole reaches the agent at min_depth");
+        let mut obs = facing(2.0, max);
+        obs.depth = DepthImage { width: w as u32, height: h as u32, data: metres.into(), min, max };
+        let mut map = fresh();
+        map.integrate(&obs);
+        let g = map.geometry;
+        let obstacles: Vec<WorldPoint> = map
+            .raw()
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| **f & cell_flags::OBSTACLE != 0)
+            .map(|(i, _)| g.center(g.cell_at(i)))
+            .collect();
+        // The wall's 8 columns (stride 4 over the right half) mark it; the holes mark none.
+        assert!(obstacles.len() >= 8, "{encoding:?}: {} obstacle cells", obstacles.len());
+        for p in &obstacles {
+            assert!((1.9..2.1).contains(&p.x), "{encoding:?}: an obstacle at x = {} (a hole read as a wall)", p.x);
+            assert!(p.y <= 0.05, "{encoding:?}: an obstacle on the holes' side (y = {})", p.y);
+        }
+        // A frame of nothing but holes explores the footprint alone.
+        let mut empty = fresh();
+        let mut holes = vec![0.0f32; w * h];
+        encoding.encode_clipped(&mut holes, min, max);
+        obs.depth.data = encoding.decode_all(&holes, min, max).into();
+        empty.integrate(&obs);
+        assert_eq!(count(&empty, cell_flags::OBSTACLE), 0, "{encoding:?}");
+    }
+}
