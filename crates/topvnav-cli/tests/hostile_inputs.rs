@@ -97,24 +97,7 @@ fn redirects_are_never_followed_and_are_counted_with_their_target() {
     // A detection server that redirects: every frame fails as `redirect`, said at the end.
     let det = Server::repeating(Reply::status(307, "{}").header("Location", &good.url("/detect")));
     let out = dir.join("det");
-    let (ok, text) = topvnav(&[
-        "eval",
-        "--split",
-        "val-mini",
-        "--limit",
-        "1",
-        "--config",
-        &cfg,
-        "--reasoner",
-        "frontier",
-        "--detector",
-        "http",
-        "--detector-url",
-        &det.url("/detect"),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let (ok, text) = eval_with_detector(&cfg, &det.url("/detect"), &out);
     assert!(ok, "{text}");
     let r = &records(&out)[0];
     assert_eq!(r["detector_failures"]["redirect"], r["detector_frames"], "{r}");
@@ -292,24 +275,7 @@ fn a_detector_reply_of_600000_vertices_or_invalid_scores_is_cut_and_counted() {
     let det = Server::repeating(Reply::ok(body));
     let out = dir.join("out");
     let cfg = short(&dir);
-    let (ok, text) = topvnav(&[
-        "eval",
-        "--split",
-        "val-mini",
-        "--limit",
-        "1",
-        "--config",
-        &cfg,
-        "--reasoner",
-        "frontier",
-        "--detector",
-        "http",
-        "--detector-url",
-        &det.url("/detect"),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let (ok, text) = eval_with_detector(&cfg, &det.url("/detect"), &out);
     assert!(ok, "{text}");
     let r = &records(&out)[0];
     let frames = r["detector_frames"].as_u64().unwrap();
@@ -343,24 +309,7 @@ fn server_addresses_are_checked_and_a_silent_detector_is_said() {
     // give the share.
     let det = Server::repeating(Reply::status(500, "{}"));
     let cfg = short(&dir);
-    let (ok, text) = topvnav(&[
-        "eval",
-        "--split",
-        "val-mini",
-        "--limit",
-        "1",
-        "--config",
-        &cfg,
-        "--reasoner",
-        "frontier",
-        "--detector",
-        "http",
-        "--detector-url",
-        &det.url("/detect"),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let (ok, text) = eval_with_detector(&cfg, &det.url("/detect"), &out);
     assert!(ok, "{text}");
     assert!(text.contains("warning: the detector gave no answer for"), "{text}");
     let s: serde_json::Value =
@@ -432,4 +381,28 @@ fn numbers_the_parser_refuses_are_named_and_a_forced_stop_that_counts_is_said() 
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["forced_stop_counts"], true, "{s}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// One `val-mini` episode of the frontier explorer with the HTTP detector at `url`, into
+/// `out`: whether it succeeded, and what it printed.
+fn eval_with_detector(cfg: &str, url: &str, out: &std::path::Path) -> (bool, String) {
+    let out = out.to_str().unwrap();
+    topvnav(&[
+        "eval",
+        "--split",
+        "val-mini",
+        "--limit",
+        "1",
+        "--config",
+        cfg,
+        "--reasoner",
+        "frontier",
+        "--detector",
+        "http",
+        "--detector-url",
+        url,
+        "--out",
+        out,
+        "--quiet",
+    ])
 }
