@@ -282,6 +282,9 @@ pub fn print_table(s: &Summary) {
         row(cat, m);
     }
     row("all", &s.overall);
+    for note in s.model_notes() {
+        println!("{note}");
+    }
     if let Some(l) = &s.legibility {
         println!(
             "legibility of {} images: labels read {:.1}% ({} of {}, {} misread), markers read {:.1}% ({} of {})",

@@ -73,6 +73,19 @@ fn redirects_are_never_followed_and_are_counted_with_their_target() {
     let far = Server::repeating(Reply::status(302, "{}").header("Location", "http://10.255.255.1/v1/chat/completions"));
     let good = Server::repeating(Reply::chat("{\"center\": [25, 25], \"target\": [25, 25], \"scores\": {\"1\": 1}}"));
     let near = Server::repeating(Reply::status(301, "{}").header("Location", &good.url("/v1/chat/completions")));
+    // The preflight question meets the redirect first: the run stops at once, saying where
+    // it pointed.
+    let (ok, text) = model_run(&far.url("/v1"), &dir.join("checked"), &cfg, &[]);
+    assert!(
+        !ok && text.contains(
+            "HTTP 302 redirecting to \"http://10.255.255.1/v1/chat/completions\"; redirects are never followed"
+        ),
+        "{text}"
+    );
+    // Without it, every question is refused as a redirect and counted.
+    let unchecked = dir.join("unchecked.toml");
+    std::fs::write(&unchecked, std::fs::read_to_string(&cfg).unwrap() + "preflight = false\n").unwrap();
+    let cfg = unchecked.to_str().unwrap().to_string();
     for (server, target) in [(&far, "http://10.255.255.1/v1/chat/completions".to_string()), (&near, good.url("/v1"))] {
         let out = dir.join(format!("out-{}", server.hits()));
         let (ok, text) = model_run(&server.url("/v1"), &out, &cfg, &["--save-maps"]);

@@ -15,12 +15,8 @@ fn eval(url: &str, out: &std::path::Path, extra: &[&str]) -> serde_json::Value {
     eval_with_output(url, out, extra).0
 }
 
-/// [`eval`], with the run's standard error and summary.
-fn eval_with_output(
-    url: &str,
-    out: &std::path::Path,
-    extra: &[&str],
-) -> (serde_json::Value, String, serde_json::Value) {
+/// `topvnav eval` of three `val-mini` episodes with the model at `url`, as it ends.
+fn run_eval(url: &str, out: &std::path::Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "eval",
         "--split",
@@ -39,7 +35,16 @@ fn eval_with_output(
         "--fresh",
     ];
     args.extend_from_slice(extra);
-    let o = common::bin().args(&args).output().unwrap();
+    common::bin().args(&args).output().unwrap()
+}
+
+/// [`eval`], with the run's standard error and summary.
+fn eval_with_output(
+    url: &str,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> (serde_json::Value, String, serde_json::Value) {
+    let o = run_eval(url, out, extra);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
     let recs: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
@@ -78,14 +83,21 @@ fn a_model_server_answers_the_pipeline_and_a_broken_one_is_counted() {
     assert!(r["fallbacks"].as_object().unwrap().keys().all(|k| !failures.contains(&k.as_str())), "{r}");
     assert!(!err.contains("warning"), "{err}");
     assert_eq!(summary["fallback_share"].as_f64(), Some(0.0));
+    assert_eq!(summary["model_answered"], true, "{summary}");
+    // Every question was asked under its answer's schema; the server did not refuse it.
+    assert!(summary.get("structured_refused").is_none(), "{summary}");
     // A model that answers nonsense: every question falls back to the prior, counted, and
     // the run says loudly that its numbers are not the model's; no bad answer is cached.
     let (url, _) = serve("I cannot help with that.");
     let (r, err, summary) = eval_with_output(&url, &dir.join("bad"), &[]);
     let unusable = r["fallbacks"]["unusable_reply"].as_u64().unwrap();
     assert_eq!(unusable, r["reasoner_calls"].as_u64().unwrap(), "{r}");
-    assert!(err.contains("were answered by the built-in reasoner because the model failed"), "{err}");
+    assert!(
+        err.contains("were answered by the built-in reasoner because the model failed; mostly unusable_reply"),
+        "{err}"
+    );
     assert_eq!(summary["fallback_share"].as_f64(), Some(1.0));
+    assert_eq!(summary["model_answered"], false, "{summary}");
     let cached = std::fs::read_dir(dir.join("bad").join("cache")).map(|d| d.count()).unwrap_or(0);
     assert_eq!(cached, 0, "an unusable reply was cached");
     // The saved decision says why the model was not used, with the prompt that was sent.
@@ -122,6 +134,64 @@ fn a_model_server_answers_the_pipeline_and_a_broken_one_is_counted() {
     let before = hits.hits();
     eval(&url, &dir.join("cached"), &[]);
     assert!(hits.hits() > before, "--fresh kept the old cache");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_server_that_cannot_answer_stops_the_run_before_its_first_episode() {
+    let dir = std::env::temp_dir().join(format!("topvnav-preflight-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    // vLLM's answer to a model name it does not serve.
+    let body = r#"{"error":{"message":"The model `fake-vlm` does not exist.","type":"NotFoundError","param":"model","code":404}}"#;
+    let server = Server::repeating(Reply::status(404, body));
+    let o = run_eval(&server.url("/v1"), &dir, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("did not answer a first test question: HTTP status 404: The model `fake-vlm` does not exist."),
+        "{err}"
+    );
+    assert!(err.contains("hint:") && err.contains("/models lists the names"), "{err}");
+    assert_eq!(server.hits(), 1, "one question, not one per step");
+    let records = std::fs::read_to_string(dir.join("episodes.jsonl")).unwrap_or_default();
+    assert!(records.is_empty(), "{records}");
+    // Without the preflight, the first questions of an episode failing alike stop the run.
+    let cfg = dir.join("no-preflight.toml");
+    std::fs::write(&cfg, "[reasoner.openai]\npreflight = false\nretries = 0\n").unwrap();
+    let o = run_eval(&server.url("/v1"), &dir, &["--config", cfg.to_str().unwrap(), "--cache", "off"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains(
+            "answered the first 3 questions of an episode with HTTP 404: The model `fake-vlm` does not exist."
+        ),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_server_that_refuses_the_answer_schema_is_asked_for_free_text_and_the_run_says_so() {
+    let dir = std::env::temp_dir().join(format!("topvnav-free-text-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let good = Reply::chat(&answer("", [25.5, 25.5], 0.9));
+    let server = Server::answering(move |body| {
+        if body.contains("\"response_format\"") {
+            Reply::status(
+                400,
+                r#"{"error":{"message":"response_format json_schema is not supported by this server","type":"BadRequestError","param":null,"code":400}}"#,
+            )
+        } else {
+            good.clone()
+        }
+    });
+    let (_, err, summary) = eval_with_output(&server.url("/v1"), &dir, &["--cache", "off"]);
+    assert_eq!(err.matches("refused structured answers").count(), 1, "said once: {err}");
+    assert!(summary["structured_refused"].as_str().unwrap().contains("json_schema is not supported"), "{summary}");
+    assert_eq!(summary["model_answered"], true, "{summary}");
+    assert_eq!(summary["fallback_share"].as_f64(), Some(0.0), "no question fell back for it");
+    let with_schema = server.bodies().iter().filter(|b| b.contains("\"response_format\"")).count();
+    assert_eq!(with_schema, 1, "only the preflight was asked under the schema");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -9,7 +9,9 @@ use topvnav_core::perception::detection::Detector;
 use topvnav_core::reasoning::decision::{DecisionLog, GoalSelector, NearestFrontier};
 use topvnav_core::reasoning::topv::TopVNav;
 use topvnav_core::Category;
-use topvnav_mllm::{CacheMode, HttpDetector, OpenAiReasoner, PriorReasoner, Prompts, ReaderReasoner, WithFallback};
+use topvnav_mllm::{
+    CacheMode, HttpDetector, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, ReaderReasoner, WithFallback,
+};
 
 /// The decision maker of `cfg`; a model's reply cache defaults to `out/cache`.
 pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, ConfigError> {
@@ -18,12 +20,7 @@ pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, C
         ReasonerKind::Frontier => Box::new(NearestFrontier),
         ReasonerKind::Prior => Box::new(TopVNav::new(cfg.topvnav, Box::new(prior(cfg)))),
         ReasonerKind::Openai => {
-            let mut oc = r.openai.clone();
-            oc.api_key = std::env::var(&oc.api_key_env).ok().filter(|k| !k.is_empty());
-            oc.reasoning = r.reasoning;
-            let dir = r.cache_dir.as_ref().map(PathBuf::from).unwrap_or_else(|| out.join("cache"));
-            oc.cache = (r.cache != CacheMode::Off).then_some((dir, r.cache));
-            let client = OpenAiReasoner::new(oc, prompts(cfg)?);
+            let client = OpenAiReasoner::new(openai_config(cfg, Some(out)), prompts(cfg)?);
             Box::new(TopVNav::new(cfg.topvnav, Box::new(WithFallback::with_backup(Box::new(client), prior(cfg)))))
         }
         // No fallback to the prior reasoner, which reads the layout record: what the reader
@@ -32,6 +29,31 @@ pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, C
             Box::new(TopVNav::new(cfg.topvnav, Box::new(ReaderReasoner::new(prompts(cfg)?, r.reasoning))))
         }
     })
+}
+
+/// The model client's settings of `cfg`: its `[reasoner.openai]`, the key read from its
+/// variable, image or text, and the reply cache (in `out/cache` unless the configuration
+/// names one; none without `out`).
+pub fn openai_config(cfg: &EvalConfig, out: Option<&Path>) -> OpenAiConfig {
+    let r = &cfg.reasoner;
+    let mut oc = r.openai.clone();
+    oc.api_key = std::env::var(&oc.api_key_env).ok().filter(|k| !k.is_empty());
+    oc.reasoning = r.reasoning;
+    let dir = r.cache_dir.as_ref().map(PathBuf::from).or_else(|| out.map(|o| o.join("cache")));
+    oc.cache = dir.filter(|_| r.cache != CacheMode::Off).map(|d| (d, r.cache));
+    oc
+}
+
+/// Asks the model server of a `--reasoner openai` run its preflight question, unless
+/// `reasoner.openai.preflight` is off or the run asks no server (`Ok(false)`); `Ok(true)`
+/// when it answered.
+pub fn preflight(cfg: &EvalConfig) -> Result<bool, crate::run::RunError> {
+    if cfg.reasoner.kind != ReasonerKind::Openai || !cfg.reasoner.openai.preflight {
+        return Ok(false);
+    }
+    let mut client = OpenAiReasoner::new(openai_config(cfg, None), prompts(cfg)?);
+    client.preflight()?;
+    Ok(true)
 }
 
 /// The prompt templates of `cfg`: the built-in ones, or those of `reasoner.prompts_dir`.

@@ -36,6 +36,9 @@ pub struct EpisodeRecord {
     /// Fallbacks by cause.
     #[serde(default)]
     pub fallbacks: BTreeMap<String, u32>,
+    /// The model's questions that failed with an HTTP error, by status (absent when none).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub http_statuses: BTreeMap<String, u32>,
     /// Detector failures by cause (`timeout`, `http_error`, `transport`, `unusable_reply`);
     /// each such frame had no detections.
     #[serde(default)]
@@ -146,12 +149,30 @@ pub struct Summary {
     /// The images' legibility over all episodes, for a picture-reading reasoner.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<Legibility>,
+    /// The model's failures by cause ([`MODEL_FAILURES`]), over all episodes (absent when
+    /// none).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub model_failures: BTreeMap<String, u64>,
+    /// The model's questions that failed with an HTTP error, by status (absent when none).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub http_statuses: BTreeMap<String, u64>,
+    /// For a run that asks a model server: whether the model answered, i.e. at most half of
+    /// its questions fell back ([`MODEL_ANSWERED_SHARE`]); absent for the built-in reasoners.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_answered: Option<bool>,
+    /// What the server said when it refused structured answers (`response_format`): the
+    /// run's questions were then asked for free text (absent when it did not refuse).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structured_refused: Option<String>,
 }
 
 /// The fallback causes that mean the model did not answer: what [`Summary::fallback_share`]
 /// counts (TopV-Nav's own hand-overs to the nearest frontier are not among them).
-pub const MODEL_FAILURES: [&str; 6] =
-    ["timeout", "http_error", "transport", "unusable_reply", "circuit_open", "redirect"];
+pub const MODEL_FAILURES: [&str; 8] =
+    ["timeout", "http_error", "transport", "unusable_reply", "circuit_open", "redirect", "truncated", "reasoning_only"];
+
+/// The fallback share above which a model run is marked `"model_answered": false`.
+pub const MODEL_ANSWERED_SHARE: f64 = 0.5;
 
 /// The fallback share above which a run warns that the model mostly did not answer.
 pub const FALLBACK_WARNING: f64 = 0.05;
@@ -180,11 +201,46 @@ impl Summary {
         self.fallback_warning().into_iter().chain(self.detector_warning()).collect()
     }
 
-    /// The warning of a run whose model mostly did not answer, if it is one.
+    /// What to know about a model run's answers, one line each: whether the model answered
+    /// (`model_answered`), and whether the server refused structured answers; nothing for
+    /// the built-in reasoners.
+    pub fn model_notes(&self) -> Vec<String> {
+        let mut notes = Vec::new();
+        match self.model_answered {
+            Some(true) => notes.push(format!(
+                "model answered: yes ({:.1}% of {} questions fell back to the built-in reasoner)",
+                100.0 * self.fallback_share,
+                self.reasoner_calls
+            )),
+            Some(false) => notes.push(format!(
+                "model answered: NO: {:.1}% of {} questions fell back to the built-in reasoner (more than {:.0}%); these numbers are the built-in reasoner's, not the model's",
+                100.0 * self.fallback_share,
+                self.reasoner_calls,
+                100.0 * MODEL_ANSWERED_SHARE
+            )),
+            None => {}
+        }
+        if let Some(words) = &self.structured_refused {
+            notes.push(format!("the server refused structured answers ({words}): questions were asked for free text"));
+        }
+        notes
+    }
+
+    /// The warning of a run whose model mostly did not answer, if it is one, naming the
+    /// main cause (and, for HTTP errors, the main status).
     pub fn fallback_warning(&self) -> Option<String> {
         (self.fallback_share > FALLBACK_WARNING).then(|| {
+            let top = |m: &BTreeMap<String, u64>| m.iter().max_by_key(|(k, n)| (**n, std::cmp::Reverse(*k))).map(|(k, n)| (k.clone(), *n));
+            let cause = match top(&self.model_failures) {
+                Some((c, n)) if c == "http_error" => match top(&self.http_statuses) {
+                    Some((s, m)) => format!("; mostly http_error: {n}, {m} of them HTTP {s}"),
+                    None => format!("; mostly http_error: {n}"),
+                },
+                Some((c, n)) => format!("; mostly {c}: {n}"),
+                None => String::new(),
+            };
             format!(
-                "warning: {} of {} questions ({:.1}%) were answered by the built-in reasoner because the model failed (see the fallbacks of episodes.jsonl); these results are not the model's",
+                "warning: {} of {} questions ({:.1}%) were answered by the built-in reasoner because the model failed{cause} (see the fallbacks of episodes.jsonl); these results are not the model's",
                 self.model_fallbacks,
                 self.reasoner_calls,
                 100.0 * self.fallback_share
@@ -433,6 +489,7 @@ pub fn record_of(
         decisions: agent.decisions,
         reasoner_calls: stats.calls,
         fallbacks: stats.fallbacks,
+        http_statuses: stats.http_statuses,
         detector_failures: agent.detector_failures.clone(),
         detector_frames: agent.detector_frames,
         detector_failed_frames: agent.detector_failed_frames,
@@ -458,6 +515,15 @@ pub fn summarise(split: &str, label: &str, records: &[EpisodeRecord]) -> Summary
     let (calls, fallbacks) = records.iter().map(model_fallbacks).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
     let frames: u64 = records.iter().map(|r| u64::from(r.detector_frames)).sum();
     let failed: u64 = records.iter().map(|r| u64::from(r.detector_failed_frames)).sum();
+    let (mut model_failures, mut http_statuses) = (BTreeMap::new(), BTreeMap::new());
+    for r in records {
+        for (k, n) in r.fallbacks.iter().filter(|(k, _)| MODEL_FAILURES.contains(&k.as_str())) {
+            *model_failures.entry(k.clone()).or_default() += u64::from(*n);
+        }
+        for (k, n) in &r.http_statuses {
+            *http_statuses.entry(k.clone()).or_default() += u64::from(*n);
+        }
+    }
     Summary {
         split: split.to_string(),
         agent: label.to_string(),
@@ -474,6 +540,10 @@ pub fn summarise(split: &str, label: &str, records: &[EpisodeRecord]) -> Summary
             a.add(&b);
             a
         }),
+        model_failures,
+        http_statuses,
+        model_answered: None,
+        structured_refused: None,
     }
 }
 

@@ -34,6 +34,7 @@ fn peak_rss_kb() -> u64 {
 struct Outcome {
     calls: u32,
     fallbacks: BTreeMap<String, u32>,
+    http_statuses: BTreeMap<String, u32>,
     detector: BTreeMap<String, u32>,
     steps: usize,
     raw_replies: Vec<String>,
@@ -65,6 +66,7 @@ fn episode_of(mut cfg: EvalConfig, steps: usize) -> Outcome {
     Outcome {
         calls: stats.calls,
         fallbacks: stats.fallbacks,
+        http_statuses: stats.http_statuses,
         detector: agent.detector_failures.clone(),
         steps: env.metrics().steps,
         raw_replies,
@@ -138,8 +140,13 @@ fn a_model_server_answering_garbage_errors_or_nonsense_numbers_is_survived_and_c
         (Reply::ok("x").sent(Body::Raw(vec![b'{', 0xFF, 0xFE, b'}'])), "unusable_reply"),
         (Reply::chat("{\"target\": [NaN, 1e999], \"scores\": {\"1\": 1e999}}"), "unusable_reply"),
     ] {
+        let status = reply.status;
         let server = Server::repeating(reply);
-        all_fell_back(&episode(model(&server)), cause);
+        let o = episode(model(&server));
+        all_fell_back(&o, cause);
+        // HTTP errors are counted by status too, one per question that reached the server.
+        let by_status = o.http_statuses.get(&status.to_string()).copied();
+        assert_eq!(by_status, (cause == "http_error").then(|| o.fallbacks["http_error"]), "{status}: {:?}", o.http_statuses);
     }
     // Scores only for markers that do not exist: the PTD question falls back wherever its
     // view shows a marker (at most one per decision; a zoomed view that shows none asks for

@@ -105,8 +105,8 @@ fn decision(bencher: divan::Bencher) {
         context: StepContext { now: snapshot(&s), markers: &s.markers },
     };
     let p = Prompts::default();
-    let region = p.render(Question::SelectRegion, &q, false);
-    let ptd = p.render(Question::TargetAndScores, &q, false);
+    let region = p.render(Question::SelectRegion, &q, false, topvnav_mllm::AnswerForm::Free);
+    let ptd = p.render(Question::TargetAndScores, &q, false, topvnav_mllm::AnswerForm::Free);
     let reader = Reader::default();
     bencher.bench(|| {
         (reader.reply(divan::black_box(&region), Some(&img)), reader.reply(divan::black_box(&ptd), Some(&img)))

@@ -1,12 +1,18 @@
 //! The failure policy: a timeout, an HTTP error or an unusable reply never stops an
 //! episode. The question goes to the built-in reasoner instead, and the fallback is
-//! counted by cause.
+//! counted by cause (and HTTP errors by status). One exception: when an episode's first
+//! [`STOP_AFTER`] questions all fail with the same client error (a 4xx other than 429: a
+//! wrong model name, a refused key, a setting the model rejects), the rest would fail the
+//! same way, so [`ReasonerStats::stop`] says to stop the run with the server's words.
 
 use crate::prior::PriorReasoner;
 use std::collections::BTreeMap;
 use topvnav_core::reasoning::reasoner::{
     MarkerScores, Query, Reasoner, ReasonerError, ReasonerStats, RegionAnswer, Reply, TargetAnswer,
 };
+
+/// How many first questions failing with the same client error stop the run.
+pub const STOP_AFTER: u32 = 3;
 
 /// A reasoner backed by the prior reasoner.
 pub struct WithFallback {
@@ -16,6 +22,12 @@ pub struct WithFallback {
     pub calls: u32,
     /// Fallbacks by cause (`timeout`, `http_error`, `transport`, `unusable_reply`, …).
     pub fallbacks: BTreeMap<String, u32>,
+    /// HTTP errors by status.
+    pub http_statuses: BTreeMap<String, u32>,
+    /// The client error every question so far failed with, while that holds.
+    same_client_error: Option<(u16, String)>,
+    /// Whether every question so far failed with `same_client_error`.
+    all_failed_alike: bool,
 }
 
 impl WithFallback {
@@ -26,11 +38,53 @@ impl WithFallback {
 
     /// `primary`, falling back to `backup`.
     pub fn with_backup(primary: Box<dyn Reasoner>, backup: PriorReasoner) -> Self {
-        Self { primary, backup, calls: 0, fallbacks: BTreeMap::new() }
+        Self {
+            primary,
+            backup,
+            calls: 0,
+            fallbacks: BTreeMap::new(),
+            http_statuses: BTreeMap::new(),
+            same_client_error: None,
+            all_failed_alike: true,
+        }
     }
 
+    /// Counts a failure (the question's call is already counted).
     fn note(&mut self, e: &ReasonerError) {
         *self.fallbacks.entry(e.cause().to_string()).or_default() += 1;
+        let client = match e {
+            ReasonerError::Http { status, message } => {
+                *self.http_statuses.entry(status.to_string()).or_default() += 1;
+                ((400..500).contains(status) && *status != 429).then(|| (*status, message.clone()))
+            }
+            _ => None,
+        };
+        self.alike(client);
+    }
+
+    /// Follows whether every question so far failed with one client error (`None`: this
+    /// one did not).
+    fn alike(&mut self, client: Option<(u16, String)>) {
+        if self.calls > STOP_AFTER || !self.all_failed_alike {
+            return;
+        }
+        self.all_failed_alike = match (&self.same_client_error, &client) {
+            (_, None) => false,
+            (None, Some(_)) => true,
+            (Some(a), Some(b)) => a.0 == b.0,
+        };
+        if self.all_failed_alike && self.same_client_error.is_none() {
+            self.same_client_error = client;
+        }
+    }
+
+    /// What to tell the user when the run should stop (see the module doc).
+    pub fn stop(&self) -> Option<String> {
+        let (status, words) =
+            self.same_client_error.as_ref().filter(|_| self.all_failed_alike && self.calls >= STOP_AFTER)?;
+        Some(format!(
+            "the model server answered the first {STOP_AFTER} questions of an episode with HTTP {status}: {words}; the run stops rather than letting the built-in reasoner answer every question; the episodes finished before it are kept"
+        ))
     }
 }
 
@@ -57,7 +111,10 @@ macro_rules! fall_back {
     ($self:ident, $method:ident, $q:ident) => {{
         $self.calls += 1;
         match $self.primary.$method($q) {
-            Ok(r) => Ok(r),
+            Ok(r) => {
+                $self.alike(None);
+                Ok(r)
+            }
             Err(e) => {
                 $self.note(&e);
                 let why = format!("{}: {e}", e.cause());
@@ -78,6 +135,8 @@ impl Reasoner for WithFallback {
             fallbacks: self.fallbacks.clone(),
             legibility: None,
             seconds_model: self.primary.stats().seconds_model,
+            http_statuses: self.http_statuses.clone(),
+            stop: self.stop(),
         }
     }
 

@@ -7,7 +7,11 @@
 //!
 //! A prompt says only what its image shows. A template line that starts with a tag is kept
 //! only when the image shows that element: `[history]`, `[obstacles]`, `[text_boxes]`,
-//! `[markers]`, `[frontiers]`, `[grid]`, and `[no_grid]` (kept when the grid is off). With the
+//! `[markers]`, `[frontiers]`, `[grid]`, and `[no_grid]` (kept when the grid is off); a line
+//! may carry several tags and is kept when all hold. `[structured]` and `[free]` pick the
+//! answer's form ([`AnswerForm`]): one JSON object whose `reasoning` comes first, under a
+//! JSON schema the server enforces, or free text that begins with the JSON (so that a reply
+//! cut short has its answer already). With the
 //! grid on, places are map metres (from the map's lower-left corner), the numbers printed on
 //! the grid; with it off the text holds no map coordinate at all, and places are pixels of the
 //! image (x from its left edge, y from its top edge), which the reasoner turns back into
@@ -49,6 +53,17 @@ impl Default for Prompts {
     }
 }
 
+/// How the answer is asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AnswerForm {
+    /// Free text beginning with the JSON answer (`[free]` lines).
+    #[default]
+    Free,
+    /// One JSON object under the question's schema, its `reasoning` first (`[structured]`
+    /// lines; the server is sent the schema as `response_format`).
+    Structured,
+}
+
 /// Which question a prompt asks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Question {
@@ -87,9 +102,9 @@ impl Prompts {
         Ok(p)
     }
 
-    /// The user prompt of `question` about `q`; `text_only` describes the map in words
-    /// instead of referring to an image.
-    pub fn render(&self, question: Question, q: &Query, text_only: bool) -> String {
+    /// The user prompt of `question` about `q`, asking for the answer in `form`; `text_only`
+    /// describes the map in words instead of referring to an image.
+    pub fn render(&self, question: Question, q: &Query, text_only: bool, form: AnswerForm) -> String {
         let template = match question {
             Question::SelectRegion => &self.select_region,
             Question::PredictTarget => &self.predict_target,
@@ -97,7 +112,7 @@ impl Prompts {
             Question::TargetAndScores => &self.target_and_scores,
         };
         let legend = if text_only { &self.text_map } else { &self.legend };
-        fill(&template.replace("{legend}", legend.trim_end()), q, in_metres(q, text_only))
+        fill(&template.replace("{legend}", legend.trim_end()), q, in_metres(q, text_only), form)
     }
 }
 
@@ -111,9 +126,9 @@ pub fn in_metres(q: &Query, text_only: bool) -> bool {
     text_only || q.layout.drawn.grid
 }
 
-/// Keeps the lines whose tag names an element that is shown (see the module doc), without
-/// their tag.
-fn keep_shown(template: &str, q: &Query, metres: bool) -> String {
+/// Keeps the lines whose tags all name an element that is shown, or the answer's form (see
+/// the module doc), without their tags.
+fn keep_shown(template: &str, q: &Query, metres: bool, form: AnswerForm) -> String {
     let d = &q.layout.drawn;
     let shown = |tag: &str| match tag {
         "history" => Some(d.history),
@@ -123,15 +138,21 @@ fn keep_shown(template: &str, q: &Query, metres: bool) -> String {
         "frontiers" => Some(d.frontiers),
         "grid" => Some(metres),
         "no_grid" => Some(!metres),
+        "structured" => Some(form == AnswerForm::Structured),
+        "free" => Some(form == AnswerForm::Free),
         _ => None,
     };
     let mut out = String::with_capacity(template.len());
     for line in template.split_inclusive('\n') {
-        let tagged = line.strip_prefix('[').and_then(|rest| rest.split_once("] "));
-        match tagged.and_then(|(tag, body)| shown(tag).map(|on| (on, body))) {
-            Some((true, body)) => out.push_str(body),
-            Some((false, _)) => {}
-            None => out.push_str(line),
+        let (mut body, mut keep) = (line, true);
+        while let Some((on, rest)) =
+            body.strip_prefix('[').and_then(|r| r.split_once("] ")).and_then(|(tag, rest)| Some((shown(tag)?, rest)))
+        {
+            keep &= on;
+            body = rest;
+        }
+        if keep {
+            out.push_str(body);
         }
     }
     out
@@ -139,8 +160,8 @@ fn keep_shown(template: &str, q: &Query, metres: bool) -> String {
 
 /// Replaces the placeholders of a template with the query's numbers, keeping only the
 /// lines about what the image shows; `metres` (see [`in_metres`]) picks map metres or
-/// image pixels for places.
-pub fn fill(template: &str, q: &Query, metres: bool) -> String {
+/// image pixels for places, and `form` the answer's form.
+pub fn fill(template: &str, q: &Query, metres: bool, form: AnswerForm) -> String {
     let l = q.layout;
     let m = |p: topvnav_core::WorldPoint| l.map.to_map_coords(p);
     let (lo, hi) = l.map_range();
@@ -180,19 +201,22 @@ pub fn fill(template: &str, q: &Query, metres: bool) -> String {
     let list = |v: Vec<String>| if v.is_empty() { "none".to_string() } else { v.join(", ") };
     // The example answers: the image's centre (in the units asked for) and every listed
     // marker at 0.5, valid JSON for the model to fill in.
-    let point_example = if metres {
+    let (ex, ey) = if metres {
         let c = m(l.view.center());
-        format!("[{}, {}]", fmt(c.x), fmt(c.y))
+        (fmt(c.x), fmt(c.y))
     } else {
-        format!("[{}, {}]", l.width / 2, l.height / 2)
+        ((l.width / 2).to_string(), (l.height / 2).to_string())
     };
+    let point_example = format!("[{ex}, {ey}]");
+    let point_object_example = format!("{{\"x\": {ex}, \"y\": {ey}}}");
     let scores_example =
         format!("{{{}}}", visible.iter().map(|mk| format!("\"{}\": 0.5", mk.id)).collect::<Vec<_>>().join(", "));
-    let text = keep_shown(template, q, metres)
+    let text = keep_shown(template, q, metres, form)
         .replace("{goal}", &q.goal.name().replace('_', " "))
         .replace("{width}", &l.width.to_string())
         .replace("{height}", &l.height.to_string())
         .replace("{point_example}", &point_example)
+        .replace("{point_object_example}", &point_object_example)
         .replace("{scores_example}", &scores_example)
         .replace("{markers}", &list(markers));
     if !metres {

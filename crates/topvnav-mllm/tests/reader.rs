@@ -120,7 +120,7 @@ fn the_reader_reads_every_label_marker_and_grid_number_of_an_uncluttered_image()
 }
 
 fn prompt(f: &Fixture, img: &RgbImage, layout: &Layout, question: Question) -> String {
-    Prompts::default().render(question, &query(f, img, layout, Category::Toilet), false)
+    Prompts::default().render(question, &query(f, img, layout, Category::Toilet), false, topvnav_mllm::AnswerForm::Free)
 }
 
 #[test]
@@ -171,7 +171,7 @@ fn the_reader_answers_from_the_picture_and_prompt_only() {
         context: StepContext { now: snapshot(&empty), markers: &[] },
     };
     assert_eq!(
-        Prompts::default().render(Question::TargetAndScores, &q, false),
+        Prompts::default().render(Question::TargetAndScores, &q, false, topvnav_mllm::AnswerForm::Free),
         prompt(&f, &img, &layout, Question::TargetAndScores)
     );
     assert_eq!(asked(&q), real);

@@ -4,16 +4,17 @@
 use base64::Engine;
 use proptest::prelude::*;
 use std::time::Duration;
-use topvnav_core::perception::map::{cell_flags, MapConfig, TopViewMap};
-use topvnav_core::perception::objects::ObjectInstance;
 use topvnav_core::perception::Snapshot;
 use topvnav_core::prompting::avpg::{self, AvpgOptions, Layout};
 use topvnav_core::prompting::key_area::{KeyArea, Member};
-use topvnav_core::reasoning::reasoner::{Query, Reasoner, ReasonerError, StepContext};
+use topvnav_core::reasoning::reasoner::{Reasoner, ReasonerError};
 use topvnav_core::{Category, Pose, RgbImage, WorldPoint};
 use topvnav_mllm::parse::{parse_point, parse_scores, Bounds};
-use topvnav_mllm::{CacheMode, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, WithFallback};
+use topvnav_mllm::{AnswerForm, CacheMode, OpenAiConfig, OpenAiReasoner, PriorReasoner, Prompts, WithFallback};
 use topvnav_testkit::{Reply, Server as Loopback};
+
+mod common;
+use common::{fixture, object, query, Fixture, H};
 
 /// The loopback server of topvnav-testkit, answering `(status, body, delay)` in turn; the
 /// request bodies are recorded.
@@ -31,83 +32,6 @@ fn serve(script: Vec<(u16, String, Duration)>) -> Server {
     Server { url: inner.url("/v1"), inner }
 }
 
-/// A small explored map with a bathroom sink at (2, 1) next to marker 1 (with a frontier
-/// member) and a sofa at (-2, 1) next to marker 2 (with a frontier member too).
-struct Fixture {
-    map: TopViewMap,
-    objects: Vec<ObjectInstance>,
-    markers: Vec<KeyArea>,
-    frontiers: Vec<topvnav_core::perception::frontier::Frontier>,
-    image: RgbImage,
-    layout: Layout,
-}
-
-fn object(id: u32, category: Category, x: f64, y: f64) -> ObjectInstance {
-    ObjectInstance::at_point(id, category, WorldPoint::new(x, y))
-}
-
-fn fixture() -> Fixture {
-    let mut map = TopViewMap::new(MapConfig::default(), WorldPoint::new(0.0, 0.0));
-    map.mark_where(|p| if p.x.abs() < 3.0 && p.y.abs() < 2.0 { cell_flags::EXPLORED | cell_flags::FREE } else { 0 });
-    let g = map.geometry;
-    let objects = vec![object(1, Category::Sink, 2.0, 1.0), object(2, Category::Sofa, -2.0, 1.0)];
-    let cell = |x: f64, y: f64| g.cell_of(WorldPoint::new(x, y)).unwrap();
-    let frontiers = vec![
-        topvnav_core::perception::frontier::Frontier {
-            cells: vec![cell(2.9, 1.5)],
-            midpoint: cell(2.9, 1.5),
-            midpoint_world: g.center(cell(2.9, 1.5)),
-        },
-        topvnav_core::perception::frontier::Frontier {
-            cells: vec![cell(-2.9, 1.5)],
-            midpoint: cell(-2.9, 1.5),
-            midpoint_world: g.center(cell(-2.9, 1.5)),
-        },
-    ];
-    // Each area: one frontier and one object (the sink, the sofa).
-    let markers = vec![
-        KeyArea { id: 1, centroid: WorldPoint::new(2.45, 1.25), members: vec![Member::Frontier(0), Member::Object(0)] },
-        KeyArea {
-            id: 2,
-            centroid: WorldPoint::new(-2.45, 1.25),
-            members: vec![Member::Frontier(1), Member::Object(1)],
-        },
-    ];
-    let scene = avpg::Scene {
-        now: Snapshot {
-            step: 0,
-            pose: Pose::default(),
-            map: &map,
-            objects: &objects,
-            frontiers: &frontiers,
-            history: &[WorldPoint::new(0.0, 0.0)],
-        },
-        markers: &markers,
-    };
-    let opts = AvpgOptions::default();
-    let (image, layout) = avpg::render(&scene, avpg::default_view(&scene, &opts), &opts);
-    Fixture { map, objects, markers, frontiers, image, layout }
-}
-
-fn query<'a>(f: &'a Fixture, goal: Category, history: &'a [WorldPoint]) -> Query<'a> {
-    Query {
-        image: &f.image,
-        layout: &f.layout,
-        goal,
-        context: StepContext {
-            now: Snapshot {
-                step: 10,
-                pose: Pose::default(),
-                map: &f.map,
-                objects: &f.objects,
-                frontiers: &f.frontiers,
-                history,
-            },
-            markers: &f.markers,
-        },
-    }
-}
-
 fn client(url: &str) -> OpenAiReasoner {
     let mut cfg = OpenAiConfig::new(url, "qwen2.5-vl-7b-instruct");
     cfg.timeout_s = 0.8;
@@ -115,8 +39,6 @@ fn client(url: &str) -> OpenAiReasoner {
     cfg.retries = 2;
     OpenAiReasoner::new(cfg, Prompts::default())
 }
-
-const H: &[WorldPoint] = &[WorldPoint::new(0.0, 0.0)];
 
 #[test]
 fn the_request_carries_model_prompt_and_a_decodable_png() {
@@ -395,23 +317,30 @@ fn drawn(f: &Fixture, opts: AvpgOptions, view: Option<avpg::View>) -> (RgbImage,
     avpg::render(&scene, view.unwrap_or_else(|| avpg::default_view(&scene, &opts)), &opts)
 }
 
-/// Every prompt about `layout`, question by question.
+/// Every prompt about `layout`, question by question, asking for free text.
 fn prompts_of(f: &Fixture, image: &RgbImage, layout: &Layout) -> Vec<String> {
+    prompts_in(f, image, layout, AnswerForm::Free)
+}
+
+/// [`prompts_of`] asking for answers in `form`.
+fn prompts_in(f: &Fixture, image: &RgbImage, layout: &Layout, form: AnswerForm) -> Vec<String> {
     use topvnav_mllm::prompts::Question;
     let mut q = query(f, Category::Toilet, H);
     q.image = image;
     q.layout = layout;
     [Question::SelectRegion, Question::PredictTarget, Question::ScoreMarkers, Question::TargetAndScores]
         .into_iter()
-        .map(|question| Prompts::default().render(question, &q, false))
+        .map(|question| Prompts::default().render(question, &q, false, form))
         .collect()
 }
 
-/// The JSON example a prompt ends with (after "(with your …): "), parsed.
+/// The JSON example of a prompt's last line (after "(with your …): "), parsed; what follows
+/// it is not read.
 fn example(prompt: &str) -> serde_json::Value {
     let last = prompt.trim_end().lines().last().unwrap();
     let at = last.find("): ").unwrap_or_else(|| panic!("no example in {last:?}")) + 3;
-    serde_json::from_str(&last[at..]).unwrap_or_else(|e| panic!("{e}: {last:?}"))
+    let mut values = serde_json::Deserializer::from_str(&last[at..]).into_iter::<serde_json::Value>();
+    values.next().unwrap_or_else(|| panic!("no JSON in {last:?}")).unwrap_or_else(|e| panic!("{e}: {last:?}"))
 }
 
 /// Every number written in `text`.
@@ -443,6 +372,19 @@ fn prompts_say_only_what_the_image_shows() {
     let tas = example(&ps[3]);
     assert_eq!(tas["scores"], serde_json::json!({"1": 0.5, "2": 0.5}));
     assert_eq!(tas["target"].as_array().map(Vec::len), Some(2));
+    // Free text begins with the JSON, so that a reply cut short has its answer already.
+    for p in &ps {
+        assert!(p.contains("Begin your answer with JSON") && !p.contains("\"reasoning\""), "{p}");
+    }
+    // Structured: one object, its reasoning first, a point as {x, y}.
+    let structured = prompts_in(&f, &img, &l, AnswerForm::Structured);
+    for p in &structured {
+        assert!(!p.contains("Begin your answer") && !p.contains("[structured]") && !p.contains("[free]"), "{p}");
+        let e = example(p);
+        assert_eq!(e.as_object().unwrap().keys().next().map(String::as_str), Some("reasoning"), "{p}");
+    }
+    assert_eq!(example(&structured[0])["center"], serde_json::json!({"x": 25.0, "y": 25.0}));
+    assert_eq!(example(&structured[2])["scores"], serde_json::json!({"1": 0.5, "2": 0.5}));
     // Each element off: its legend line goes.
     for (opts, gone) in [
         (AvpgOptions { history: false, ..full }, "green line"),
@@ -459,7 +401,7 @@ fn prompts_say_only_what_the_image_shows() {
     // The grid off: no coordinate range, no position, no number that is a map coordinate
     // (they lie between 20 and 30 here); places are the image's pixels.
     let (img, l) = drawn(&f, AvpgOptions { grid: false, ..full }, None);
-    for p in prompts_of(&f, &img, &l) {
+    for p in prompts_of(&f, &img, &l).into_iter().chain(prompts_in(&f, &img, &l, AnswerForm::Structured)) {
         assert!(!p.contains("grid lines") && !p.contains("metres") && !p.contains(" at ("), "{p}");
         for n in numbers(&p) {
             assert!([0.0, 0.5, 1.0, 2.0, 500.0, 1000.0].contains(&n), "{n} in:\n{p}");

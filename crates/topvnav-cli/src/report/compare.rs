@@ -17,6 +17,12 @@ pub fn report_compare(a: &Run, b: &Run) -> String {
         esc(&b.summary.agent),
         esc(&b.dir.display().to_string())
     );
+    for (name, run) in [("A", a), ("B", b)] {
+        for note in run.summary.model_notes() {
+            let class = if run.summary.model_answered == Some(false) { "bad" } else { "calls" };
+            let _ = write!(h, "<p class=\"{class}\">{name}: {}</p>", esc(&note));
+        }
+    }
     if a.summary.split != b.summary.split {
         let _ = write!(h, "<p class=\"bad\">The runs are on different splits ({} and {}); only common episodes are compared below.</p>", esc(&a.summary.split), esc(&b.summary.split));
     }

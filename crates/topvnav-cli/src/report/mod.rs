@@ -186,6 +186,11 @@ pub fn run(a: ReportArgs) -> Result<()> {
     let first = load(&a.runs[0])?;
     let (html, out) = if let Some(second) = a.runs.get(1) {
         let second = load(second)?;
+        for (name, run) in [("A", &first), ("B", &second)] {
+            for note in run.summary.model_notes() {
+                println!("{name}: {note}");
+            }
+        }
         if let Some(c) = topvnav_eval::stats::compare_records(&first.records, &second.records) {
             print!("{}", comparison_text(&c));
         }

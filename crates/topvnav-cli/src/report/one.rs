@@ -48,6 +48,10 @@ fn notes(s: &Summary) -> String {
         s.detector_failed_frames,
         100.0 * s.detector_failure_share
     );
+    for note in s.model_notes() {
+        let class = if s.model_answered == Some(false) { "bad" } else { "calls" };
+        let _ = write!(h, "<p class=\"{class}\">{}</p>", esc(&note));
+    }
     if s.forced_stop_counts {
         h.push_str("<p class=\"bad\"><b>The step budget's forced stop was judged as a stop (sim.success.forced_stop_counts = true): successes include episodes the agent never ended itself.</b></p>");
     }

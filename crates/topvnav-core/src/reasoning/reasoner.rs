@@ -68,15 +68,31 @@ pub struct Reply<T> {
     /// Parts of the reply that were rejected, with the reason.
     pub rejected: Vec<String>,
     /// When the asked reasoner failed and another answered: the failure's cause and message
-    /// (`http_error: HTTP status 401`); `prompt` is then the prompt that was sent.
+    /// (`http_error: HTTP status 401: …`); `prompt` is then the prompt that was sent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fallback: Option<String>,
+    /// A thinking model's reasoning, sent apart from its answer (`reasoning_content`,
+    /// `reasoning`, or `<think>` blocks in the content), kept for the decision log.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reasoning: Option<String>,
 }
 
 impl<T> Reply<T> {
     /// An answer with nothing to log (the built-in reasoners).
     pub fn plain(answer: T) -> Self {
-        Self { answer, prompt: None, raw: None, rejected: Vec::new(), fallback: None }
+        Self { answer, prompt: None, raw: None, rejected: Vec::new(), fallback: None, reasoning: None }
+    }
+
+    /// The same log around another answer.
+    pub fn with<U>(self, answer: U) -> Reply<U> {
+        Reply {
+            answer,
+            prompt: self.prompt,
+            raw: self.raw,
+            rejected: self.rejected,
+            fallback: self.fallback,
+            reasoning: self.reasoning,
+        }
     }
 }
 
@@ -86,9 +102,22 @@ pub enum ReasonerError {
     /// No reply in time.
     #[error("the model did not answer in time")]
     Timeout,
-    /// An HTTP error status (after retries).
-    #[error("HTTP status {0}")]
-    Http(u16),
+    /// An HTTP error status (after retries), with the server's words: the `error.message`
+    /// of its JSON body, or the body's first 500 bytes (the key redacted).
+    #[error("HTTP status {status}{}", if message.is_empty() { String::new() } else { format!(": {message}") })]
+    Http {
+        /// The status.
+        status: u16,
+        /// What the server said, at most 500 bytes.
+        message: String,
+    },
+    /// The reply stopped at the token limit (`finish_reason: "length"`): whatever it holds
+    /// may be a draft, so it is never read.
+    #[error("the reply was cut at the token limit (finish_reason \"length\"); raise reasoner.openai.max_tokens")]
+    Truncated,
+    /// A thinking model sent its reasoning but no answer.
+    #[error("the reply holds reasoning but no answer (its content is empty)")]
+    ReasoningOnly,
     /// The connection failed.
     #[error("transport error: {0}")]
     Transport(String),
@@ -117,7 +146,9 @@ impl ReasonerError {
     pub fn cause(&self) -> &'static str {
         match self {
             ReasonerError::Timeout => "timeout",
-            ReasonerError::Http(_) => "http_error",
+            ReasonerError::Http { .. } => "http_error",
+            ReasonerError::Truncated => "truncated",
+            ReasonerError::ReasoningOnly => "reasoning_only",
             ReasonerError::Transport(_) => "transport",
             ReasonerError::Unusable(_) => "unusable_reply",
             ReasonerError::NothingToAsk(_) => "nothing_to_ask",
@@ -129,7 +160,7 @@ impl ReasonerError {
     /// Whether this is a failure of the server (not of the model's answer): what the circuit
     /// breaker counts.
     pub fn is_server_failure(&self) -> bool {
-        matches!(self, ReasonerError::Timeout | ReasonerError::Http(_) | ReasonerError::Transport(_))
+        matches!(self, ReasonerError::Timeout | ReasonerError::Http { .. } | ReasonerError::Transport(_))
     }
 }
 
@@ -146,6 +177,13 @@ pub struct ReasonerStats {
     /// Seconds spent waiting on a model server (0 for the built-in reasoners).
     #[serde(default)]
     pub seconds_model: f64,
+    /// Questions that failed with an HTTP error status, by status (`"400"`, `"503"`, …).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub http_statuses: std::collections::BTreeMap<String, u32>,
+    /// Set when the run should stop rather than fall back for the rest of it (the first
+    /// questions all failed with the same client error): what to tell the user.
+    #[serde(skip)]
+    pub stop: Option<String>,
 }
 
 /// How much of the map images a picture-reading reasoner read correctly, summed over the

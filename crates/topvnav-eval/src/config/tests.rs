@@ -82,6 +82,39 @@ fn every_numeric_setting_has_a_documented_range_and_bad_numbers_are_named() {
 }
 
 #[test]
+fn the_model_clients_request_settings_read_from_a_file_and_bad_ones_are_named() {
+    use topvnav_mllm::{Structured, Temperature, TokenLimitField};
+    let c = EvalConfig::default().reasoner.openai;
+    assert_eq!(
+        (c.temperature, c.token_limit_field, c.structured, c.preflight),
+        (Temperature::Value(0.0), TokenLimitField::MaxTokens, Structured::JsonSchema, true)
+    );
+    let text = "[reasoner.openai]\ntemperature = \"default\"\ntoken_limit_field = \"max_completion_tokens\"\nstructured = \"off\"\npreflight = false\n";
+    let c = EvalConfig::from_toml(text, "c.toml").unwrap().reasoner.openai;
+    assert_eq!(
+        (c.temperature, c.token_limit_field, c.structured, c.preflight),
+        (Temperature::Default, TokenLimitField::MaxCompletionTokens, Structured::Off, false)
+    );
+    // "default" survives a round trip through config.toml (what a resumed run compares).
+    let mut cfg = EvalConfig::default();
+    cfg.reasoner.openai.temperature = Temperature::Default;
+    assert_eq!(EvalConfig::from_toml(&toml::to_string(&cfg).unwrap(), "c.toml").unwrap(), cfg);
+    assert_eq!(
+        EvalConfig::from_toml("[reasoner.openai]\ntemperature = 0.7\n", "c.toml").unwrap().reasoner.openai.temperature,
+        Temperature::Value(0.7)
+    );
+    for (text, says) in [
+        ("[reasoner.openai]\ntemperature = \"warm\"\n", "reasoner.openai.temperature"),
+        ("[reasoner.openai]\ntemperature = 3.0\n", "reasoner.openai.temperature"),
+        ("[reasoner.openai]\ntoken_limit_field = \"tokens\"\n", "reasoner.openai.token_limit_field"),
+        ("[reasoner.openai]\nstructured = \"json\"\n", "reasoner.openai.structured"),
+    ] {
+        let e = EvalConfig::from_toml(text, "c.toml").unwrap_err().to_string();
+        assert!(e.contains(says), "{text}: {e}");
+    }
+}
+
+#[test]
 fn the_first_difference_names_the_key_and_both_values() {
     let a = EvalConfig::default();
     assert_eq!(a.first_difference(&a.clone()), None);

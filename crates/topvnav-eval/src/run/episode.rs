@@ -119,6 +119,9 @@ pub fn run_episode<E: Environment>(
             if let (true, Some(log)) = (save_maps, agent.selector().last_log()) {
                 save_decision(&dir, log)?;
             }
+            if let Some(why) = agent.selector().stats().stop {
+                return Err(RunError::ModelStop(why));
+            }
         }
         let t = Instant::now();
         env.step(action)?;

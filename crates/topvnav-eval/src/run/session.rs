@@ -33,6 +33,12 @@ pub enum RunError {
     /// The environment could not go on.
     #[error(transparent)]
     Env(#[from] super::environment::EnvError),
+    /// The model server did not answer the preflight question.
+    #[error(transparent)]
+    Preflight(#[from] topvnav_mllm::openai::preflight::PreflightError),
+    /// The model server failed the first questions of an episode alike: the run stops.
+    #[error("{0}")]
+    ModelStop(String),
     /// Anything else, in words.
     #[error("{0}")]
     Other(String),
@@ -64,6 +70,8 @@ pub struct Session {
     writer: Mutex<std::fs::File>,
     bar: ProgressBar,
     counts: Counts,
+    /// The model client's settings, for a run that asks a model server.
+    model: Option<topvnav_mllm::OpenAiConfig>,
 }
 
 /// What finished episodes add up to so far, for the warnings said while the run goes on.
@@ -121,6 +129,9 @@ impl Session {
         if !done.is_empty() {
             eprintln!("resuming: {} of {} episodes already in {}", done.len(), wanted.len(), jsonl.display());
         }
+        if done.len() < wanted.len() {
+            preflight(cfg, &run)?;
+        }
         let writer = Mutex::new(topvnav_files::open_append(&jsonl)?);
         let bar = if opts.quiet { ProgressBar::hidden() } else { ProgressBar::new(wanted.len() as u64) };
         bar.set_style(
@@ -142,6 +153,8 @@ impl Session {
             writer,
             bar,
             counts: Counts::default(),
+            model: (cfg.reasoner.kind == crate::config::ReasonerKind::Openai)
+                .then(|| crate::assemble::openai_config(cfg, None)),
         })
     }
 
@@ -210,6 +223,10 @@ impl Session {
         records.sort_by_key(|r| order.get(r.episode_id.as_str()).copied().unwrap_or(usize::MAX));
         let mut summary = summarise(&self.split, &self.label, &records);
         summary.forced_stop_counts = self.forced_stop_counts;
+        if let Some(model) = &self.model {
+            summary.model_answered = Some(summary.fallback_share <= crate::record::MODEL_ANSWERED_SHARE);
+            summary.structured_refused = topvnav_mllm::openai::structured_refusal(model);
+        }
         let json = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
         topvnav_files::write_atomic(&self.run.summary(), json.as_bytes())?;
         for w in summary.warnings() {
@@ -217,6 +234,19 @@ impl Session {
         }
         Ok(summary)
     }
+}
+
+/// The preflight question of a model run ([`crate::assemble::preflight`]), unless the run's
+/// reply cache already holds replies: a rerun of cached questions needs no server (and
+/// sends nothing); a question the cache misses still fails loudly (see
+/// [`topvnav_mllm::fallback`]).
+fn preflight(cfg: &EvalConfig, run: &RunDir) -> Result<(), RunError> {
+    let cache = crate::assemble::openai_config(cfg, Some(run.root())).cache;
+    let cached = cache.and_then(|(d, _)| std::fs::read_dir(d).ok()).is_some_and(|mut d| d.next().is_some());
+    if !cached {
+        crate::assemble::preflight(cfg)?;
+    }
+    Ok(())
 }
 
 /// Refuses to resume `run`, which holds `n` finished episodes, under a configuration other

@@ -265,6 +265,8 @@ impl ReaderReasoner {
         let reader = Reader::default();
         let mut config = OpenAiConfig::new("local://reader", "reader");
         config.reasoning = reasoning;
+        // A responder in this process enforces no schema: the reader reads free-text prompts.
+        config.structured = crate::openai::Structured::Off;
         let client = OpenAiReasoner::with_responder(config, prompts, Box::new(move |body| reader.respond(body)));
         let text_only = reasoning == Reasoning::Text;
         Self { client, legibility: Legibility::default(), failures: BTreeMap::new(), text_only }
@@ -307,7 +309,7 @@ impl Reasoner for ReaderReasoner {
             calls: 0,
             fallbacks: self.failures.clone(),
             legibility: (!self.text_only).then_some(self.legibility),
-            seconds_model: 0.0,
+            ..ReasonerStats::default()
         }
     }
 

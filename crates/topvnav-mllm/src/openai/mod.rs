@@ -1,15 +1,29 @@
 //! The OpenAI-compatible chat-completions client (`--reasoner openai`): sends the AVPG map
-//! as a base64 PNG data URI with the paper's prompts, and parses the replies. Works
-//! unchanged against vLLM (e.g. serving Qwen2.5-VL-7B-Instruct), Ollama, llama.cpp's
-//! server and OpenAI's GPT-4o.
+//! as a base64 PNG data URI with the paper's prompts, and parses the replies. Written
+//! against vLLM (e.g. serving Qwen2.5-VL-7B-Instruct), Ollama's OpenAI endpoint, llama.cpp's
+//! server and OpenAI's API, as their source and documentation describe them; no real model
+//! server has been contacted by this project's tests, which use stand-ins on loopback.
+//!
+//! * [`request`]: the request body and each question's answer schema (`response_format`);
+//! * [`reply`]: the answer, a thinking model's reasoning, a cut reply, a server's error words;
+//! * [`preflight`]: one tiny question before a run, so that a server that cannot answer
+//!   stops the run at once with its own words and a hint, instead of every question
+//!   falling back.
+//!
+//! A server that refuses `response_format` (an HTTP 400 naming it) is asked for free text
+//! instead, for the rest of the process ([`structured_refusal`]).
+
+pub mod preflight;
+pub mod reply;
+pub mod request;
 
 use crate::breaker::CircuitBreaker;
 use crate::cache::{CacheMode, ReplyCache};
 use crate::parse::{parse_point, parse_scores, Bounds};
-use crate::prompts::{Prompts, Question};
-use base64::Engine;
-use serde_json::json;
+use crate::prompts::{AnswerForm, Prompts, Question};
+use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::Mutex;
 use std::time::Duration;
 use topvnav_core::reasoning::reasoner::{
     MarkerScores, Query, Reasoner, ReasonerError, ReasonerStats, RegionAnswer, Reply, TargetAnswer,
@@ -68,10 +82,21 @@ pub struct OpenAiConfig {
     pub max_reply_bytes: usize,
     /// Images larger than this on their longer side are downscaled before sending, pixels.
     pub max_image_side: u32,
-    /// Sampling temperature.
-    pub temperature: f64,
+    /// Sampling temperature, or `"default"` to send none (OpenAI's reasoning models accept
+    /// only their own).
+    pub temperature: Temperature,
     /// Reply length cap, tokens.
     pub max_tokens: u32,
+    /// The request field the cap is sent in: `"max_tokens"` (vLLM, Ollama, llama.cpp) or
+    /// `"max_completion_tokens"` (OpenAI's reasoning models require it; vLLM takes it too).
+    pub token_limit_field: TokenLimitField,
+    /// Whether each question sends the JSON schema of its answer as `response_format`
+    /// (`"json_schema"`) or asks for free text (`"off"`); a server that refuses the schema
+    /// is asked for free text instead.
+    pub structured: Structured,
+    /// Ask one tiny question before a run starts, and stop it at once with the server's
+    /// words if that fails.
+    pub preflight: bool,
     /// The first wait before a retry, seconds (doubled after each).
     #[serde(skip)]
     pub backoff_s: f64,
@@ -89,7 +114,8 @@ pub struct OpenAiConfig {
 impl Default for OpenAiConfig {
     /// 60 s timeout, 3 retries from 1 s (waits at most 30 s), the circuit opened for 60 s
     /// after 5 failed questions in a row, replies up to 4 MiB, images capped at 1024 px,
-    /// temperature 0, 1024 tokens, the key in `OPENAI_API_KEY`.
+    /// temperature 0, 1024 tokens sent as `max_tokens`, answers under a JSON schema, a
+    /// preflight question, the key in `OPENAI_API_KEY`.
     fn default() -> Self {
         Self {
             base_url: None,
@@ -102,8 +128,11 @@ impl Default for OpenAiConfig {
             breaker_cooldown_s: 60.0,
             max_reply_bytes: 4 * 1024 * 1024,
             max_image_side: 1024,
-            temperature: 0.0,
+            temperature: Temperature::Value(0.0),
             max_tokens: 1024,
+            token_limit_field: TokenLimitField::MaxTokens,
+            structured: Structured::JsonSchema,
+            preflight: true,
             backoff_s: 1.0,
             api_key: None,
             reasoning: Reasoning::Image,
@@ -119,14 +148,112 @@ impl OpenAiConfig {
     }
 
     /// The API root without a trailing `/` (empty when unset).
-    fn root(&self) -> &str {
+    pub fn root(&self) -> &str {
         self.base_url.as_deref().unwrap_or_default().trim_end_matches('/')
     }
 
     /// The model's name (empty when unset).
-    fn model_name(&self) -> &str {
+    pub fn model_name(&self) -> &str {
         self.model.as_deref().unwrap_or_default()
     }
+
+    /// The chat-completions address.
+    pub fn url(&self) -> String {
+        format!("{}/chat/completions", self.root())
+    }
+}
+
+/// The request field a reply's token cap goes in (`[reasoner.openai] token_limit_field`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TokenLimitField {
+    /// `max_tokens`: vLLM, Ollama, llama.cpp's server, OpenAI's older models.
+    #[default]
+    MaxTokens,
+    /// `max_completion_tokens`: OpenAI's reasoning models (o1, o3, gpt-5), vLLM.
+    MaxCompletionTokens,
+}
+
+/// Whether answers are asked for under a JSON schema (`[reasoner.openai] structured`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Structured {
+    /// `response_format: {"type": "json_schema", …}` with each question's schema.
+    #[default]
+    JsonSchema,
+    /// Free text that begins with the JSON answer.
+    Off,
+}
+
+/// The sampling temperature sent, or none (`"default"`: the model's own).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Temperature {
+    /// This temperature.
+    Value(f64),
+    /// No `temperature` in the request.
+    Default,
+}
+
+impl serde::Serialize for Temperature {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Temperature::Value(t) => s.serialize_f64(*t),
+            Temperature::Default => s.serialize_str("default"),
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Temperature {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        #[serde(untagged)]
+        enum Form {
+            Number(f64),
+            Word(String),
+        }
+        match Form::deserialize(d).map_err(|_| serde::de::Error::custom("expected a number or \"default\""))? {
+            Form::Number(t) => Ok(Temperature::Value(t)),
+            Form::Word(w) if w == "default" => Ok(Temperature::Default),
+            Form::Word(w) => Err(serde::de::Error::custom(format!("expected a number or \"default\", not {w:?}"))),
+        }
+    }
+}
+
+/// The servers (API root and model) that refused `response_format` in this process, with
+/// what they said: each is asked for free text from then on.
+static REFUSED: Mutex<BTreeMap<String, String>> = Mutex::new(BTreeMap::new());
+
+fn refusal_key(config: &OpenAiConfig) -> String {
+    format!("{} {}", config.root(), config.model_name())
+}
+
+/// What the server of `config` said when it refused `response_format`, if it did in this
+/// process: its questions are then asked for free text.
+pub fn structured_refusal(config: &OpenAiConfig) -> Option<String> {
+    REFUSED.lock().unwrap_or_else(|p| p.into_inner()).get(&refusal_key(config)).cloned()
+}
+
+/// Notes that the server of `config` refused `response_format` with `words`, and says so on
+/// standard error the first time.
+fn refuse_structured(config: &OpenAiConfig, words: &str) {
+    let mut refused = REFUSED.lock().unwrap_or_else(|p| p.into_inner());
+    if refused.insert(refusal_key(config), words.to_string()).is_none() {
+        eprintln!(
+            "note: {} refused structured answers (response_format: {words}); its questions are asked for free text from now on (summary.json says so)",
+            config.url()
+        );
+    }
+}
+
+/// Whether an HTTP error is a server refusing `response_format`: a 400 or 422 that names
+/// it, the schema, or the machinery that enforces one (a grammar, guided decoding,
+/// structured output). A wrong guess costs only asking for free text.
+pub fn refuses_response_format(status: u16, words: &str) -> bool {
+    let w = words.to_ascii_lowercase();
+    matches!(status, 400 | 422)
+        && ["response_format", "json_schema", "schema", "grammar", "guided", "structured output"]
+            .iter()
+            .any(|k| w.contains(k))
 }
 
 /// A duration of `s` seconds; never panics (the configuration's ranges keep `s` within an
@@ -166,6 +293,7 @@ pub struct OpenAiReasoner {
 struct Asked {
     prompt: String,
     content: String,
+    reasoning: Option<String>,
     key: String,
     cached: bool,
 }
@@ -194,10 +322,20 @@ impl OpenAiReasoner {
         png_bytes(img, self.config.max_image_side)
     }
 
-    /// The cache key of a request: everything that decides the reply.
-    fn cache_key(&self, prompt: &str, png: &[u8]) -> String {
+    /// The form answers are asked in now: under a schema, unless that is off or the server
+    /// refused it.
+    fn form(&self) -> AnswerForm {
+        match self.config.structured {
+            Structured::JsonSchema if structured_refusal(&self.config).is_none() => AnswerForm::Structured,
+            _ => AnswerForm::Free,
+        }
+    }
+
+    /// The cache key of a request: everything that decides the reply (`schema` is the
+    /// `response_format` sent, or empty).
+    fn cache_key(&self, prompt: &str, png: &[u8], schema: &str) -> String {
         let c = &self.config;
-        let sampling = format!("{} {}", c.temperature, c.max_tokens);
+        let sampling = format!("{:?} {} {:?} {schema}", c.temperature, c.max_tokens, c.token_limit_field);
         ReplyCache::key(&[
             c.root().as_bytes(),
             c.model_name().as_bytes(),
@@ -209,41 +347,60 @@ impl OpenAiReasoner {
     }
 
     /// Asks one question: the cached reply, or the server's (with retries, the circuit
-    /// breaker, and the configured key redacted from the text).
-    fn ask(&mut self, question: Question, q: &Query) -> Result<Asked, ReasonerError> {
+    /// breaker, and the configured key redacted from the text); under the question's schema
+    /// unless that is off, asked again for free text when the server refuses the schema.
+    fn ask(&mut self, question: Question, q: &Query, markers: &[u32]) -> Result<Asked, ReasonerError> {
+        loop {
+            let form = self.form();
+            match self.ask_in(form, question, q, markers) {
+                Err(ReasonerError::Http { status, message })
+                    if form == AnswerForm::Structured && refuses_response_format(status, &message) =>
+                {
+                    refuse_structured(&self.config, &message);
+                }
+                other => return other,
+            }
+        }
+    }
+
+    /// [`Self::ask`] in one form.
+    fn ask_in(
+        &mut self,
+        form: AnswerForm,
+        question: Question,
+        q: &Query,
+        markers: &[u32],
+    ) -> Result<Asked, ReasonerError> {
         let text_only = self.config.reasoning == Reasoning::Text;
-        let prompt = self.prompts.render(question, q, text_only);
+        let prompt = self.prompts.render(question, q, text_only, form);
         self.last_prompt = Some(prompt.clone());
         let png = if text_only { Vec::new() } else { self.encode_image(q.image) };
-        let key = self.cache_key(&prompt, &png);
+        let schema = (form == AnswerForm::Structured)
+            .then(|| (request::schema_name(question), request::answer_schema(question, &self.bounds(q), markers)));
+        let schema_text = schema.as_ref().map(|(_, s)| s.to_string()).unwrap_or_default();
+        let key = self.cache_key(&prompt, &png, &schema_text);
         if let Some(hit) = self.cache.as_ref().and_then(|c| c.get(&key)) {
-            return Ok(Asked { prompt, content: hit, key, cached: true });
+            return Ok(Asked { prompt, content: hit, reasoning: None, key, cached: true });
         }
         if self.breaker.is_open() {
             return Err(ReasonerError::CircuitOpen(self.breaker.failures));
         }
-        let user = if text_only {
-            json!(prompt)
-        } else {
-            let uri = format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(&png));
-            json!([{ "type": "text", "text": prompt }, { "type": "image_url", "image_url": { "url": uri } }])
-        };
-        let body = json!({
-            "model": self.config.model_name(),
-            "messages": [
-                { "role": "system", "content": self.prompts.system.trim() },
-                { "role": "user", "content": user },
-            ],
-            "temperature": self.config.temperature,
-            "max_tokens": self.config.max_tokens,
-        })
-        .to_string();
+        let user = request::user_content(&prompt, (!text_only).then_some(png.as_slice()));
+        let body = request::body(&self.config, &self.prompts.system, user, self.config.max_tokens, schema);
+        let message = self.exchange(&body)?;
+        Ok(Asked { prompt, content: message.content, reasoning: message.reasoning, key, cached: false })
+    }
+
+    /// Sends `body` and reads the reply's message, every text the key redacted from; the
+    /// circuit breaker counts the server's failures.
+    fn exchange(&mut self, body: &str) -> Result<reply::Message, ReasonerError> {
         let secret = self.config.api_key.clone();
         let key_text = secret.as_deref();
-        let outcome = self.send(&body).map_err(|e| redacted(e, key_text));
+        let outcome = self.send(body).map_err(|e| redacted(e, key_text));
         self.breaker.record(outcome.as_ref().err().is_some_and(ReasonerError::is_server_failure));
-        let content = content_of(&outcome?).map_err(|e| redacted(e, key_text))?;
-        Ok(Asked { prompt, content: crate::http::redact(&content, key_text), key, cached: false })
+        let m = reply::message_of(&outcome?).map_err(|e| redacted(e, key_text))?;
+        let redact = |t: &str| crate::http::redact(t, key_text);
+        Ok(reply::Message { content: redact(&m.content), reasoning: m.reasoning.as_deref().map(redact) })
     }
 
     /// Stores a reply that proved usable.
@@ -273,7 +430,7 @@ impl OpenAiReasoner {
 
     /// [`Self::send`] over HTTP.
     fn send_http(&mut self, agent: &ureq::Agent, body: &str) -> Result<String, ReasonerError> {
-        let url = format!("{}/chat/completions", self.config.root());
+        let url = self.config.url();
         let (mut delay, max_backoff) = (secs(self.config.backoff_s), secs(self.config.max_backoff_s));
         let mut attempt = 0;
         loop {
@@ -289,12 +446,15 @@ impl OpenAiReasoner {
                         location: crate::http::location(&resp),
                     })
                 }
-                Ok(resp) if !(200..300).contains(&resp.status()) => return Err(ReasonerError::Http(resp.status())),
+                Ok(resp) if !(200..300).contains(&resp.status()) => return Err(http_error(resp.status(), resp)),
                 Ok(resp) => return read_capped(resp, self.config.max_reply_bytes),
-                Err(ureq::Error::Status(code, _)) if code != 429 && code < 500 => {
-                    return Err(ReasonerError::Http(code))
+                Err(ureq::Error::Status(code, resp)) if code != 429 && code < 500 => {
+                    return Err(http_error(code, resp))
                 }
-                Err(ureq::Error::Status(code, resp)) => (ReasonerError::Http(code), retry_after(&resp)),
+                Err(ureq::Error::Status(code, resp)) => {
+                    let wait = retry_after(&resp);
+                    (http_error(code, resp), wait)
+                }
                 Err(ureq::Error::Transport(t)) => (transport_error(&t), None),
             };
             if attempt >= self.config.retries {
@@ -344,7 +504,7 @@ impl OpenAiReasoner {
         q: &Query,
         keys: &[&str],
     ) -> Result<(WorldPoint, Reply<()>), ReasonerError> {
-        let asked = self.ask(question, q)?;
+        let asked = self.ask(question, q, &[])?;
         let (p, notes) = parse_point(&asked.content, keys, &self.bounds(q)).map_err(ReasonerError::Unusable)?;
         self.remember(&asked);
         Ok((self.to_world(q, p), logged((), asked, notes)))
@@ -358,6 +518,7 @@ fn redacted(e: ReasonerError, key: Option<&str>) -> ReasonerError {
     match e {
         ReasonerError::Transport(t) => ReasonerError::Transport(redact(&t, key)),
         ReasonerError::Unusable(t) => ReasonerError::Unusable(redact(&t, key)),
+        ReasonerError::Http { status, message } => ReasonerError::Http { status, message: redact(&message, key) },
         ReasonerError::Redirect { status, location } => {
             ReasonerError::Redirect { status, location: redact(&location, key) }
         }
@@ -367,7 +528,23 @@ fn redacted(e: ReasonerError, key: Option<&str>) -> ReasonerError {
 
 /// A reply with what was sent and received, for the decision log.
 fn logged<T>(answer: T, asked: Asked, rejected: Vec<String>) -> Reply<T> {
-    Reply { answer, prompt: Some(asked.prompt), raw: Some(asked.content), rejected, fallback: None }
+    Reply {
+        answer,
+        prompt: Some(asked.prompt),
+        raw: Some(asked.content),
+        rejected,
+        fallback: None,
+        reasoning: asked.reasoning,
+    }
+}
+
+/// An HTTP error status with the server's words: the start of its body, read up to a few
+/// KiB (a server could send anything).
+fn http_error(status: u16, resp: ureq::Response) -> ReasonerError {
+    use std::io::Read;
+    let mut buf = Vec::new();
+    let _ = resp.into_reader().take(8 * 1024).read_to_end(&mut buf);
+    ReasonerError::Http { status, message: reply::server_words(&String::from_utf8_lossy(&buf)) }
 }
 
 /// The body of a reply, read up to `max` bytes: a longer one (an endless stream, say) is
@@ -427,20 +604,6 @@ pub(crate) fn transport_error(t: &ureq::Transport) -> ReasonerError {
     }
 }
 
-/// The assistant's message text of a chat-completions response.
-fn content_of(body: &str) -> Result<String, ReasonerError> {
-    let v: serde_json::Value =
-        serde_json::from_str(body).map_err(|e| ReasonerError::Unusable(format!("response is not JSON: {e}")))?;
-    v.pointer("/choices/0/message/content")
-        .and_then(|c| c.as_str())
-        .map(str::to_string)
-        .ok_or_else(|| ReasonerError::Unusable("response has no choices[0].message.content".into()))
-}
-
-fn with<T>(answer: T, r: Reply<()>) -> Reply<T> {
-    Reply { answer, prompt: r.prompt, raw: r.raw, rejected: r.rejected, fallback: r.fallback }
-}
-
 impl Reasoner for OpenAiReasoner {
     fn name(&self) -> String {
         match self.config.reasoning {
@@ -459,12 +622,12 @@ impl Reasoner for OpenAiReasoner {
 
     fn select_region(&mut self, q: &Query) -> Result<Reply<RegionAnswer>, ReasonerError> {
         let (center, r) = self.point(Question::SelectRegion, q, &["center", "p_center", "region"])?;
-        Ok(with(RegionAnswer { center }, r))
+        Ok(r.with(RegionAnswer { center }))
     }
 
     fn predict_target(&mut self, q: &Query) -> Result<Reply<TargetAnswer>, ReasonerError> {
         let (target, r) = self.point(Question::PredictTarget, q, &["target", "p_target", "location"])?;
-        Ok(with(TargetAnswer { target }, r))
+        Ok(r.with(TargetAnswer { target }))
     }
 
     fn score_markers(&mut self, q: &Query) -> Result<Reply<MarkerScores>, ReasonerError> {
@@ -472,7 +635,7 @@ impl Reasoner for OpenAiReasoner {
         if ids.is_empty() {
             return Err(ReasonerError::NothingToAsk("no markers"));
         }
-        let asked = self.ask(Question::ScoreMarkers, q)?;
+        let asked = self.ask(Question::ScoreMarkers, q, &ids)?;
         let (scores, notes) = parse_scores(&asked.content, &ids).map_err(ReasonerError::Unusable)?;
         self.remember(&asked);
         Ok(logged(MarkerScores { scores }, asked, notes))
@@ -480,7 +643,7 @@ impl Reasoner for OpenAiReasoner {
 
     fn target_and_scores(&mut self, q: &Query) -> Result<(Reply<TargetAnswer>, Reply<MarkerScores>), ReasonerError> {
         let ids = Self::marker_ids(q);
-        let asked = self.ask(Question::TargetAndScores, q)?;
+        let asked = self.ask(Question::TargetAndScores, q, &ids)?;
         let raw = asked.content.clone();
         let (p, mut notes) =
             parse_point(&raw, &["target", "p_target"], &self.bounds(q)).map_err(ReasonerError::Unusable)?;
@@ -502,6 +665,7 @@ impl Reasoner for OpenAiReasoner {
             raw: Some(raw),
             rejected: notes.clone(),
             fallback: None,
+            reasoning: asked.reasoning.clone(),
         };
         Ok((target, logged(MarkerScores { scores }, asked, notes)))
     }
