@@ -57,6 +57,9 @@ impl WithFallback {
                 *self.http_statuses.entry(status.to_string()).or_default() += 1;
                 ((400..500).contains(status) && *status != 429).then(|| (*status, message.clone()))
             }
+            // The server is left alone after failing (in this episode or another one at the
+            // same time): that continues whatever it failed with.
+            ReasonerError::CircuitOpen(_) => return,
             _ => None,
         };
         self.alike(client);

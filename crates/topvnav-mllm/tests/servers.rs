@@ -414,6 +414,16 @@ fn the_first_three_questions_failing_alike_ask_the_run_to_stop_and_a_success_doe
     let stop = fb.stats().stop.unwrap();
     assert!(stop.contains("first 3 questions") && stop.contains("HTTP 401: Incorrect API key provided"), "{stop}");
     assert_eq!(fb.stats().http_statuses.get("401"), Some(&3));
+    // The circuit opened after two (here, or by another episode's failures at the same
+    // time): the third question is not asked, and the stop still comes.
+    let mut cfg = OpenAiConfig::new(&Server::repeating(Reply::status(403, "{}")).url("/v1"), "m");
+    (cfg.breaker_failures, cfg.retries) = (2, 0);
+    let mut fb = WithFallback::new(Box::new(OpenAiReasoner::new(cfg, Prompts::default())));
+    for _ in 0..3 {
+        fb.predict_target(&q).unwrap();
+    }
+    assert_eq!(fb.stats().fallbacks.get("circuit_open"), Some(&1));
+    assert!(fb.stats().stop.is_some_and(|s| s.contains("HTTP 403")));
     // One answer among the first three: no stop, whatever follows.
     let answers = Arc::new(Mutex::new(0));
     let n = answers.clone();
