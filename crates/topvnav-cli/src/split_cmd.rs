@@ -149,8 +149,20 @@ fn split_of_scenes(dir: &Path, out: &Path, goals: &[Category], per_scene: usize,
     let base = std::fs::canonicalize(&base).unwrap_or(base);
     let (agent, sensors, rule) = (BodyConfig::default(), SensorConfig::default(), SuccessRule::default());
     let mut episodes = Vec::new();
+    let mut not_scenes = Vec::new();
     for (h, file) in files.iter().enumerate() {
-        let scene = match Scene::load(file) {
+        let text = match topvnav_files::read_text(file, topvnav_files::Kind::Scene) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("skipped {}: {e}", file.display());
+                continue;
+            }
+        };
+        if !looks_like_a_scene(&text) {
+            not_scenes.push(file.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned()));
+            continue;
+        }
+        let scene = match Scene::from_json(&text, &file.display().to_string()) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("skipped {}: {e}", file.display());
@@ -159,13 +171,16 @@ fn split_of_scenes(dir: &Path, out: &Path, goals: &[Category], per_scene: usize,
         };
         let world = World::new(scene);
         let grid = NavGrid::build(&world, agent.radius, agent.height, 0.05);
-        let stem = file.file_stem().map_or(String::new(), |s| s.to_string_lossy().into_owned());
-        let mut rng = Rng::derive(seed, &format!("{name}/{stem}"));
-        let drawn = sample_episodes(&world, &grid, goals, &rule, &sensors, per_scene, &mut rng);
-        if drawn.is_empty() {
-            eprintln!("skipped {}: no reachable goal of {} on its floor", file.display(), names(goals));
-        }
-        // Why a goal present in the scene gave no episode: not reachable from the floor the
+        // The draws depend on the file's content and the seed, not on its folder or name.
+        let mut rng = Rng::derive(seed, &format!("{:016x}", topvnav_core::rng::fnv1a(text.as_bytes())));
+        let drawn = match sample_episodes(&world, &grid, goals, (&rule, &sensors, &agent), per_scene, &mut rng) {
+            Ok(d) => d,
+            Err(why) => {
+                eprintln!("skipped {}: {why}", file.display());
+                continue;
+            }
+        };
+        // Why an asked goal the scene has gave no episode: not reachable from the floor the
         // starts are drawn on (the largest navigable area), or not drawn this time.
         let (labels, sizes) = grid.components();
         let main = (1..sizes.len()).max_by_key(|&l| sizes[l]);
@@ -194,14 +209,31 @@ fn split_of_scenes(dir: &Path, out: &Path, goals: &[Category], per_scene: usize,
             });
         }
     }
+    if !not_scenes.is_empty() {
+        eprintln!(
+            "not scenes (JSON without a scene's \"rooms\" and \"walls\", or of another \"format\"), left out: {}",
+            not_scenes.join(", ")
+        );
+    }
     if episodes.is_empty() {
         bail!("no scene of {} gave an episode (reasons above)", dir.display());
     }
     Ok(Split { name, episodes })
 }
 
-fn names(goals: &[Category]) -> String {
-    goals.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ")
+/// Whether a JSON text is meant as a scene: an object with `rooms` and `walls` whose
+/// `format`, if it has one, is a topvnav scene's. (A broken scene is still a scene, and its
+/// error is said; other JSON in the folder is listed once as not a scene.)
+fn looks_like_a_scene(text: &str) -> bool {
+    match serde_json::from_str::<serde_json::Value>(text.strip_prefix('\u{feff}').unwrap_or(text)) {
+        Ok(serde_json::Value::Object(o)) => {
+            let format_ok = o.get("format").is_none_or(|f| f.as_str().is_some_and(|f| f.starts_with("topvnav-scene/")));
+            format_ok && (o.contains_key("rooms") || o.contains_key("walls"))
+        }
+        Ok(_) => false,
+        // Unparseable: a scene file with a typo is more likely than another file gone bad.
+        Err(_) => true,
+    }
 }
 
 /// Histogram bins of start-to-goal geodesic distance, metres.
@@ -259,5 +291,9 @@ fn summarise(split: &Split, base: &std::path::Path) -> Result<()> {
         seen.len(),
         100.0 * n as f64 / total
     );
+    let ids: Vec<&str> = split.episodes.iter().zip(&seen).filter(|(_, s)| **s).map(|(e, _)| e.id.as_str()).collect();
+    if !ids.is_empty() {
+        println!("  {}", ids.join(", "));
+    }
     Ok(())
 }

@@ -371,3 +371,37 @@ fn episodes_on_your_own_scenes_skip_a_sealed_goal_say_why_and_run() {
     assert_eq!(lines(&run.join("episodes.jsonl")).len(), 2);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_split_of_scenes_depends_on_the_files_not_their_folder_and_other_json_is_named_once() {
+    let dir = tmp("scene-folders");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("examples/house.json")).unwrap();
+    let split_of = |folder: &str, extra: bool| -> (Vec<serde_json::Value>, String) {
+        let scenes = dir.join(folder);
+        std::fs::create_dir_all(&scenes).unwrap();
+        std::fs::write(scenes.join("a.json"), &text).unwrap();
+        std::fs::write(scenes.join("b.json"), text.replace("\"name\": \"example:", "\"name\": \"b:")).unwrap();
+        if extra {
+            std::fs::write(scenes.join("labels.json"), "{\"chair\": 3}").unwrap();
+            std::fs::write(scenes.join("meta.json"), "[1, 2]").unwrap();
+        }
+        let out = dir.join(format!("{folder}.json"));
+        let (ok, said) = topvnav(&["episodes", "--scenes", scenes.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert!(ok, "{said}");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        (v["episodes"].as_array().unwrap().clone(), said)
+    };
+    let (a, _) = split_of("fa", false);
+    let (b, said) = split_of("fb", true);
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(
+            (&x["goal"], &x["start"], &x["geodesic_distance"]),
+            (&y["goal"], &y["start"], &y["geodesic_distance"])
+        );
+    }
+    assert_eq!(said.matches("not scenes").count(), 1, "{said}");
+    assert!(said.contains("labels.json, meta.json") && !said.contains("skipped"), "{said}");
+    std::fs::remove_dir_all(&dir).ok();
+}

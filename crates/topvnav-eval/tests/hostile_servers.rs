@@ -146,7 +146,12 @@ fn a_model_server_answering_garbage_errors_or_nonsense_numbers_is_survived_and_c
         all_fell_back(&o, cause);
         // HTTP errors are counted by status too, one per question that reached the server.
         let by_status = o.http_statuses.get(&status.to_string()).copied();
-        assert_eq!(by_status, (cause == "http_error").then(|| o.fallbacks["http_error"]), "{status}: {:?}", o.http_statuses);
+        assert_eq!(
+            by_status,
+            (cause == "http_error").then(|| o.fallbacks["http_error"]),
+            "{status}: {:?}",
+            o.http_statuses
+        );
     }
     // Scores only for markers that do not exist: the PTD question falls back wherever its
     // view shows a marker (at most one per decision; a zoomed view that shows none asks for

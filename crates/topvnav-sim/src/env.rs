@@ -234,10 +234,7 @@ impl Env {
     /// Whether the latest frame shows the goal (at least the success rule's
     /// `min_visible_pixels` of its instances).
     pub fn goal_in_view(&self) -> bool {
-        self.last.semantic.as_ref().is_some_and(|sem| {
-            sem.categories.iter().any(|(id, _)| self.region.instance_ids.contains(id))
-                && self.region.visible_pixels(sem) >= self.cfg.success.min_visible_pixels
-        })
+        self.last.semantic.as_ref().is_some_and(|sem| self.region.in_frame(sem, self.cfg.success.min_visible_pixels))
     }
 
     /// Whether the episode ended with a failed stop at a false detection: the agent stopped

@@ -226,7 +226,8 @@ impl Split {
                 let world = World::new(generate_house(seed));
                 let grid = NavGrid::build(&world, agent.radius, agent.height, 0.05);
                 let mut rng = Rng::derive(seed, spec.name);
-                sample_episodes(&world, &grid, spec.goals, &rule, &sensors, spec.per_house, &mut rng)
+                sample_episodes(&world, &grid, spec.goals, (&rule, &sensors, &agent), spec.per_house, &mut rng)
+                    .unwrap_or_default()
                     .into_iter()
                     .enumerate()
                     .map(|(k, (start, goal, d))| Episode {
@@ -243,29 +244,55 @@ impl Split {
     }
 }
 
-/// Samples up to `n` episodes in one house: starts on the largest navigable component, goals
-/// spread over the categories present whose region is reachable; each start's geodesic
-/// distance as near as the house allows to a draw of the HM3D-like distribution
-/// ([`DISTANCE_MEDIAN`]), and no instance of the goal in plain sight from it ([`START_SIGHT`]).
+/// Why a scene gave no episode at all: what failed, in the order the sampler meets it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NoEpisode {
+    /// Nowhere to stand.
+    #[error("no navigable floor")]
+    NoFloor,
+    /// None of the asked categories is in the scene.
+    #[error("none of the asked categories is in it (it has no {})", names(.0))]
+    NoGoal(Vec<Category>),
+    /// The categories it has are out of reach of the floor starts are drawn on.
+    #[error("no {} is reachable from the largest navigable area", names(.0))]
+    Unreachable(Vec<Category>),
+    /// No start could be placed: none keeps the body inside the floor, at least 1 m from
+    /// a reachable goal and out of its view.
+    #[error("no start could be placed for {}: no cell of the largest navigable area keeps the body's clearance inside the floor, at least 1 m from the goal by the shortest path and out of its view", names(.0))]
+    NoStart(Vec<Category>),
+}
+
+fn names(c: &[Category]) -> String {
+    c.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ")
+}
+
+/// Samples up to `n` episodes in one house: starts on the largest navigable component with
+/// the body's clearance inside the floor ([`clear_inside_floor`]), goals spread over the
+/// categories present whose region is reachable; each start's geodesic distance as near as
+/// the house allows to a draw of the HM3D-like distribution ([`DISTANCE_MEDIAN`]), and the
+/// goal in view neither by a ray of the frame's resolution ([`in_sight`]) nor in the frames
+/// of the first full turn ([`seen_in_first_turn`]). No episode at all: why.
 pub fn sample_episodes(
     world: &World,
     grid: &NavGrid,
     goals: &[Category],
-    rule: &SuccessRule,
-    sensors: &SensorConfig,
+    (rule, sensors, body): (&SuccessRule, &SensorConfig, &BodyConfig),
     n: usize,
     rng: &mut Rng,
-) -> Vec<(Pose, Category, f64)> {
+) -> Result<Vec<(Pose, Category, f64)>, NoEpisode> {
     let (labels, sizes) = grid.components();
-    let Some(main) = (1..sizes.len()).max_by_key(|&l| sizes[l]) else { return vec![] };
+    let Some(main) = (1..sizes.len()).max_by_key(|&l| sizes[l]) else { return Err(NoEpisode::NoFloor) };
     let cells: Vec<_> = grid.navigable_cells().filter(|c| labels[grid.index(*c)] == main as u32).collect();
     // The categories present, in a random order; a goal region (a distance field over the
     // house) is computed only for as many reachable ones as the episodes use.
     let mut present: Vec<Category> =
         goals.iter().copied().filter(|g| world.scene.objects.iter().any(|o| o.category == *g)).collect();
+    if present.is_empty() {
+        return Err(NoEpisode::NoGoal(goals.to_vec()));
+    }
     rng.shuffle(&mut present);
     let mut regions: Vec<GoalRegion> = Vec::new();
-    for g in present {
+    for &g in &present {
         if regions.len() >= n {
             break;
         }
@@ -275,35 +302,60 @@ pub fn sample_episodes(
         }
     }
     if regions.is_empty() || cells.is_empty() {
-        return vec![];
+        present.sort();
+        return Err(NoEpisode::Unreachable(present));
     }
-    let sight = sensors.camera_height.min(world.scene.wall_height);
+    let sight = world.scene.wall_height;
+    let step = sensors.hfov_deg.to_radians() / f64::from(sensors.width.max(1));
+    let look = Look { world, body, sight, step };
     let mut out = Vec::new();
     for k in 0..n {
         let want = (DISTANCE_MEDIAN * (DISTANCE_LOG_SD * normal(rng)).exp()).clamp(MIN_GEODESIC, MAX_GEODESIC);
         // The episode's goal, or the next one when no start out of its sight is found.
-        for attempt in 0..regions.len() {
+        'goals: for attempt in 0..regions.len() {
             let region = &regions[(k + attempt) % regions.len()];
-            if let Some((p, d)) = sample_start(world, grid, region, &cells, want, sight, rng) {
+            // A start whose first turn shows the goal after all is drawn again, a few times.
+            for _ in 0..START_REDRAWS {
+                let Some((p, d)) = sample_start(grid, region, &cells, want, &look, rng) else { break };
                 let heading = (rng.range(-180.0, 180.0_f64) * 10.0).round() / 10.0;
                 let pos = WorldPoint::new((p.x * 1000.0).round() / 1000.0, (p.y * 1000.0).round() / 1000.0);
-                out.push((Pose::new(pos, heading.to_radians()), region.category, d));
-                break;
+                let pose = Pose::new(pos, heading.to_radians());
+                if !seen_in_first_turn(world, region, rule, sensors, body, pose) {
+                    out.push((pose, region.category, d));
+                    break 'goals;
+                }
             }
         }
     }
-    out
+    if out.is_empty() {
+        let mut cats: Vec<Category> = regions.iter().map(|r| r.category).collect();
+        cats.sort();
+        return Err(NoEpisode::NoStart(cats));
+    }
+    Ok(out)
 }
 
-/// Of up to 200 random starts among `cells` with the goal out of sight, the one whose
-/// geodesic distance to `region` is nearest `want` (the first within 10% of it).
+/// How many times a start whose first turn shows the goal is drawn again.
+const START_REDRAWS: usize = 3;
+
+/// What a start must pass besides its distance: the house, the body, and the sight test's
+/// height and angular step.
+struct Look<'a> {
+    world: &'a World,
+    body: &'a BodyConfig,
+    sight: f64,
+    step: f64,
+}
+
+/// Of up to 200 random starts among `cells` with the body inside the floor and the goal
+/// out of sight, the one whose geodesic distance to `region` is nearest `want` (the first
+/// within 10% of it).
 fn sample_start(
-    world: &World,
     grid: &NavGrid,
     region: &GoalRegion,
     cells: &[crate::navgrid::GridCell],
     want: f64,
-    sight: f64,
+    look: &Look,
     rng: &mut Rng,
 ) -> Option<(WorldPoint, f64)> {
     let mut best: Option<(f64, WorldPoint, f64)> = None;
@@ -311,18 +363,103 @@ fn sample_start(
         let c = cells[rng.below(cells.len())];
         let p = grid.center(c);
         let d = f64::from(region.view_points.field.at(grid, c));
-        if !d.is_finite() || d < MIN_GEODESIC || in_sight(world, region, p, sight) {
+        if !d.is_finite() || d < MIN_GEODESIC {
             continue;
         }
         let miss = (d - want).abs();
-        if best.is_none_or(|b| miss < b.0) {
+        let (improves, close) = (best.is_none_or(|b| miss < b.0), miss < 0.1 * want);
+        // The costlier tests only for a start that would count.
+        if !(improves || close)
+            || !clear_inside_floor(look.world, p, look.body.radius)
+            || in_sight(look.world, region, p, look.sight, look.step)
+        {
+            continue;
+        }
+        if improves {
             best = Some((miss, p, d));
         }
-        if miss < 0.1 * want {
+        if close {
             break;
         }
     }
     best.map(|(_, p, d)| (p, d))
+}
+
+/// Whether a body of `radius` at `p` lies inside the floor (the union of the rooms): its
+/// centre and 16 points of its rim each in some room. A navigable cell in a doorway that
+/// opens onto nothing, or on a plan's outer edge, fails.
+pub fn clear_inside_floor(world: &World, p: WorldPoint, radius: f64) -> bool {
+    let rim = (0..16).map(|k| p + WorldPoint::from_heading(f64::from(k) * std::f64::consts::TAU / 16.0) * radius);
+    std::iter::once(p).chain(rim).all(|q| world.scene.room_at(q).is_some())
+}
+
+/// Whether the goal shows in the frames of a first full turn from `start` (one frame per
+/// turn of the body, each rendered as the agent sees it, the success rule's pixel count):
+/// the test `topvnav episodes` reports on a split. Only the frames whose field of view
+/// holds the direction of some goal instance within [`START_SIGHT`] are rendered (the
+/// others cannot show it).
+pub fn seen_in_first_turn(
+    world: &World,
+    region: &GoalRegion,
+    rule: &SuccessRule,
+    sensors: &SensorConfig,
+    body: &BodyConfig,
+    start: Pose,
+) -> bool {
+    use topvnav_core::geometry::wrap_angle;
+    let p = start.position;
+    let spans: Vec<(f64, f64)> = goal_spans(world, region, p).into_iter().map(|(_, mid, half)| (mid, half)).collect();
+    if spans.is_empty() {
+        return false;
+    }
+    let turns = (360.0 / body.turn_deg).round().max(1.0) as usize;
+    let half_fov = sensors.hfov_deg.to_radians() / 2.0;
+    // Colour is not looked at: the semantic image is the same without it.
+    let sensors = SensorConfig { colour: false, ..*sensors };
+    (0..turns).any(|k| {
+        let heading = start.heading + (k as f64 * body.turn_deg).to_radians();
+        if !spans.iter().any(|&(mid, half)| wrap_angle(mid - heading).abs() <= half_fov + half + 1e-3) {
+            return false;
+        }
+        let pose = Pose::new(p, heading);
+        let camera =
+            topvnav_core::perception::observation::CameraPose { pose, height: sensors.camera_height, pitch: 0.0 };
+        // Only the columns that look towards an instance (a column a little wider than a
+        // box's directions, so no pixel at its edge is lost).
+        let margin = 2.0 * half_fov / f64::from(sensors.width.max(1));
+        let towards = |d: WorldPoint| {
+            let a = d.y.atan2(d.x);
+            spans.iter().any(|&(mid, half)| wrap_angle(a - mid).abs() <= half + margin)
+        };
+        let frame = crate::render::render_columns(world, &camera, &sensors, &towards);
+        region.in_frame(&frame.semantic, rule.min_visible_pixels)
+    })
+}
+
+/// The box footprints of the goal's instances within [`START_SIGHT`] of `p`, each with the
+/// directions it spans from `p`: (footprint, centre angle, half-width), radians (a box
+/// around `p` spans every direction).
+fn goal_spans(world: &World, region: &GoalRegion, p: WorldPoint) -> Vec<(crate::geom2d::OrientedRect, f64, f64)> {
+    use topvnav_core::geometry::wrap_angle;
+    region
+        .objects
+        .iter()
+        .filter(|&&oi| world.object_distance(oi, p) <= START_SIGHT)
+        .flat_map(|&oi| world.scene.objects[oi].boxes.iter().map(|b| b.footprint()))
+        .map(|f| {
+            let c = f.center - p;
+            let mid = c.y.atan2(c.x);
+            let half = f
+                .corners()
+                .iter()
+                .map(|q| {
+                    let d = *q - p;
+                    wrap_angle(d.y.atan2(d.x) - mid).abs()
+                })
+                .fold(0.0, f64::max);
+            (f, mid, if f.contains(p) { std::f64::consts::PI } else { half })
+        })
+        .collect()
 }
 
 /// A standard normal draw (Box–Muller), from two uniform draws.
@@ -332,16 +469,28 @@ fn normal(rng: &mut Rng) -> f64 {
     (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
 }
 
-/// Whether some instance of the region's goal is in plain sight from `p` within
-/// [`START_SIGHT`]: a point of its outline (every 0.25 m) with no wall in between at the
-/// camera's height. Furniture is ignored, so the test errs towards "in sight".
-pub fn in_sight(world: &World, region: &GoalRegion, p: WorldPoint, height: f64) -> bool {
-    region.objects.iter().any(|&oi| {
-        world.object_distance(oi, p) <= START_SIGHT
-            && world.scene.objects[oi].boxes.iter().any(|b| {
-                let f = b.footprint();
-                f.outline(0.25).any(|q| q.distance(p) <= START_SIGHT && !world.wall_between(p, q, height))
-            })
+/// Whether some instance of the region's goal could be in view from `p` within
+/// [`START_SIGHT`] during a full turn: a floor-plane ray at every `step` radians around (the
+/// frame's angular resolution: its field of view over its width) that meets one of the
+/// instance's boxes before a wall standing from the floor to `height` (the walls' height:
+/// a window or the space above a door hides nothing). Nothing narrower than a column of the
+/// frame slips between two rays, so a goal glimpsed through a door gap is caught. Furniture
+/// and the frame's vertical extent are ignored, so the test errs towards "in view".
+pub fn in_sight(world: &World, region: &GoalRegion, p: WorldPoint, height: f64, step: f64) -> bool {
+    let step = step.max(1e-4);
+    // Only the directions the boxes span are cast, at the frame's resolution.
+    goal_spans(world, region, p).iter().any(|&(f, mid, half)| {
+        let n = (2.0 * half / step).ceil() as usize;
+        (0..=n).any(|k| {
+            let dir = WorldPoint::from_heading(mid - half + 2.0 * half * k as f64 / n.max(1) as f64);
+            match f.ray_interval(p, dir) {
+                Some((s_in, _, _)) => {
+                    let hit = s_in.max(0.0);
+                    hit <= START_SIGHT && hit < world.wall_distance(p, dir, hit + 1e-9, (0.0, height))
+                }
+                None => false,
+            }
+        })
     })
 }
 

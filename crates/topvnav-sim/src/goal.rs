@@ -204,6 +204,12 @@ impl GoalRegion {
         goal_pixels(&semantic.ids, &self.instance_ids)
     }
 
+    /// Whether a frame shows the goal: an instance of it in at least `min_pixels` pixels.
+    pub fn in_frame(&self, semantic: &SemanticImage, min_pixels: usize) -> bool {
+        semantic.categories.iter().any(|(id, _)| self.instance_ids.contains(id))
+            && self.visible_pixels(semantic) >= min_pixels
+    }
+
     /// Whether some point of a goal instance's footprint within `view_distance` (straight
     /// line) of `p` has no wall in between ([`World::object_in_view`]): the paper's "within
     /// 1 m of the goal", measured where the agent really stands rather than on the grid.

@@ -10,6 +10,18 @@ use topvnav_core::geometry::wrap_angle;
 use topvnav_core::{Action, WorldPoint};
 
 /// The action the oracle takes next in `env`.
+///
+/// * **Near enough** (the success rule's distance holds): stop once the frame shows the
+///   goal; else face its nearest instance and tilt towards it (up for a box above the
+///   camera, down for one below); fully tilted and still not in the frame (furniture in the
+///   way), stop: the episode's last frame says it failed.
+/// * **On the goal region but a few centimetres short** of the view distance: the shortest
+///   way on the true dynamics to a place that is near enough (not a step straight at the
+///   instance, which a door jamb can stop every time).
+/// * **Otherwise**: level the camera, walk down the geodesic ([`greedy_step`]); where no
+///   short plan gets closer and nothing 0.2 m closer is found (a goal nearer than 0.2 m on
+///   the region's distance), search for a place that is near enough; only when even that
+///   fails, turn.
 pub fn oracle_action(env: &Env) -> Action {
     let grid = &env.house().grid;
     let region = env.goal_region();
@@ -30,7 +42,8 @@ pub fn oracle_action(env: &Env) -> Action {
         }
     };
     let world = &env.house().world;
-    if region.is_near(world, grid, rule, p) {
+    let near = |q: WorldPoint| region.is_near(world, grid, rule, q);
+    if near(p) {
         if !rule.require_visible {
             return Action::Stop;
         }
@@ -38,21 +51,31 @@ pub fn oracle_action(env: &Env) -> Action {
         if visible >= rule.min_visible_pixels {
             return Action::Stop;
         }
-        // Face the nearest instance, then look down if it is still out of view.
-        if let Some(q) = nearest_goal_point(env, p) {
-            if let Some(turn) = turn_towards(q) {
-                return turn;
-            }
+        let Some((oi, q)) = nearest_goal_point(env, p) else { return Action::Stop };
+        if let Some(turn) = turn_towards(q) {
+            return turn;
         }
-        if state.pitch > -agent.max_tilt_deg.to_radians() + 1e-9 {
+        // Tilt towards the instance's middle height.
+        let (z0, z1) = world.scene.objects[oi].boxes.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), b| {
+            let (a, z) = b.z_range();
+            (lo.min(a), hi.max(z))
+        });
+        let above = (z0 + z1) / 2.0 > env.config().sensors.camera_height;
+        let max_tilt = agent.max_tilt_deg.to_radians() - 1e-9;
+        if above && state.pitch < max_tilt {
+            return Action::LookUp;
+        }
+        if !above && state.pitch > -max_tilt {
             return Action::LookDown;
         }
         return Action::Stop;
     }
     if region.distance_near(grid, p) <= rule.tolerance {
-        // On a region cell but a few centimetres short of the view distance: step closer.
-        if let Some(q) = nearest_goal_point(env, p) {
-            return turn_towards(q).unwrap_or(Action::MoveForward);
+        // On a region cell but a few centimetres short of the view distance: the shortest
+        // way there on the true dynamics (asked afresh each step, it only gets shorter, so
+        // it never sends the body into a door jamb again and again).
+        if let Some(a) = escape(world, agent, state, &|s: &AgentState| near(s.pose.position)) {
+            return a;
         }
     }
     if state.pitch.abs() > 1e-9 {
@@ -60,7 +83,9 @@ pub fn oracle_action(env: &Env) -> Action {
     }
     let distance = |q: WorldPoint| region.distance_near(grid, q);
     // Its own stop is decided above, so the search never ends early on reaching the region.
-    greedy_step(world, agent, state, &distance, f64::NEG_INFINITY).unwrap_or(Action::TurnLeft)
+    greedy_step(world, agent, state, &distance, f64::NEG_INFINITY)
+        .or_else(|| escape(world, agent, state, &|s: &AgentState| near(s.pose.position)))
+        .unwrap_or(Action::TurnLeft)
 }
 
 /// The next move of a walker going down `distance` (geodesic metres to its goal) with the
@@ -102,20 +127,17 @@ pub fn greedy_step(
     match best {
         Some((score, 0)) if score < here - 0.01 => Some(Action::MoveForward),
         Some((score, k)) if score < here - 0.01 => Some(if k > 0 { Action::TurnLeft } else { Action::TurnRight }),
-        _ => escape(world, body, state, distance, (here - 0.2).max(done)),
+        _ => {
+            let target = (here - 0.2).max(done);
+            escape(world, body, state, &|s: &AgentState| distance(s.pose.position) < target)
+        }
     }
 }
 
 /// Breadth-first search over action sequences (forward, left, right) on the true
-/// dynamics for the first action of the shortest sequence that ends with the goal nearer
-/// than `target` metres; `None` if none is found within the budget.
-fn escape(
-    world: &World,
-    body: &BodyConfig,
-    state: &AgentState,
-    distance: &dyn Fn(WorldPoint) -> f64,
-    target: f64,
-) -> Option<Action> {
+/// dynamics for the first action of the shortest sequence that ends where `done` holds;
+/// `None` if none is found within the budget.
+fn escape(world: &World, body: &BodyConfig, state: &AgentState, done: &dyn Fn(&AgentState) -> bool) -> Option<Action> {
     use std::collections::{HashSet, VecDeque};
     let key = |s: &AgentState| {
         let h = (s.pose.heading / body.turn_deg.to_radians()).round() as i64;
@@ -137,7 +159,7 @@ fn escape(
         if !seen.insert(key(&s)) {
             continue;
         }
-        if distance(s.pose.position) < target {
+        if done(&s) {
             return Some(first);
         }
         for next in [Action::MoveForward, Action::TurnLeft, Action::TurnRight] {
@@ -150,12 +172,12 @@ fn escape(
 /// Geodesic metres one turn is worth when choosing between plans.
 const TURN_COST: f64 = 0.03;
 
-/// The point of the nearest goal instance's footprint nearest to `p`.
-fn nearest_goal_point(env: &Env, p: WorldPoint) -> Option<WorldPoint> {
+/// The nearest goal instance to `p` and the point of its footprint nearest to `p`.
+fn nearest_goal_point(env: &Env, p: WorldPoint) -> Option<(usize, WorldPoint)> {
     let world = &env.house().world;
     env.goal_region()
         .objects
         .iter()
-        .map(|&oi| world.object_nearest_point(oi, p))
-        .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+        .map(|&oi| (oi, world.object_nearest_point(oi, p)))
+        .min_by(|a, b| a.1.distance(p).total_cmp(&b.1.distance(p)))
 }

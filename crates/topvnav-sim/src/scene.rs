@@ -287,80 +287,100 @@ impl Scene {
     }
 
     /// Joins the collinear wall pieces a door spans into one wall, as floor plans often draw
-    /// a wall in pieces that meet inside a doorway: pieces of one thickness on one line whose
-    /// spans touch or overlap, chained from the door's centre only until the door's width lies
-    /// inside the joined wall. Walls no door needs joined are left as they are.
+    /// a wall in pieces that meet inside a doorway. For a door that lies in no single wall,
+    /// every piece whose centre-line *segment* passes within half its thickness of the door's
+    /// centre is a candidate line; on it, the pieces of that thickness whose spans touch or
+    /// overlap the door's, one after another, are one wall, joined when the door's width lies
+    /// inside it. Candidates are tried in an order of their geometry, never of `walls[]`, and
+    /// a joined wall runs from its lexicographically smaller end: the result does not depend
+    /// on the order the walls are listed in. Walls no door needs joined are left as they are.
     fn join_walls_under_doors(&mut self) {
         const TOL: f64 = 1e-3;
+        let key = |w: &Wall| {
+            let (a, b) = ordered_ends(w);
+            [a.x, a.y, b.x, b.y]
+        };
         for d in self.doors.clone() {
             if self.wall_of_door(&d).is_some() {
                 continue;
             }
-            // The pieces whose centre line passes through the door's centre.
-            let on_line: Vec<usize> = (0..self.walls.len())
+            let mut seeds: Vec<usize> = (0..self.walls.len())
                 .filter(|&i| {
                     let w = &self.walls[i];
-                    w.length() > 0.0 && line_distance(d.center, w.from, w.to) <= self.thickness_of(w) / 2.0 + TOL
+                    w.length() > 0.0 && segment_distance(d.center, w.from, w.to) <= self.thickness_of(w) / 2.0 + TOL
                 })
                 .collect();
-            let Some(&first) = on_line.first() else { continue };
-            let (a, b) = (self.walls[first].from, self.walls[first].to);
-            let dir = (b - a) * (1.0 / a.distance(b));
-            let t = |p: WorldPoint| (p - a).dot(dir);
-            let thickness = self.thickness_of(&self.walls[first]);
-            let spans: Vec<(f64, f64, usize)> = on_line
-                .into_iter()
-                .filter(|&i| {
-                    let w = &self.walls[i];
-                    (self.thickness_of(w) - thickness).abs() <= TOL
-                        && line_distance(w.from, a, b) <= TOL
-                        && line_distance(w.to, a, b) <= TOL
-                })
-                .map(|i| {
-                    let (u, v) = (t(self.walls[i].from), t(self.walls[i].to));
-                    (u.min(v), u.max(v), i)
-                })
-                .collect();
-            let c = t(d.center);
-            let covered = |lo: f64, hi: f64| lo <= c - d.width / 2.0 + TOL && hi >= c + d.width / 2.0 - TOL;
-            let (mut lo, mut hi) = (c, c);
-            let mut used: Vec<usize> = Vec::new();
-            let (need_lo, need_hi) = (c - d.width / 2.0, c + d.width / 2.0);
-            while !covered(lo, hi) {
-                // A piece touching the span so far that reaches on towards a bare side.
-                let Some(&(u, v, i)) = spans.iter().find(|&&(u, v, i)| {
-                    !used.contains(&i)
-                        && u <= hi + TOL
-                        && v >= lo - TOL
-                        && ((u < lo && lo > need_lo + TOL) || (v > hi && hi < need_hi - TOL))
-                }) else {
-                    break;
-                };
-                (lo, hi) = (lo.min(u), hi.max(v));
-                used.push(i);
-            }
-            if used.len() < 2 || !covered(lo, hi) {
-                continue; // nothing to join, or the pieces leave part of the door bare: validation says so
-            }
-            used.sort_unstable();
-            self.walls[used[0]].from = a + dir * lo;
-            self.walls[used[0]].to = a + dir * hi;
+            seeds.sort_by(|&i, &j| {
+                key(&self.walls[i]).partial_cmp(&key(&self.walls[j])).unwrap_or(std::cmp::Ordering::Equal)
+            });
+            let Some((lo, hi, used, a, dir)) = seeds.iter().find_map(|&seed| self.cluster_under(&d, seed, TOL)) else {
+                continue; // the pieces leave part of the door bare: validation says so
+            };
+            let keep = used[0];
+            self.walls[keep].from = a + dir * lo;
+            self.walls[keep].to = a + dir * hi;
             for &i in used[1..].iter().rev() {
                 self.walls.remove(i);
             }
         }
     }
 
-    /// Clips a door that overhangs the end of its wall by less than half the wall's thickness
-    /// (a floor plan's rounding, or a door drawn to the outer face of a corner) to the wall,
-    /// noting it. A door that overhangs further is left for validation to reject.
+    /// The pieces on the line of wall `seed` (its thickness, both ends on its centre line)
+    /// whose spans chain, touching or overlapping, outwards from the door's span: the
+    /// joined span `(lo, hi)` along the line from `a` in direction `dir`, and the pieces
+    /// (sorted indices, at least two), when the joined span holds the whole door.
+    fn cluster_under(&self, d: &Door, seed: usize, tol: f64) -> Option<(f64, f64, Vec<usize>, WorldPoint, WorldPoint)> {
+        let (a, b) = ordered_ends(&self.walls[seed]);
+        let dir = (b - a) * (1.0 / a.distance(b));
+        let t = |p: WorldPoint| (p - a).dot(dir);
+        let thickness = self.thickness_of(&self.walls[seed]);
+        let mut spans: Vec<(f64, f64, usize)> = (0..self.walls.len())
+            .filter(|&i| {
+                let w = &self.walls[i];
+                w.length() > 0.0
+                    && (self.thickness_of(w) - thickness).abs() <= tol
+                    && line_distance(w.from, a, b) <= tol
+                    && line_distance(w.to, a, b) <= tol
+            })
+            .map(|i| {
+                let (u, v) = (t(self.walls[i].from), t(self.walls[i].to));
+                (u.min(v), u.max(v), i)
+            })
+            .collect();
+        spans.sort_by(|x, y| (x.0, x.1).partial_cmp(&(y.0, y.1)).unwrap_or(std::cmp::Ordering::Equal));
+        let c = t(d.center);
+        let (need_lo, need_hi) = (c - d.width / 2.0, c + d.width / 2.0);
+        // Grow the span from the door's centre over every piece that touches it, to a fixed
+        // point: a set property, whatever the pieces' order.
+        let (mut lo, mut hi) = (c, c);
+        let mut used: Vec<usize> = Vec::new();
+        loop {
+            let before = used.len();
+            for &(u, v, i) in &spans {
+                if !used.contains(&i) && u <= hi + tol && v >= lo - tol && (u < need_hi && v > need_lo) {
+                    (lo, hi) = (lo.min(u), hi.max(v));
+                    used.push(i);
+                }
+            }
+            if used.len() == before {
+                break;
+            }
+        }
+        used.sort_unstable();
+        (used.len() >= 2 && lo <= need_lo + tol && hi >= need_hi - tol).then_some((lo, hi, used, a, dir))
+    }
+
+    /// Clips a door that overhangs the end of its wall by at most the wall's thickness (a floor
+    /// plan's rounding, or a door drawn to the outer face of a thicker wall at a corner) to
+    /// the wall, noting it; of several walls it could belong to, the one it overhangs least.
+    /// A door that overhangs further is left for validation to reject.
     fn clip_overhanging_doors(&mut self, notes: &mut Vec<String>) {
         for di in 0..self.doors.len() {
             let d = self.doors[di].clone();
             if self.wall_of_door(&d).is_some() {
                 continue;
             }
-            let clipped = self.walls.iter().find_map(|w| {
+            let clipped = self.walls.iter().filter_map(|w| {
                 let len = w.length();
                 let half = self.thickness_of(w) / 2.0;
                 if len <= 0.0 || segment_distance(d.center, w.from, w.to) > half + 1e-3 {
@@ -370,12 +390,15 @@ impl Scene {
                 let c = (d.center - w.from).dot(dir);
                 let (lo, hi) = (c - d.width / 2.0, c + d.width / 2.0);
                 let over = (-lo).max(hi - len);
-                if over <= 0.0 || over >= half || !(0.0..=len).contains(&c) {
+                if over <= 0.0 || over > 2.0 * half + 1e-6 || !(0.0..=len).contains(&c) {
                     return None;
                 }
                 let (lo, hi) = (lo.max(0.0), hi.min(len));
                 // Back onto the centre line, as `wall_of_door` expects.
                 Some((w.from + dir * ((lo + hi) / 2.0), hi - lo, over))
+            });
+            let clipped = clipped.min_by(|x, y| {
+                (x.2, x.0.x, x.0.y).partial_cmp(&(y.2, y.0.x, y.0.y)).unwrap_or(std::cmp::Ordering::Equal)
             });
             if let Some((center, width, over)) = clipped {
                 notes.push(format!(
@@ -622,6 +645,16 @@ pub const LIMITS: Limits = Limits {
 };
 
 /// Whether `p` lies within the house's bounds grown by 10 m.
+/// A wall's ends, the lexicographically smaller (x, then y) first: a direction along the
+/// wall that does not depend on how it was drawn.
+fn ordered_ends(w: &Wall) -> (WorldPoint, WorldPoint) {
+    if (w.from.x, w.from.y) <= (w.to.x, w.to.y) {
+        (w.from, w.to)
+    } else {
+        (w.to, w.from)
+    }
+}
+
 fn near_house(p: WorldPoint, lo: WorldPoint, hi: WorldPoint) -> bool {
     p.x >= lo.x - 10.0 && p.x <= hi.x + 10.0 && p.y >= lo.y - 10.0 && p.y <= hi.y + 10.0
 }

@@ -196,6 +196,23 @@ impl World {
         blocked
     }
 
+    /// How far the floor-plane ray `a + s·dir` (`dir` a unit vector) runs before a wall that
+    /// stands from `z0` up to at least `z1` stops it, metres; `max` when none does within
+    /// `max`. (The parts of a wall around a window or above a door do not stop it.)
+    pub fn wall_distance(&self, a: WorldPoint, dir: WorldPoint, max: f64, (z0, z1): (f64, f64)) -> f64 {
+        let mut best = max;
+        self.wall_bvh.ray(a, dir, max, |j, s| {
+            let pr = &self.prisms[self.walls[j] as usize];
+            if pr.z0 <= z0 + 1e-9 && pr.z1 >= z1 - 1e-9 {
+                if let Some((s_in, _, _)) = pr.rect.ray_interval(a, dir) {
+                    best = best.min(s_in.max(0.0));
+                }
+            }
+            s.min(best)
+        });
+        best
+    }
+
     /// Calls `visit(prism index, s_max)` for the prisms the floor-plane ray `o + s·d` crosses,
     /// nearest first; `visit` returns the new `s_max`.
     #[inline]

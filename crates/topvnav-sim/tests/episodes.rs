@@ -50,7 +50,7 @@ fn episodes_are_hm3d_like_in_distance_and_never_start_with_the_goal_in_view() {
     let mid = d.iter().filter(|d| (3.0..12.0).contains(*d)).count() as f64 / d.len() as f64;
     assert!(mid >= 0.7, "{:.0}% between 3 and 12 m", 100.0 * mid);
     // Rendered as the agent sees: the goal in view during the first full turn (12 × 30°) in
-    // at most 5% of the episodes.
+    // none of the episodes (the sampler asks the renderer the same question).
     let cfg = SimConfig::default();
     let houses = topvnav_sim::HouseCache::default();
     let seen = split
@@ -68,7 +68,7 @@ fn episodes_are_hm3d_like_in_distance_and_never_start_with_the_goal_in_view() {
             env.goal_seen_at().is_some()
         })
         .count();
-    assert!(seen * 20 <= split.episodes.len(), "{seen} of {} episodes show the goal at once", split.episodes.len());
+    assert_eq!(seen, 0, "{seen} of {} episodes show the goal at once", split.episodes.len());
 }
 
 #[test]
@@ -81,4 +81,117 @@ fn the_tuning_split_shares_no_house_with_the_reporting_splits() {
     for other in ["val", "val-mp3d", "val-mini"] {
         assert!(train.is_disjoint(&houses(other)), "train shares a house with {other}");
     }
+}
+
+mod common;
+
+use common::{block, closed_room, p};
+use topvnav_core::{Category, Pose, Rng};
+use topvnav_sim::episode::{clear_inside_floor, in_sight, sample_episodes, seen_in_first_turn, NoEpisode};
+use topvnav_sim::scene::Wall;
+use topvnav_sim::{BodyConfig, GoalRegion, NavGrid, SensorConfig, SuccessRule, World};
+
+/// A 10 × 6 m room split at x = 4 by a wall with a 4 cm gap at y = 3 (pieces end at 2.93
+/// and 3.07 and reach on by half their 0.1 m thickness), and a toilet behind it (x 6.5–7.5,
+/// y 1.9–3.9): through the gap, from (1, 3), a sliver of it about 7 cm wide shows (y
+/// 2.964–3.036), between the points of its outline taken every 0.25 m (2.9, 3.15). A door
+/// at the wall's north end joins the two sides.
+fn gap_world() -> World {
+    let mut scene = closed_room(
+        &[(0.0, 0.0), (10.0, 0.0), (10.0, 6.0), (0.0, 6.0)],
+        vec![block(1, Category::Toilet, (7.0, 2.9), [1.0, 2.0, 0.8])],
+    );
+    scene.walls.push(Wall { from: p(4.0, 0.0), to: p(4.0, 2.93), thickness: None });
+    scene.walls.push(Wall { from: p(4.0, 3.07), to: p(4.0, 6.0), thickness: None });
+    scene.doors.push(topvnav_sim::scene::Door { center: p(4.0, 5.4), width: 0.9, height: 2.0 });
+    World::new(scene)
+}
+
+#[test]
+fn a_goal_glimpsed_through_a_gap_is_in_sight_as_the_renderer_sees_it() {
+    let world = gap_world();
+    let body = BodyConfig::default();
+    let grid = NavGrid::build(&world, body.radius, body.height, 0.05);
+    let (rule, sensors) = (SuccessRule::default(), SensorConfig::default());
+    let region = GoalRegion::new(&world, &grid, Category::Toilet, &rule, sensors.camera_height);
+    let step = sensors.hfov_deg.to_radians() / f64::from(sensors.width);
+    for (at, seen) in [(p(1.0, 3.0), true), (p(1.0, 1.0), false), (p(1.0, 5.2), false)] {
+        assert_eq!(in_sight(&world, &region, at, 2.6, step), seen, "{at:?}");
+        // The renderer agrees, facing any way.
+        for heading in [0.0, 2.0] {
+            assert_eq!(
+                seen_in_first_turn(&world, &region, &rule, &sensors, &body, Pose::new(at, heading)),
+                seen,
+                "{at:?}"
+            );
+        }
+    }
+    // Sampled starts never see it, by the renderer's own frames.
+    let mut rng = Rng::new(7);
+    let drawn = sample_episodes(&world, &grid, &[Category::Toilet], (&rule, &sensors, &body), 30, &mut rng).unwrap();
+    assert_eq!(drawn.len(), 30);
+    for (pose, _, _) in &drawn {
+        assert!(!seen_in_first_turn(&world, &region, &rule, &sensors, &body, *pose), "{pose:?}");
+        assert!(!in_sight(&world, &region, pose.position, 2.6, step), "{pose:?}");
+    }
+}
+
+#[test]
+fn starts_keep_the_body_inside_the_floor() {
+    // A room whose east wall has a doorway onto nothing (the floor ends at x = 6), the bed
+    // behind a wall at x = 3 with a door at its north end.
+    let mut scene = closed_room(
+        &[(0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0)],
+        vec![block(1, Category::Bed, (1.0, 1.0), [1.4, 1.6, 0.5])],
+    );
+    scene.walls.push(Wall { from: p(3.0, 0.0), to: p(3.0, 4.0), thickness: None });
+    scene.doors.push(topvnav_sim::scene::Door { center: p(3.0, 3.4), width: 0.9, height: 2.0 });
+    scene.doors.push(topvnav_sim::scene::Door { center: p(6.0, 2.0), width: 1.0, height: 2.0 });
+    let world = World::new(scene);
+    let body = BodyConfig::default();
+    assert!(clear_inside_floor(&world, p(3.0, 2.0), body.radius));
+    assert!(!clear_inside_floor(&world, p(5.9, 2.0), body.radius), "the rim crosses x = 6");
+    assert!(!clear_inside_floor(&world, p(6.3, 2.0), body.radius), "outside");
+    let grid = NavGrid::build(&world, body.radius, body.height, 0.05);
+    // The navigable floor reaches into the doorway and past it, where the body is not
+    // inside the floor; no start is drawn there.
+    let outside = grid.navigable_cells().filter(|c| !clear_inside_floor(&world, grid.center(*c), body.radius)).count();
+    assert!(outside > 0, "the scene must have navigable cells off the floor");
+    let (rule, sensors) = (SuccessRule::default(), SensorConfig::default());
+    let drawn =
+        sample_episodes(&world, &grid, &[Category::Bed], (&rule, &sensors, &body), 40, &mut Rng::new(3)).unwrap();
+    assert!(drawn.len() >= 30, "{}", drawn.len());
+    for (pose, _, _) in drawn {
+        assert!(clear_inside_floor(&world, pose.position, body.radius), "{pose:?}");
+    }
+}
+
+#[test]
+fn a_scene_without_episodes_says_what_failed() {
+    let body = BodyConfig::default();
+    let (rule, sensors) = (SuccessRule::default(), SensorConfig::default());
+    let sample = |world: &World, goals: &[Category]| {
+        let grid = NavGrid::build(world, body.radius, body.height, 0.05);
+        sample_episodes(world, &grid, goals, (&rule, &sensors, &body), 5, &mut Rng::new(1)).unwrap_err()
+    };
+    // Every fixture reachable, but the room is so small that no start lies 1 m from the
+    // toilet by the shortest path: no start, not "no reachable goal".
+    let tiny = World::new(closed_room(
+        &[(0.0, 0.0), (1.6, 0.0), (1.6, 1.6), (0.0, 1.6)],
+        vec![block(1, Category::Toilet, (0.3, 0.3), [0.4, 0.6, 0.4])],
+    ));
+    let e = sample(&tiny, &[Category::Toilet, Category::Bed]);
+    assert_eq!(e, NoEpisode::NoStart(vec![Category::Toilet]));
+    assert!(e.to_string().starts_with("no start could be placed for toilet"), "{e}");
+    // None of the asked categories: named, only those.
+    let e = sample(&tiny, &[Category::Bed, Category::Sofa]);
+    assert_eq!(e.to_string(), "none of the asked categories is in it (it has no bed, sofa)");
+    // The only toilet sealed in a closet of its own.
+    let mut sealed = closed_room(
+        &[(0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0)],
+        vec![block(1, Category::Toilet, (5.5, 3.5), [0.4, 0.4, 0.4])],
+    );
+    sealed.walls.push(Wall { from: p(5.0, 3.0), to: p(6.0, 3.0), thickness: None });
+    sealed.walls.push(Wall { from: p(5.0, 3.0), to: p(5.0, 4.0), thickness: None });
+    assert_eq!(sample(&World::new(sealed), &[Category::Toilet]), NoEpisode::Unreachable(vec![Category::Toilet]));
 }

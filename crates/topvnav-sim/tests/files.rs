@@ -185,9 +185,9 @@ proptest! {
 }
 
 #[test]
-fn a_door_overhanging_its_wall_by_less_than_half_its_thickness_is_clipped_with_a_warning() {
+fn a_door_overhanging_its_wall_by_up_to_its_thickness_is_clipped_with_a_warning() {
     // The east wall x = 6 runs y 0–3 and is 0.1 m thick. Its door moved to y = 0.42, 0.9 m
-    // wide, spans y −0.03 to 0.87: 0.03 m past the wall's end, less than half of 0.1 m.
+    // wide, spans y −0.03 to 0.87: 0.03 m past the wall's end.
     let moved = |y: f64| edited(|v| v["doors"][0]["center"] = serde_json::json!([6.0, y]));
     let mut notes = Vec::new();
     let scene = Scene::from_json_noting(&moved(0.42), "house.json", &mut notes).unwrap();
@@ -200,8 +200,85 @@ fn a_door_overhanging_its_wall_by_less_than_half_its_thickness_is_clipped_with_a
     let mut quiet = Vec::new();
     let scene = Scene::from_json_noting(&example(), "house.json", &mut quiet).unwrap();
     assert!(quiet.is_empty() && (scene.doors[0].width - 0.9).abs() < 1e-12);
-    // 0.08 m over (more than half the thickness) is no rounding: rejected, naming the door.
-    let (field, msg) = scene_error(&moved(0.37));
+    // 0.08 m over (a door drawn to the outer face of a thicker wall): clipped too.
+    let mut notes = Vec::new();
+    let scene = Scene::from_json_noting(&moved(0.37), "house.json", &mut notes).unwrap();
+    assert!((scene.doors[0].width - 0.82).abs() < 1e-9, "{}", scene.doors[0].width);
+    assert!(notes[0].starts_with("doors[0] overhangs its wall by 0.080 m; clipped to 0.820 m wide"), "{notes:?}");
+    // 0.12 m over, more than the wall is thick, is no rounding: rejected, naming the door.
+    let (field, msg) = scene_error(&moved(0.33));
     assert_eq!(field, "doors[0].center");
     assert!(msg.contains("no wall"), "{msg}");
+}
+
+/// A scene's prisms as a sorted list of (corners, bottom, top) rounded to 0.1 mm, corners
+/// sorted: what is solid, whatever the order or direction walls were listed in.
+fn prisms(scene: Scene) -> Vec<String> {
+    let world = World::new(scene);
+    let mut out: Vec<String> = world
+        .prisms
+        .iter()
+        .map(|p| {
+            let mut c: Vec<(i64, i64)> =
+                p.rect.corners().iter().map(|q| ((q.x * 1e4).round() as i64, (q.y * 1e4).round() as i64)).collect();
+            c.sort_unstable();
+            format!("{c:?} {:.4} {:.4}", p.z0, p.z1)
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// `text` with its walls listed in the order `order` (a permutation of their indices).
+fn reordered(text: &str, order: &[usize]) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+    let walls = v["walls"].as_array().unwrap().clone();
+    v["walls"] = serde_json::Value::Array(order.iter().map(|&i| walls[i].clone()).collect());
+    v.to_string()
+}
+
+#[test]
+fn a_door_across_pieces_joins_them_whatever_else_lies_near_or_the_walls_order() {
+    // A short wall metres away whose line (x = 6.55) passes 2.5 cm from the door's centre,
+    // listed first: it must not keep the two real pieces from joining.
+    let probe = r#"{"format":"topvnav-scene/1","name":"probe","rooms":[{"type":"bedroom","polygon":[[5,0],[8,0],[8,3],[5,3]]}],
+        "walls":[{"from":[6.55,2.5],"to":[6.55,2.9]},{"from":[5.325,0.85],"to":[6.425,0.85]},{"from":[6.425,0.85],"to":[7.775,0.85]}],
+        "doors":[{"center":[6.575,0.85],"width":1.75}]}"#;
+    let want = prisms(Scene::from_json(probe, "probe.json").unwrap());
+    for order in [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]] {
+        let scene = Scene::from_json(&reordered(probe, &order), "probe.json").unwrap();
+        assert_eq!(scene.walls.len(), 2, "{order:?}: {:?}", scene.walls);
+        assert_eq!(prisms(scene), want, "{order:?}");
+    }
+    // The joined wall: x 5.325–7.775 on y = 0.85, cut by the door (5.7–7.45): two pieces of
+    // 0.375 and 0.325 m, plus the lintel above the door, plus the short wall.
+    assert_eq!(want.len(), 4, "{want:?}");
+    // A parallel piece 3 cm off the line, also near the door's centre, is no part of it.
+    let offset = probe.replace(r#"{"from":[6.55,2.5],"to":[6.55,2.9]}"#, r#"{"from":[6.0,0.88],"to":[7.0,0.88]}"#);
+    for order in [[0, 1, 2], [2, 1, 0], [1, 0, 2]] {
+        let scene = Scene::from_json(&reordered(&offset, &order), "probe.json").unwrap();
+        assert_eq!(scene.walls.len(), 2, "{order:?}: the two pieces joined, the offset one kept: {:?}", scene.walls);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+    /// Every example scene, and generated houses, give the same solid prisms whatever the
+    /// order of their walls.
+    #[test]
+    fn the_walls_order_never_changes_what_is_solid(seed in 0u64..1_000_000, shuffle in any::<u64>()) {
+        let examples = ["house.json", "windows.json"].map(|f| {
+            std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(f)).unwrap()
+        });
+        let generated = topvnav_sim::procgen::generate_house(seed).to_json();
+        for text in examples.iter().chain([&generated]) {
+            let n = serde_json::from_str::<serde_json::Value>(text).unwrap()["walls"].as_array().unwrap().len();
+            let mut order: Vec<usize> = (0..n).collect();
+            let mut rng = topvnav_core::rng::Rng::new(shuffle);
+            rng.shuffle(&mut order);
+            let a = prisms(Scene::from_json(text, "a.json").unwrap());
+            let b = prisms(Scene::from_json(&reordered(text, &order), "b.json").unwrap());
+            prop_assert_eq!(a, b);
+        }
+    }
 }

@@ -45,3 +45,24 @@ fn oracle_solves_val_mini() {
     assert_eq!(successes, split.episodes.len(), "oracle SR {sr}");
     assert!(spl >= 0.9, "oracle SPL {spl}");
 }
+
+/// Episodes where the follower used to livelock: `val/005-7` stood 4 cm short of the view
+/// distance turning on the spot for 450 steps (nothing 0.2 m closer existed, so its search
+/// found nothing); `train/031-8` and `train/034-9` stood on a goal-region cell just short of
+/// the view distance and sent `move_forward` into a door jamb 486 and 456 times.
+#[test]
+fn the_oracle_never_livelocks_at_a_door_jamb_or_a_few_centimetres_short() {
+    let cfg = SimConfig::default();
+    for (split, id) in [("val", "val/005-7"), ("train", "train/031-8"), ("train", "train/034-9")] {
+        let split = Split::named_or_file(split).unwrap();
+        let ep = split.episodes.iter().find(|e| e.id == id).unwrap().clone();
+        let house = Arc::new(House::new(ep.scene.load(std::path::Path::new(".")).unwrap(), &cfg.body));
+        let mut env = Env::new(house, cfg, ep).unwrap();
+        while env.end().is_none() {
+            env.step(oracle_action(&env));
+        }
+        let m = env.metrics();
+        assert!(m.success, "{id}: {m:?}");
+        assert!(env.collisions() <= 3 && m.steps < 150, "{id}: {} collisions in {} steps", env.collisions(), m.steps);
+    }
+}

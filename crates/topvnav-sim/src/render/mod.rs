@@ -263,6 +263,19 @@ impl Canvas<'_> {
 
 /// Renders the RGB, depth and semantic images seen from `camera`.
 pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Frame {
+    render_columns(world, camera, sensors, &|_| true)
+}
+
+/// [`render`], but for a level camera only the columns whose floor-plane direction `keep`
+/// accepts are drawn (the others stay empty: no depth, no instance): each drawn pixel is the
+/// full render's. For the questions that look in a few directions only (is the goal in
+/// this frame?). A tilted camera draws every column.
+pub fn render_columns(
+    world: &World,
+    camera: &CameraPose,
+    sensors: &SensorConfig,
+    keep: &dyn Fn(WorldPoint) -> bool,
+) -> Frame {
     let k = sensors.intrinsics();
     let (w, hgt) = (k.width as usize, k.height as usize);
     let o = camera.pose.position;
@@ -291,14 +304,22 @@ pub fn render(world: &World, camera: &CameraPose, sensors: &SensorConfig) -> Fra
         // time. A level camera's rays of one column share their floor-plane direction, so
         // the column's prism crossings are found once and serve all its rows.
         let mut tile_crossings: Vec<Vec<Crossing>> = (0..TILE).map(|_| Vec::with_capacity(64)).collect();
+        let mut kept = [true; TILE];
         for tile in (0..w).step_by(TILE) {
             let cols = tile..(tile + TILE).min(w);
-            for (u, crossings) in cols.clone().zip(tile_crossings.iter_mut()) {
+            for ((u, crossings), kept) in cols.clone().zip(tile_crossings.iter_mut()).zip(kept.iter_mut()) {
                 let d = basis.ray(col_a[u], 0.0);
-                column_crossings(world, o, WorldPoint::new(d[0], d[1]), ceiling, crossings);
+                let d = WorldPoint::new(d[0], d[1]);
+                *kept = keep(d);
+                if *kept {
+                    column_crossings(world, o, d, ceiling, crossings);
+                }
+            }
+            if !kept[..cols.len()].iter().any(|k| *k) {
+                continue;
             }
             for (v, &b) in row_b.iter().enumerate() {
-                for (u, crossings) in cols.clone().zip(&tile_crossings) {
+                for ((u, crossings), _) in cols.clone().zip(&tile_crossings).zip(&kept).filter(|(_, k)| **k) {
                     let dir = basis.ray(col_a[u], b);
                     let mut best = floor_or_ceiling(h, dir[2], ceiling);
                     for c in crossings {

@@ -63,3 +63,34 @@ fn binned_tilted_rays_hit_exactly_what_a_walk_per_ray_hits() {
     }
     assert!(rays > 200_000 && hits_objects > 5_000, "{rays} rays, {hits_objects} on objects");
 }
+
+#[test]
+fn rendering_some_columns_draws_exactly_those_of_the_full_frame() {
+    let sensors = SensorConfig::default();
+    let w = sensors.width as usize;
+    let world = World::new(crate::procgen::generate_house(30_101));
+    let c = crate::geom2d::polygon_centroid(&world.scene.rooms[0].polygon);
+    let camera = CameraPose { pose: Pose::new(c, 0.7), height: sensors.camera_height, pitch: 0.0 };
+    let full = render(&world, &camera, &sensors);
+    // The columns looking north of east (a floor-plane direction with y > 0.3).
+    let keep = |d: WorldPoint| d.y > 0.3;
+    let part = render_columns(&world, &camera, &sensors, &keep);
+    let mut drawn = 0;
+    for i in 0..full.semantic.ids.len() {
+        let u = i % w;
+        let a = (u as f64 + 0.5 - w as f64 / 2.0) / sensors.intrinsics().focal();
+        let kept = {
+            let basis = Basis::new(&camera);
+            let d = basis.ray(a, 0.0);
+            keep(WorldPoint::new(d[0], d[1]))
+        };
+        if kept {
+            drawn += 1;
+            assert_eq!(part.semantic.ids[i], full.semantic.ids[i], "pixel {i}");
+            assert_eq!(part.depth.data[i], full.depth.data[i], "pixel {i}");
+        } else {
+            assert_eq!((part.semantic.ids[i], part.depth.data[i]), (0, 0.0), "pixel {i} is not drawn");
+        }
+    }
+    assert!(drawn > 0 && drawn < full.semantic.ids.len(), "{drawn}");
+}
