@@ -26,7 +26,7 @@ pub fn selector(cfg: &EvalConfig, out: &Path) -> Result<Box<dyn GoalSelector>, C
         // No fallback to the prior reasoner, which reads the layout record: what the reader
         // cannot answer goes to the nearest frontier (counted by TopV-Nav).
         ReasonerKind::Reader => {
-            Box::new(TopVNav::new(cfg.topvnav, Box::new(ReaderReasoner::new(prompts(cfg)?, r.reasoning))))
+            Box::new(TopVNav::new(cfg.topvnav, Box::new(ReaderReasoner::new(prompts(cfg)?, r.reasoning, r.prior))))
         }
     })
 }

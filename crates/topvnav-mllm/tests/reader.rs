@@ -224,7 +224,7 @@ fn without_text_boxes_the_reader_knows_no_object() {
 fn told_the_map_in_words_the_reader_reasons_from_the_text() {
     let f = house();
     let (img, layout) = draw(&f, &AvpgOptions::default());
-    let mut r = ReaderReasoner::new(Prompts::default(), topvnav_mllm::Reasoning::Text);
+    let mut r = ReaderReasoner::new(Prompts::default(), topvnav_mllm::Reasoning::Text, Default::default());
     let (t, s) = r.target_and_scores(&query(&f, &img, &layout, Category::Toilet)).unwrap();
     assert!(t.prompt.as_deref().is_some_and(|p| p.contains("detected objects: toilet at")), "{:?}", t.prompt);
     assert!(t.raw.as_deref().is_some_and(|raw| raw.contains("\"units\":\"text\"")), "{:?}", t.raw);
@@ -234,4 +234,26 @@ fn told_the_map_in_words_the_reader_reasons_from_the_text() {
     assert!(t.answer.target.x > 4.5, "{:?}", t.answer.target);
     // No picture was read, so no legibility is reported.
     assert_eq!(r.stats().legibility, None);
+}
+
+#[test]
+fn the_reader_judges_with_the_configured_prior_settings() {
+    use topvnav_mllm::prior::PriorConfig;
+    // The bathroom east, and a path that passed the east frontier (marker 1) within 1 m.
+    let mut f = house();
+    f.history = vec![WorldPoint::new(0.0, 0.0), WorldPoint::new(3.2, 0.0), WorldPoint::new(0.0, 0.0)];
+    let (img, layout) = draw(&f, &AvpgOptions::default());
+    let scores = |prior: PriorConfig| -> (f64, f64) {
+        let reply = Reader::with_prior(prior).reply(&prompt(&f, &img, &layout, Question::ScoreMarkers), Some(&img));
+        let answer: serde_json::Value = serde_json::from_str(reply.lines().last().unwrap()).unwrap();
+        (answer["scores"]["1"].as_f64().unwrap(), answer["scores"]["2"].as_f64().unwrap())
+    };
+    let default = scores(PriorConfig::default());
+    // The paper preset's `tried_radius = 0`: the tried frontier counts fully again.
+    let untried = scores(PriorConfig { tried_radius: 0.0, ..PriorConfig::default() });
+    assert!(untried.0 > default.0 + 0.05, "tried {default:?} vs untried {untried:?}");
+    // `--preset uniform-prior`: no object–room table, so the toilet no longer favours the east.
+    let uniform = scores(PriorConfig { uniform: true, tried_radius: 0.0, ..PriorConfig::default() });
+    assert!(untried.0 > untried.1 + 0.05, "{untried:?}");
+    assert!((uniform.0 - uniform.1).abs() < (untried.0 - untried.1).abs() - 0.05, "{uniform:?} vs {untried:?}");
 }

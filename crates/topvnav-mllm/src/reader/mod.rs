@@ -39,11 +39,14 @@ use topvnav_core::RgbImage;
 pub struct Reader {
     objects: LabelReader,
     grid: LabelReader,
+    /// The commonsense it judges what it read with: the configured `[reasoner.prior]`
+    /// (its object–room table, or none under `uniform`; its weights and radii).
+    prior: crate::prior::PriorConfig,
 }
 
 impl Default for Reader {
     fn default() -> Self {
-        Self { objects: LabelReader::objects(), grid: LabelReader::grid() }
+        Self::with_prior(crate::prior::PriorConfig::default())
     }
 }
 
@@ -75,6 +78,11 @@ fn request_parts(body: &str) -> Result<(String, Option<RgbImage>), String> {
 }
 
 impl Reader {
+    /// A reader judging with the settings `prior` (`[reasoner.prior]`).
+    pub fn with_prior(prior: crate::prior::PriorConfig) -> Self {
+        Self { objects: LabelReader::objects(), grid: LabelReader::grid(), prior }
+    }
+
     /// Reads `img` for a prompt that lists marker numbers `ids` (None: it lists none).
     pub fn read_picture(&self, img: &RgbImage, ids: Option<&[u32]>) -> Picture {
         picture::read(img, &self.objects, &self.grid, ids)
@@ -113,7 +121,12 @@ impl Reader {
             (None, Some((x0, x1, _, _))) if x1 > x0 => (w / (x1 - x0), "prompt"),
             _ => (w / GUESSED_SPAN_M, "guessed"),
         };
-        let judge = Judgement { picture: &pic, goal: asked.goal, scale, prior: crate::prior::PriorReasoner::default() };
+        let judge = Judgement {
+            picture: &pic,
+            goal: asked.goal,
+            scale,
+            prior: crate::prior::PriorReasoner { config: self.prior },
+        };
         let place = |p: (f64, f64)| match metres(p) {
             Some((x, y)) => json!([round1(x), round1(y)]),
             None => json!([p.0.round(), p.1.round()]),
@@ -254,15 +267,16 @@ pub struct ReaderReasoner {
 
 impl Default for ReaderReasoner {
     fn default() -> Self {
-        Self::new(Prompts::default(), Reasoning::Image)
+        Self::new(Prompts::default(), Reasoning::Image, crate::prior::PriorConfig::default())
     }
 }
 
 impl ReaderReasoner {
     /// The reader asked with `prompts`, shown the map image or (`Reasoning::Text`, the
-    /// text-only baseline) its description in words.
-    pub fn new(prompts: Prompts, reasoning: Reasoning) -> Self {
-        let reader = Reader::default();
+    /// text-only baseline) its description in words, judging with the settings `prior`
+    /// (`[reasoner.prior]`, as the built-in reasoner does).
+    pub fn new(prompts: Prompts, reasoning: Reasoning, prior: crate::prior::PriorConfig) -> Self {
+        let reader = Reader::with_prior(prior);
         let mut config = OpenAiConfig::new("local://reader", "reader");
         config.reasoning = reasoning;
         // A responder in this process enforces no schema: the reader reads free-text prompts.
