@@ -2,7 +2,8 @@
 //! ([`agent`], `topvnav.Agent`), the built-in simulator with habitat-lab's observations
 //! ([`env`], `topvnav.sim.Env`), the built-in simulator as habitat-lab's simulator
 //! ([`sim`], `TopvnavSim-v0`), and the evaluation loop that every runner shares
-//! ([`evaluation`], `python -m topvnav.habitat`). The Python modules wrap them with
+//! ([`evaluation`], `python -m topvnav.habitat`), and the `topvnav` command line itself
+//! ([`cli`], the `topvnav` console script). The Python modules wrap them with
 //! habitat-lab's dictionaries; everything of the method stays in Rust.
 //!
 //! Images come in as numpy arrays borrowed for the call ([`frame`]); images going out hand
@@ -66,6 +67,22 @@ pub(crate) fn image_array(py: Python<'_>, img: RgbImage) -> PyResult<Bound<'_, P
     Ok(Array3::from_shape_vec((h, w, 3), img.data).map_err(value_error)?.into_pyarray(py))
 }
 
+/// The `topvnav` command line, for the `topvnav` console script: runs `args` (the program's
+/// name first) as the `topvnav` binary does, the interpreter's lock released, and returns
+/// the exit status (an error printed as the binary prints it; `--help`, `--version` and a
+/// usage error print and end the process, as the binary does).
+#[pyfunction]
+fn cli(py: Python<'_>, args: Vec<String>) -> i32 {
+    topvnav_cli::quiet_on_closed_stdout();
+    py.detach(|| match topvnav_cli::run(args) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("Error: {e:?}");
+            1
+        }
+    })
+}
+
 /// A Habitat pose (position [x, y, z], rotation quaternion [x, y, z, w]) in topvnav's world
 /// frame: (east, north, heading radians counter-clockwise from east).
 #[pyfunction]
@@ -103,6 +120,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pathfinder::NativePathFinder>()?;
     m.add_function(wrap_pyfunction!(evaluation::run_builtin, m)?)?;
     m.add_function(wrap_pyfunction!(scene_name, m)?)?;
+    m.add_function(wrap_pyfunction!(cli, m)?)?;
     m.add_function(wrap_pyfunction!(habitat_to_world, m)?)?;
     m.add_function(wrap_pyfunction!(dataset_categories, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
