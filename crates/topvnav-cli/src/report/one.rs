@@ -3,7 +3,7 @@
 //! the plots, the sortable table of episodes, one section per episode (its trajectory and
 //! every saved decision), and the configuration.
 
-use super::plots::{bar_chart, histogram};
+use super::plots::{bar_chart, hbar_chart, histogram};
 use super::{episode_url, esc, failure_cause, failure_counts, summary_table, Run, SORT_JS, STYLE};
 use anyhow::Result;
 use plotters::style::RGBColor;
@@ -81,8 +81,7 @@ fn plots(run: &Run) -> Result<String> {
     let causes = failure_counts(&run.records);
     let names: Vec<String> = causes.iter().map(|(c, _)| c.to_string()).collect();
     let counts: Vec<f64> = causes.iter().map(|(_, n)| *n as f64).collect();
-    let max = counts.iter().copied().fold(1.0, f64::max);
-    h.push_str(&bar_chart("Failure causes", &names, &[("episodes", counts, RGBColor(200, 80, 60))], max * 1.1)?);
+    h.push_str(&hbar_chart("Failure causes (episodes)", &names, &counts, RGBColor(200, 80, 60))?);
     h.push_str("</div>");
     Ok(h)
 }
