@@ -439,7 +439,11 @@ pub fn seen_in_first_turn(
 /// The box footprints of the goal's instances within [`START_SIGHT`] of `p`, each with the
 /// directions it spans from `p`: (footprint, centre angle, half-width), radians (a box
 /// around `p` spans every direction).
-fn goal_spans(world: &World, region: &GoalRegion, p: WorldPoint) -> Vec<(crate::geom2d::OrientedRect, f64, f64)> {
+pub(crate) fn goal_spans(
+    world: &World,
+    region: &GoalRegion,
+    p: WorldPoint,
+) -> Vec<(crate::geom2d::OrientedRect, f64, f64)> {
     use topvnav_core::geometry::wrap_angle;
     region
         .objects

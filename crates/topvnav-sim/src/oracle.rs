@@ -14,7 +14,9 @@ use topvnav_core::{Action, WorldPoint};
 /// * **Near enough** (the success rule's distance holds): stop once the frame shows the
 ///   goal; else face its nearest instance and tilt towards it (up for a box above the
 ///   camera, down for one below); fully tilted and still not in the frame (furniture in the
-///   way), stop: the episode's last frame says it failed.
+///   way, or the instance above or below the frame), walk, never leaving the places near
+///   enough and keeping the tilt, to the nearest pose whose frame shows it (rendered), and
+///   stop only when there is none.
 /// * **On the goal region but a few centimetres short** of the view distance: the shortest
 ///   way on the true dynamics to a place that is near enough (not a step straight at the
 ///   instance, which a door jamb can stop every time).
@@ -52,23 +54,24 @@ pub fn oracle_action(env: &Env) -> Action {
             return Action::Stop;
         }
         let Some((oi, q)) = nearest_goal_point(env, p) else { return Action::Stop };
-        if let Some(turn) = turn_towards(q) {
-            return turn;
-        }
-        // Tilt towards the instance's middle height.
+        // Face the instance and tilt towards its middle height; once fully tilted, the
+        // search below decides the heading (facing it again would undo the search's turns).
         let (z0, z1) = world.scene.objects[oi].boxes.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), b| {
             let (a, z) = b.z_range();
             (lo.min(a), hi.max(z))
         });
         let above = (z0 + z1) / 2.0 > env.config().sensors.camera_height;
         let max_tilt = agent.max_tilt_deg.to_radians() - 1e-9;
-        if above && state.pitch < max_tilt {
-            return Action::LookUp;
+        let tilted = if above { state.pitch >= max_tilt } else { state.pitch <= -max_tilt };
+        if !tilted {
+            if let Some(turn) = turn_towards(q) {
+                return turn;
+            }
+            return if above { Action::LookUp } else { Action::LookDown };
         }
-        if !above && state.pitch > -max_tilt {
-            return Action::LookDown;
-        }
-        return Action::Stop;
+        let stay = |s: &AgentState| near(s.pose.position);
+        let shows = |s: &AgentState| frame_shows_goal(env, s);
+        return search(world, agent, state, &stay, &shows).unwrap_or(Action::Stop);
     }
     if region.distance_near(grid, p) <= rule.tolerance {
         // On a region cell but a few centimetres short of the view distance: the shortest
@@ -138,6 +141,17 @@ pub fn greedy_step(
 /// dynamics for the first action of the shortest sequence that ends where `done` holds;
 /// `None` if none is found within the budget.
 fn escape(world: &World, body: &BodyConfig, state: &AgentState, done: &dyn Fn(&AgentState) -> bool) -> Option<Action> {
+    search(world, body, state, &|_| true, done)
+}
+
+/// [`escape`] through the states where `stay` holds only.
+fn search(
+    world: &World,
+    body: &BodyConfig,
+    state: &AgentState,
+    stay: &dyn Fn(&AgentState) -> bool,
+    done: &dyn Fn(&AgentState) -> bool,
+) -> Option<Action> {
     use std::collections::{HashSet, VecDeque};
     let key = |s: &AgentState| {
         let h = (s.pose.heading / body.turn_deg.to_radians()).round() as i64;
@@ -156,7 +170,7 @@ fn escape(world: &World, body: &BodyConfig, state: &AgentState, done: &dyn Fn(&A
             return None;
         }
         apply(world, body, &mut s, a);
-        if !seen.insert(key(&s)) {
+        if !seen.insert(key(&s)) || !stay(&s) {
             continue;
         }
         if done(&s) {
@@ -167,6 +181,29 @@ fn escape(world: &World, body: &BodyConfig, state: &AgentState, done: &dyn Fn(&A
         }
     }
     None
+}
+
+/// Whether the frame from `s` (its pose and tilt) shows the goal as the success rule counts
+/// it: rendered, only the columns towards a goal instance.
+fn frame_shows_goal(env: &Env, s: &AgentState) -> bool {
+    use topvnav_core::geometry::wrap_angle;
+    let world = &env.house().world;
+    let region = env.goal_region();
+    let p = s.pose.position;
+    let spans = crate::episode::goal_spans(world, region, p);
+    let sensors = crate::SensorConfig { colour: false, ..env.config().sensors };
+    let margin = sensors.hfov_deg.to_radians() / f64::from(sensors.width.max(1));
+    let towards = |d: WorldPoint| {
+        let a = d.y.atan2(d.x);
+        spans.iter().any(|&(_, mid, half)| wrap_angle(a - mid).abs() <= half + margin)
+    };
+    let camera = topvnav_core::perception::observation::CameraPose {
+        pose: s.pose,
+        height: sensors.camera_height,
+        pitch: s.pitch,
+    };
+    let frame = crate::render::render_columns(world, &camera, &sensors, &towards);
+    region.in_frame(&frame.semantic, env.config().success.min_visible_pixels)
 }
 
 /// Geodesic metres one turn is worth when choosing between plans.
