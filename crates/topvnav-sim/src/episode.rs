@@ -408,32 +408,43 @@ pub fn seen_in_first_turn(
 ) -> bool {
     use topvnav_core::geometry::wrap_angle;
     let p = start.position;
-    let spans: Vec<(f64, f64)> = goal_spans(world, region, p).into_iter().map(|(_, mid, half)| (mid, half)).collect();
+    let spans = goal_spans(world, region, p);
+    let half_fov = sensors.hfov_deg.to_radians() / 2.0;
+    let turns = (360.0 / body.turn_deg).round().max(1.0) as usize;
+    (0..turns).any(|k| {
+        let heading = start.heading + (k as f64 * body.turn_deg).to_radians();
+        // A frame whose field of view holds no instance's direction cannot show it.
+        spans.iter().any(|&(_, mid, half)| wrap_angle(mid - heading).abs() <= half_fov + half + 1e-3)
+            && frame_shows_goal(world, region, rule, sensors, Pose::new(p, heading), 0.0, &spans)
+    })
+}
+
+/// Whether the frame from `pose` tilted `pitch` shows the goal as the success rule counts
+/// it, rendered as the agent sees it but only the columns that look towards an instance
+/// (`spans`, from [`goal_spans`] at the pose; a column wider, so no pixel at a box's edge is
+/// lost) and without colour (the semantic image is the same without it).
+pub(crate) fn frame_shows_goal(
+    world: &World,
+    region: &GoalRegion,
+    rule: &SuccessRule,
+    sensors: &SensorConfig,
+    pose: Pose,
+    pitch: f64,
+    spans: &[(crate::geom2d::OrientedRect, f64, f64)],
+) -> bool {
+    use topvnav_core::geometry::wrap_angle;
     if spans.is_empty() {
         return false;
     }
-    let turns = (360.0 / body.turn_deg).round().max(1.0) as usize;
-    let half_fov = sensors.hfov_deg.to_radians() / 2.0;
-    // Colour is not looked at: the semantic image is the same without it.
     let sensors = SensorConfig { colour: false, ..*sensors };
-    (0..turns).any(|k| {
-        let heading = start.heading + (k as f64 * body.turn_deg).to_radians();
-        if !spans.iter().any(|&(mid, half)| wrap_angle(mid - heading).abs() <= half_fov + half + 1e-3) {
-            return false;
-        }
-        let pose = Pose::new(p, heading);
-        let camera =
-            topvnav_core::perception::observation::CameraPose { pose, height: sensors.camera_height, pitch: 0.0 };
-        // Only the columns that look towards an instance (a column a little wider than a
-        // box's directions, so no pixel at its edge is lost).
-        let margin = 2.0 * half_fov / f64::from(sensors.width.max(1));
-        let towards = |d: WorldPoint| {
-            let a = d.y.atan2(d.x);
-            spans.iter().any(|&(mid, half)| wrap_angle(a - mid).abs() <= half + margin)
-        };
-        let frame = crate::render::render_columns(world, &camera, &sensors, &towards);
-        region.in_frame(&frame.semantic, rule.min_visible_pixels)
-    })
+    let margin = sensors.hfov_deg.to_radians() / f64::from(sensors.width.max(1));
+    let towards = |d: WorldPoint| {
+        let a = d.y.atan2(d.x);
+        spans.iter().any(|&(_, mid, half)| wrap_angle(a - mid).abs() <= half + margin)
+    };
+    let camera = topvnav_core::perception::observation::CameraPose { pose, height: sensors.camera_height, pitch };
+    let frame = crate::render::render_columns(world, &camera, &sensors, &towards);
+    region.in_frame(&frame.semantic, rule.min_visible_pixels)
 }
 
 /// The box footprints of the goal's instances within [`START_SIGHT`] of `p`, each with the

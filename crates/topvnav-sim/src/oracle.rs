@@ -70,7 +70,10 @@ pub fn oracle_action(env: &Env) -> Action {
             return if above { Action::LookUp } else { Action::LookDown };
         }
         let stay = |s: &AgentState| near(s.pose.position);
-        let shows = |s: &AgentState| frame_shows_goal(env, s);
+        let shows = |s: &AgentState| {
+            let spans = crate::episode::goal_spans(world, region, s.pose.position);
+            crate::episode::frame_shows_goal(world, region, rule, &env.config().sensors, s.pose, s.pitch, &spans)
+        };
         return search(world, agent, state, &stay, &shows).unwrap_or(Action::Stop);
     }
     if region.distance_near(grid, p) <= rule.tolerance {
@@ -131,8 +134,9 @@ pub fn greedy_step(
         Some((score, 0)) if score < here - 0.01 => Some(Action::MoveForward),
         Some((score, k)) if score < here - 0.01 => Some(if k > 0 { Action::TurnLeft } else { Action::TurnRight }),
         _ => {
+            // A distance is never negative: below 0.2 m with nothing to end at, no search.
             let target = (here - 0.2).max(done);
-            escape(world, body, state, &|s: &AgentState| distance(s.pose.position) < target)
+            (target > 0.0).then(|| escape(world, body, state, &|s: &AgentState| distance(s.pose.position) < target))?
         }
     }
 }
@@ -181,29 +185,6 @@ fn search(
         }
     }
     None
-}
-
-/// Whether the frame from `s` (its pose and tilt) shows the goal as the success rule counts
-/// it: rendered, only the columns towards a goal instance.
-fn frame_shows_goal(env: &Env, s: &AgentState) -> bool {
-    use topvnav_core::geometry::wrap_angle;
-    let world = &env.house().world;
-    let region = env.goal_region();
-    let p = s.pose.position;
-    let spans = crate::episode::goal_spans(world, region, p);
-    let sensors = crate::SensorConfig { colour: false, ..env.config().sensors };
-    let margin = sensors.hfov_deg.to_radians() / f64::from(sensors.width.max(1));
-    let towards = |d: WorldPoint| {
-        let a = d.y.atan2(d.x);
-        spans.iter().any(|&(_, mid, half)| wrap_angle(a - mid).abs() <= half + margin)
-    };
-    let camera = topvnav_core::perception::observation::CameraPose {
-        pose: s.pose,
-        height: sensors.camera_height,
-        pitch: s.pitch,
-    };
-    let frame = crate::render::render_columns(world, &camera, &sensors, &towards);
-    region.in_frame(&frame.semantic, env.config().success.min_visible_pixels)
 }
 
 /// Geodesic metres one turn is worth when choosing between plans.
