@@ -22,7 +22,7 @@ fn run(id: &str) -> (bool, Vec<Action>, f64) {
 
 #[test]
 fn the_frontier_agent_finds_goals_and_repeats_itself_exactly() {
-    for id in ["val-mini/000-1", "val-mini/000-2", "val-mini/001-1"] {
+    for id in ["val-mini/000-1", "val-mini/005-1", "val-mini/001-1"] {
         let (success, actions, spl) = run(id);
         assert!(success, "{id} failed after {} actions", actions.len());
         assert!(spl > 0.0 && actions.len() < 500);

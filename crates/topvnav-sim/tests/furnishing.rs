@@ -13,8 +13,9 @@ fn the_built_in_file_loads_and_its_cited_numbers_are_its_probabilities() {
     for r in &f.room {
         for it in &r.items {
             if let Some(per_room) = it.per_room {
-                // p × mean count reproduces the source's instances per room (to rounding).
-                let expected = it.p * it.mean_count();
+                // p × mean count reproduces the source's instances per room (to rounding),
+                // times the presence of the anchor an item stands on or around.
+                let expected = it.p * it.mean_count() * anchor_p(r, it);
                 assert!(
                     (expected - per_room).abs() <= 0.005 + 0.005 * per_room,
                     "{} {}: p {} × {} = {expected:.4}, source says {per_room}",
@@ -35,6 +36,17 @@ fn the_built_in_file_loads_and_its_cited_numbers_are_its_probabilities() {
         }
     }
     assert!(cited >= 20, "{cited} items carry a cited per-room count");
+}
+
+/// The probability that an item's anchor is in the room (1 for an item that needs none): an
+/// anchored item can only be where its anchor is.
+fn anchor_p(r: &topvnav_sim::procgen::furnishing::RoomFurnishing, it: &topvnav_sim::procgen::Item) -> f64 {
+    match it.placement {
+        topvnav_sim::procgen::Placement::Around(a) | topvnav_sim::procgen::Placement::On(a) => {
+            r.items.iter().find(|o| o.category == a).map_or(0.0, |o| o.p)
+        }
+        _ => 1.0,
+    }
 }
 
 #[test]
@@ -80,14 +92,7 @@ fn two_hundred_houses_hold_what_the_file_says_within_binomial_bounds() {
         let Some((rooms, held)) = census.get(&r.room_type) else { continue };
         let n = *rooms as f64;
         for it in &r.items {
-            // An anchored item can only be where its anchor is.
-            let anchor_p = match it.placement {
-                topvnav_sim::procgen::Placement::Around(a) | topvnav_sim::procgen::Placement::On(a) => {
-                    r.items.iter().find(|o| o.category == a).map_or(0.0, |o| o.p)
-                }
-                _ => 1.0,
-            };
-            let p = it.p * anchor_p;
+            let p = it.p * anchor_p(r, it);
             let seen = held.get(&it.category).copied().unwrap_or(0) as f64;
             let sigma = (n * p * (1.0 - p)).sqrt();
             // Within four binomial standard deviations (plus one room for the discrete count).
@@ -154,4 +159,58 @@ fn the_reasoner_neither_depends_on_the_simulator_nor_shares_its_table() {
         .filter(|&(t, c)| !topvnav_mllm::prior::rooms_of(c).iter().any(|(room, _)| *room == reasoner_room(t)))
         .count();
     assert!(unknown_to_reasoner >= 15, "{unknown_to_reasoner} placements the reasoner does not know");
+}
+
+/// How likely a room of this type is to hold the category in the built-in houses: the item's
+/// `p` times its anchor's (0 where the file has no such item).
+fn house_presence(f: &Furnishing, t: RoomType, c: Category) -> f64 {
+    let r = f.of(t);
+    r.items.iter().find(|it| it.category == c).map_or(0.0, |it| it.p * anchor_p(r, it))
+}
+
+/// The share of a category's weight the reasoner gives a room.
+fn reasoner_weight(t: RoomType, c: Category) -> f64 {
+    topvnav_mllm::prior::rooms_of(c).iter().find(|(room, _)| *room == reasoner_room(t)).map_or(0.0, |(_, w)| *w)
+}
+
+#[test]
+fn the_two_tables_disagree_in_both_directions() {
+    use Category as C;
+    use RoomType as R;
+    let f = Furnishing::built_in();
+    // What MP3D's rooms hold and commonsense does not expect: the houses furnish at least half
+    // of these rooms with it, the reasoner gives the room at most a tenth of the category.
+    let houses_only = [
+        (R::Office, C::Table),
+        (R::Bathroom, C::Picture),
+        (R::Kitchen, C::Picture),
+        (R::Laundry, C::Counter),
+        (R::Office, C::ChestOfDrawers),
+        (R::Gym, C::TvMonitor),
+        (R::Kitchen, C::Chair),
+    ];
+    for (t, c) in houses_only {
+        let (p, w) = (house_presence(f, t, c), reasoner_weight(t, c));
+        assert!(p >= 0.5 && w <= 0.1, "{c} in a {}: houses {p:.3}, reasoner {w}", t.name());
+    }
+    // What commonsense expects and the houses rarely or never have: the reasoner gives the room
+    // at least a tenth of the category, the houses furnish at most one room in ten with it.
+    let reasoner_only = [
+        (R::Hallway, C::ChestOfDrawers),
+        (R::DiningRoom, C::Stool),
+        (R::Laundry, C::Clothes),
+        (R::LivingRoom, C::Bookshelf),
+        (R::Gym, C::Seating),
+        (R::Bedroom, C::Clothes),
+    ];
+    for (t, c) in reasoner_only {
+        let (p, w) = (house_presence(f, t, c), reasoner_weight(t, c));
+        assert!(w >= 0.1 && p <= 0.1, "{c} in a {}: houses {p:.3}, reasoner {w}", t.name());
+    }
+    // And beyond the named ones, each direction has many.
+    let all: Vec<(RoomType, Category)> =
+        f.room.iter().flat_map(|r| Category::ALL.iter().map(move |&c| (r.room_type, c))).collect();
+    let one_way = all.iter().filter(|&&(t, c)| house_presence(f, t, c) >= 0.3 && reasoner_weight(t, c) < 0.1).count();
+    let other_way = all.iter().filter(|&&(t, c)| reasoner_weight(t, c) >= 0.1 && house_presence(f, t, c) < 0.1).count();
+    assert!(one_way >= 10 && other_way >= 5, "{one_way} houses-only, {other_way} reasoner-only placements");
 }

@@ -1,10 +1,11 @@
 //! The furnishing statistics of the built-in houses, read from `data/furnishing.toml`.
 //!
 //! What a room of each type holds, how likely, how many, how big and where is data, not code:
-//! the file cites where its numbers come from (3D-FRONT's furnished bedrooms and living rooms,
-//! hand estimates where no per-room statistics exist) and marks the placements commonsense does
-//! not expect (`atypical`: a desk in a bedroom, a dining table in a living room). The built-in
-//! reasoner keeps its own table and never reads this one.
+//! the file cites where its numbers come from (Matterport3D's region annotations for every room
+//! type, 3D-FRONT's furnished bedrooms and living rooms, hand estimates where neither counts a
+//! category) and marks the placements commonsense does not expect (`atypical`: a desk in a
+//! bedroom, a dining table in a living room). The built-in reasoner keeps its own table and
+//! never reads this one.
 
 use crate::scene::RoomType;
 use serde::Deserialize;
@@ -66,7 +67,8 @@ pub struct Item {
     pub shape: Shape,
     /// Where it goes.
     pub placement: Placement,
-    /// Instances per room in the cited source, where it gives them (`p` × mean count equals it).
+    /// Instances per room in the cited source, where it gives them (`p` × mean count, times the
+    /// `p` of the item it stands on or around, equals it).
     #[serde(default)]
     pub per_room: Option<f64>,
     /// A placement commonsense does not expect.
@@ -129,7 +131,7 @@ pub enum FurnishingError {
 }
 
 /// The sources an item may name.
-pub const SOURCES: [&str; 2] = ["3d-front", "estimate"];
+pub const SOURCES: [&str; 3] = ["3d-front", "mp3d", "estimate"];
 
 impl Furnishing {
     /// Reads and checks a furnishing file: probabilities in 0–1, counts from 1, ordered size
