@@ -2,6 +2,7 @@
 //! change to the configuration, composed left to right (`--preset paper,no-grid`).
 
 use super::EvalConfig;
+use topvnav_core::acting::confirm::GoalCheck;
 use topvnav_core::prompting::avpg::ViewExtent;
 use topvnav_core::reasoning::ptd::Fusion;
 use topvnav_mllm::openai::Reasoning;
@@ -30,8 +31,10 @@ pub const PRESETS: &[Preset] = &[
         name: "paper",
         description: "TopV-Nav as the paper describes it and nothing else: the whole 1000 x 1000 map at 20 px/m, \
                       DMS, three separate questions, Eq. 8 with no bound on sigma, the argmax over every reachable \
-                      cell (no minimum distance, no visited filter, no commitment), no lone-frontier markers; the \
-                      built-in reasoner's tried-frontier rule off (docs/deviations.md)",
+                      cell (no minimum distance, no visited filter, no commitment), DBSCAN's outliers dropped (no \
+                      lone-frontier markers, no markers from every frontier when no area is left), every frontier \
+                      kept, the goal believed when first seen and no confirmation before STOP; the built-in \
+                      reasoner's tried-frontier rule off (docs/deviations.md)",
         apply: |c| {
             let t = &mut c.topvnav;
             t.avpg.view = ViewExtent::Full;
@@ -47,6 +50,11 @@ pub const PRESETS: &[Preset] = &[
             t.explore_below = 0.0;
             t.path_scale = 0.0;
             t.key_areas.lone_frontiers = false;
+            t.key_areas.frontier_fallback = false;
+            let a = &mut c.agent;
+            a.min_frontier_cells = 1;
+            a.confirm_observations = 1;
+            a.confirm = GoalCheck::off();
             c.reasoner.prior.tried_radius = 0.0;
             c.reasoner.prior.full_frontier = 0.0;
         },
@@ -114,6 +122,30 @@ pub const PRESETS: &[Preset] = &[
             "the built-in reasoner without its object-room table (every place alike): what its commonsense is worth",
         apply: |c| c.reasoner.prior.uniform = true,
     },
+];
+
+/// Settings the `paper` preset leaves at this implementation's defaults although the paper says
+/// otherwise or gives no value, each a choice that shapes the result: docs/deviations.md has a
+/// row for every one of them, and for every setting the preset changes (tested).
+#[cfg(test)]
+pub const PAPER_KEEPS: &[&str] = &[
+    "sim.body.max_steps",
+    "agent.decision_interval",
+    "agent.initial_turns",
+    "agent.search_turns",
+    "agent.stop_distance",
+    "agent.stop_reach",
+    "agent.stuck_steps",
+    "agent.stuck_distance",
+    "agent.squeeze_steps",
+    "agent.manhattan_alignment",
+    "agent.map.floor_height",
+    "agent.map.obstacle_height",
+    "agent.planner.clearance",
+    "topvnav.goal_tolerance",
+    "topvnav.fusion.spread",
+    "topvnav.fusion.default_sigma",
+    "detector.kind",
 ];
 
 /// The preset called `name`.

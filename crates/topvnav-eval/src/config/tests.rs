@@ -166,6 +166,10 @@ fn the_paper_preset_sets_the_papers_setup_and_nothing_else() {
     );
     assert_eq!((t.explore_below, t.path_scale), (0.0, 0.0));
     assert_eq!((paper.reasoner.prior.tried_radius, paper.reasoner.prior.full_frontier), (0.0, 0.0));
+    assert!(!t.key_areas.frontier_fallback);
+    let a = &paper.agent;
+    assert_eq!((a.min_frontier_cells, a.confirm_observations), (1, 1));
+    assert_eq!(a.confirm, topvnav_core::acting::confirm::GoalCheck::off());
     // Each of those differs from the default (else the preset would claim a change it
     // does not make), and everything else is the default.
     let d = &full.topvnav;
@@ -173,6 +177,8 @@ fn the_paper_preset_sets_the_papers_setup_and_nothing_else() {
     assert!(d.fused_query && d.key_areas.lone_frontiers);
     assert!(d.fusion.max_sigma > 0.0 && d.min_goal_distance > 0.0 && d.visited_radius > 0.0 && d.commitment > 0.0);
     assert!(full.reasoner.prior.tried_radius > 0.0);
+    assert!(d.key_areas.frontier_fallback && full.agent.min_frontier_cells > 1 && full.agent.confirm_observations > 1);
+    assert_ne!(full.agent.confirm, a.confirm);
     let mut back = paper.clone();
     let (bt, r) = (&mut back.topvnav, &mut back.reasoner);
     bt.avpg.view = d.avpg.view;
@@ -184,12 +190,62 @@ fn the_paper_preset_sets_the_papers_setup_and_nothing_else() {
     bt.key_areas.lone_frontiers = d.key_areas.lone_frontiers;
     r.prior.tried_radius = full.reasoner.prior.tried_radius;
     r.prior.full_frontier = full.reasoner.prior.full_frontier;
+    bt.key_areas.frontier_fallback = d.key_areas.frontier_fallback;
+    back.agent.min_frontier_cells = full.agent.min_frontier_cells;
+    back.agent.confirm_observations = full.agent.confirm_observations;
+    back.agent.confirm = full.agent.confirm;
     assert_eq!(back, full);
     // Presets compose left to right.
     let mut both = EvalConfig::default();
     both.apply_preset("paper, no-grid,max-fusion").unwrap();
     assert!(!both.topvnav.avpg.grid && both.topvnav.avpg.view == ViewExtent::Full);
     assert_eq!(both.topvnav.fusion.mode, Fusion::Max);
+}
+
+/// Every setting of a configuration with its value, by dotted key (`topvnav.fusion.max_sigma`).
+fn flat(c: &EvalConfig) -> std::collections::BTreeMap<String, String> {
+    fn walk(prefix: &str, v: &toml::Value, out: &mut std::collections::BTreeMap<String, String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    walk(&if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, v, out);
+                }
+            }
+            v => {
+                out.insert(prefix.to_string(), v.to_string());
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk("", &toml::Value::try_from(c).unwrap(), &mut out);
+    out
+}
+
+#[test]
+fn every_setting_the_paper_preset_changes_or_keeps_against_the_paper_has_a_row_in_deviations_md() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/deviations.md")).unwrap();
+    let rows: Vec<&str> = doc.lines().filter(|l| l.starts_with('|')).collect();
+    // A row names the key as `[section] name` (several names of one section may share it).
+    let has_row = |key: &str| {
+        let (section, name) = key.rsplit_once('.').unwrap_or(("", key));
+        rows.iter().any(|r| r.contains(&format!("[{section}]")) && r.contains(name))
+    };
+    let defaults = flat(&EvalConfig::default());
+    let mut paper = EvalConfig::default();
+    paper.apply_preset("paper").unwrap();
+    let changed: Vec<&String> = flat(&paper)
+        .into_iter()
+        .filter(|(k, v)| defaults.get(k) != Some(v))
+        .map(|(k, _)| defaults.keys().find(|d| **d == k).unwrap())
+        .collect();
+    assert!(changed.len() >= 17, "the preset changes {} settings: {changed:?}", changed.len());
+    let missing: Vec<&str> = changed.iter().map(|k| k.as_str()).filter(|k| !has_row(k)).collect();
+    assert!(missing.is_empty(), "settings the paper preset changes with no row in docs/deviations.md: {missing:?}");
+    for k in super::presets::PAPER_KEEPS {
+        assert!(defaults.contains_key(*k), "PAPER_KEEPS names {k}, which is no setting");
+        assert!(!changed.iter().any(|c| c == k), "PAPER_KEEPS names {k}, which the preset changes");
+        assert!(has_row(k), "the paper preset keeps {k} with no row in docs/deviations.md");
+    }
 }
 
 #[test]

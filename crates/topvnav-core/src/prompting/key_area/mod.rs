@@ -24,11 +24,16 @@ pub struct KeyAreaConfig {
     /// score can send the agent there. On by default (chosen on the earlier `val`,
     /// docs/experiments.md, 2026-12-15); off is the paper's clustering.
     pub lone_frontiers: bool,
+    /// When clustering leaves no area at all although frontiers exist, every frontier
+    /// midpoint becomes a marker of its own ([`KeyAreas::fallback`]). Not in the paper, which
+    /// has no markers then (PTD's target alone shapes the value map); on by default, so that
+    /// the reasoner always has a place to score.
+    pub frontier_fallback: bool,
 }
 
 impl Default for KeyAreaConfig {
     fn default() -> Self {
-        Self { eps: 1.3, min_pts: 2, lone_frontiers: true }
+        Self { eps: 1.3, min_pts: 2, lone_frontiers: true, frontier_fallback: true }
     }
 }
 
@@ -70,7 +75,7 @@ pub struct KeyAreas {
     /// The areas, numbered from 1.
     pub areas: Vec<KeyArea>,
     /// True when clustering left no area although frontiers exist, so every frontier
-    /// midpoint became a marker of its own.
+    /// midpoint became a marker of its own ([`KeyAreaConfig::frontier_fallback`]).
     pub fallback: bool,
 }
 
@@ -113,9 +118,10 @@ pub fn key_areas(points: &[WorldPoint], n_frontiers: usize, cfg: &KeyAreaConfig)
 }
 
 /// Numbers the areas; frontier midpoints left out of every area become areas of their own
-/// when nothing else is left ([`KeyAreas::fallback`]) or when `cfg.lone_frontiers` asks.
+/// when nothing else is left and `cfg.frontier_fallback` allows it ([`KeyAreas::fallback`]),
+/// or when `cfg.lone_frontiers` asks.
 fn finish(points: &[WorldPoint], mut areas: Vec<Vec<usize>>, n_frontiers: usize, cfg: &KeyAreaConfig) -> KeyAreas {
-    let fallback = areas.is_empty() && n_frontiers > 0;
+    let fallback = cfg.frontier_fallback && areas.is_empty() && n_frontiers > 0;
     if fallback || cfg.lone_frontiers {
         let mut clustered = vec![false; n_frontiers];
         for &i in areas.iter().flatten().filter(|&&i| i < n_frontiers) {

@@ -57,6 +57,15 @@ fn hand_made_clusters_merge_and_drop_outliers() {
     assert!(f.fallback);
     assert_eq!(f.areas.len(), 2);
     assert_eq!(f.areas[1].centroid, p(5.0, 0.0));
+    // The paper's clustering has no such fallback: only outliers, no markers.
+    let paper = KeyAreaConfig { lone_frontiers: false, frontier_fallback: false, ..KeyAreaConfig::default() };
+    let none = key_areas(&lone, 2, &paper);
+    assert!(!none.fallback);
+    assert!(none.areas.is_empty(), "{none:?}");
+    // Lone frontiers alone still keep theirs (the same two markers, not called a fallback).
+    let lone_only = key_areas(&lone, 2, &KeyAreaConfig { frontier_fallback: false, ..KeyAreaConfig::default() });
+    assert!(!lone_only.fallback);
+    assert_eq!(lone_only.areas, f.areas);
 }
 
 #[test]
