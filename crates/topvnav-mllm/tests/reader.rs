@@ -257,3 +257,120 @@ fn the_reader_judges_with_the_configured_prior_settings() {
     assert!(untried.0 > untried.1 + 0.05, "{untried:?}");
     assert!((uniform.0 - uniform.1).abs() < (untried.0 - untried.1).abs() - 0.05, "{uniform:?} vs {untried:?}");
 }
+
+/// The house with a wall drawn across the room at x = 2.75 m (full length, no door) between
+/// the east marker (3.5, 0) and a sink 1.5 m west of it; with `door`, a 1.2 m gap in the wall
+/// on the line between them.
+fn walled(door: bool) -> Fixture {
+    let mut f = fixture(&[(Category::Sink, 2.0, 0.0), (Category::Bed, -2.5, 1.5)]);
+    f.map.mark_where(|p| {
+        let wall = (p.x - 2.75).abs() < 0.1 && p.y.abs() < 3.0 && !(door && p.y.abs() < 0.6);
+        if wall {
+            cell_flags::EXPLORED | cell_flags::OBSTACLE
+        } else if p.x.abs() < 4.0 && p.y.abs() < 3.0 {
+            cell_flags::EXPLORED | cell_flags::FREE
+        } else {
+            0
+        }
+    });
+    f
+}
+
+#[test]
+fn the_reader_reads_walls_and_does_not_count_what_lies_behind_one() {
+    let score = |f: &Fixture, opts: &AvpgOptions| {
+        let (img, layout) = draw(f, opts);
+        let mut r = ReaderReasoner::default();
+        let s = r.score_markers(&query(f, &img, &layout, Category::Toilet)).unwrap().answer;
+        s.scores.iter().find(|(id, _)| *id == 1).unwrap().1
+    };
+    let drawn = AvpgOptions::default();
+    let hidden = AvpgOptions { obstacles: false, ..AvpgOptions::default() };
+    // The wall is read: its cells block, the room on either side is open.
+    let (img, layout) = draw(&walled(false), &drawn);
+    let pic = Reader::default().read_picture(&img, None);
+    let px = |x: f64, y: f64| layout.world_to_pixel(WorldPoint::new(x, y));
+    assert!(pic.walls.blocks(px(2.75, 1.0)) && pic.walls.blocks(px(2.75, -2.0)));
+    assert!(!pic.walls.blocks(px(3.5, 0.0)) && !pic.walls.blocks(px(2.0, 1.0)));
+    // The sink suggests a bathroom at the east marker only where no wall stands between:
+    // behind the wall it counts nothing, as with no sink at all.
+    let no_sink = fixture(&[(Category::Bed, -2.5, 1.5)]);
+    let (behind, open, door, none) = (
+        score(&walled(false), &drawn),
+        score(&walled(false), &hidden),
+        score(&walled(true), &drawn),
+        score(&no_sink, &drawn),
+    );
+    assert!((behind - none).abs() < 1e-9, "behind the wall {behind}, no sink {none}");
+    assert!(open > behind + 0.1, "wall not drawn {open}, drawn {behind}");
+    // Through a door on the line between them the path is as short as the straight line.
+    assert!((door - open).abs() < 0.02, "through the door {door}, no wall drawn {open}");
+}
+
+#[test]
+fn the_reader_never_places_a_target_on_a_drawn_obstacle() {
+    // An obstacle block where the target would go: 1 m beyond the east frontier.
+    let mut f = house();
+    f.map.mark_where(|p| {
+        if (4.3..5.7).contains(&p.x) && p.y.abs() < 1.0 {
+            cell_flags::EXPLORED | cell_flags::OBSTACLE
+        } else if p.x.abs() < 4.0 && p.y.abs() < 3.0 {
+            cell_flags::EXPLORED | cell_flags::FREE
+        } else {
+            0
+        }
+    });
+    let opts = AvpgOptions { view: ViewExtent::Full, ..AvpgOptions::default() };
+    let (img, layout) = draw(&f, &opts);
+    let pic = Reader::default().read_picture(&img, None);
+    let mut r = ReaderReasoner::default();
+    let t = r.predict_target(&query(&f, &img, &layout, Category::Toilet)).unwrap().answer.target;
+    assert!(!pic.walls.blocks(layout.world_to_pixel(t)), "target {t:?} on an obstacle");
+    // Without the block the target is 1 m out, inside where the block now is.
+    let (img2, layout2) = draw(&house(), &opts);
+    let free = ReaderReasoner::default().predict_target(&query(&house(), &img2, &layout2, Category::Toilet)).unwrap();
+    let u = free.answer.target;
+    assert!((4.3..5.7).contains(&u.x) && u.y.abs() < 1.0, "{u:?}");
+    // Moved out to the block's nearest edge: no farther than from its point to that edge
+    // (0.7 m at most, in a 1.4 × 2 m block) plus a 4 px cell, and just outside the block.
+    let edge = (u.x - 4.3).min(5.7 - u.x).min(1.0 - u.y.abs());
+    assert!(t.distance(u) <= edge + 0.25, "moved {:.2} m, the nearest edge is {edge:.2} m away", t.distance(u));
+    let outside = (t.x - 4.3).min(5.7 - t.x).min(1.0 - t.y.abs());
+    assert!(outside < 0.0 && outside > -0.25, "{t:?}");
+}
+
+#[test]
+fn paths_around_drawn_walls_have_the_lengths_computed_by_hand() {
+    use topvnav_core::prompting::avpg::palette;
+    // 100 × 100 px of free floor, a wall 4 px thick at x = 48–51 (the 4 × 4 px cell column
+    // 12) from top to bottom, with a door at y = 40–59 (cell rows 10–14) when asked.
+    let picture = |door: bool| {
+        let mut img = RgbImage { width: 100, height: 100, data: palette::FREE.repeat(100 * 100) };
+        for y in 0..100usize {
+            for x in 48..52usize {
+                if !(door && (40..60).contains(&y)) {
+                    img.data[(y * 100 + x) * 3..][..3].copy_from_slice(&palette::OBSTACLE);
+                }
+            }
+        }
+        Reader::default().read_picture(&img, None)
+    };
+    let (with_door, closed) = (picture(true), picture(false));
+    // Cell (5, 12) to cell (20, 12): 15 straight steps of 4 px, through the door.
+    let reach = with_door.walls.reach((22.0, 50.0), 1000.0);
+    assert!((reach.to((82.0, 50.0)).unwrap() - 60.0).abs() < 1e-3);
+    // Cell (5, 12) to cell (20, 2): 2 diagonal steps up to row 10 (the door's top row), 5
+    // straight through it, 8 diagonal: 10·4√2 + 5·4 = 76.569 px, the octile distance.
+    let d = reach.to((82.0, 10.0)).unwrap();
+    assert!((d - (40.0 * 2f64.sqrt() + 20.0)).abs() < 1e-3, "{d}");
+    // A path limit shorter than that leaves it out of reach.
+    assert_eq!(with_door.walls.reach((22.0, 50.0), 70.0).to((82.0, 10.0)), None);
+    // With the door shut nothing beyond the wall is reachable; the wall's own cells are.
+    let shut = closed.walls.reach((22.0, 50.0), 1000.0);
+    assert_eq!(shut.to((82.0, 50.0)), None);
+    assert!((shut.to((50.0, 50.0)).unwrap() - 28.0).abs() < 1e-3);
+    // A point on the wall moves to the nearest open cell's centre: (46, 10), 3 px west.
+    assert_eq!(closed.walls.nearest_open((49.0, 10.0)), (46.0, 10.0));
+    assert_eq!(closed.walls.nearest_open((30.0, 10.0)), (30.0, 10.0));
+    assert!(picture(true).walls.blocks((49.0, 10.0)) && !with_door.walls.blocks((49.0, 50.0)));
+}

@@ -5,8 +5,10 @@
 //! The rules are the prior reasoner's ([`PriorReasoner::likelihood_of`],
 //! [`PriorReasoner::alpha`] and its default settings), with read things in place of the
 //! layout record: a marker's key area is where its leader line ends; its evidence is the
-//! labels read around it; it is open when frontier pixels lie within 1.5 m of it, and an open
-//! part the path already passed within the tried radius counts the tried weight.
+//! labels read around it, as far as a path around the drawn walls and furniture leads; it is
+//! open when frontier pixels lie within 1.5 m of it, and an open part the path already passed
+//! within the tried radius counts the tried weight. A target is never placed on a drawn
+//! obstacle.
 
 use super::picture::Picture;
 use crate::prior::PriorReasoner;
@@ -36,11 +38,23 @@ fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
 }
 
 impl Judgement<'_> {
-    /// The probability mass of the goal's rooms in the labels read around pixel `p`.
+    /// The probability mass of the goal's rooms in the labels read around pixel `p`: the
+    /// labels a path around the drawn walls leads to within the evidence radius, at that
+    /// path's length (straight lines where the picture draws no obstacles).
     pub fn likelihood_near(&self, p: (f64, f64)) -> f64 {
+        let labels = &self.picture.labels;
+        let walls = &self.picture.walls;
+        if walls.is_empty() {
+            return self
+                .prior
+                .likelihood_of(self.goal, labels.iter().map(|l| (l.category, dist(l.center(), p) / self.scale)));
+        }
+        let reach = walls.reach(p, self.prior.config.evidence_radius * self.scale);
         self.prior.likelihood_of(
             self.goal,
-            self.picture.labels.iter().map(|l| (l.category, dist(l.center(), p) / self.scale)),
+            labels
+                .iter()
+                .filter_map(|l| Some((l.category, reach.to(l.center())?.max(dist(l.center(), p)) / self.scale))),
         )
     }
 
@@ -73,10 +87,16 @@ impl Judgement<'_> {
         PriorReasoner::alpha(self.likelihood_near(a), share).clamp(0.0, 1.0)
     }
 
-    /// Where the goal probably is, pixels: beyond the most open frontier of the best key
-    /// area (away from the path), or that area itself; without markers, the frontier nearest
-    /// the robot; with nothing at all, the robot (or the image's centre).
+    /// Where the goal probably is, pixels, never on a drawn obstacle (moved to the nearest
+    /// open cell): see [`Self::unchecked_target`].
     pub fn target(&self) -> (f64, f64) {
+        self.picture.walls.nearest_open(self.unchecked_target())
+    }
+
+    /// Beyond the most open frontier of the best key area (away from the path), or that area
+    /// itself; without markers, the frontier nearest the robot; with nothing at all, the robot
+    /// (or the image's centre).
+    fn unchecked_target(&self) -> (f64, f64) {
         let p = self.picture;
         let centre = (f64::from(p.width) / 2.0, f64::from(p.height) / 2.0);
         let agent = p.agent.unwrap_or(centre);

@@ -197,6 +197,7 @@ fn picture_of_text(map: &prompt::TextMap) -> Picture {
             .collect(),
         frontier: map.frontiers.iter().map(|p| px(*p)).collect(),
         path: Vec::new(),
+        walls: picture::Walls::default(),
         agent: map.agent.map(px),
         axes: Some(picture::Axes { x0: 0.0, y0: TEXT_SIDE_M, scale: TEXT_SCALE }),
     }

@@ -67,6 +67,124 @@ pub struct Blob {
     pub pixels: usize,
 }
 
+/// The 4 × 4 px cells of a picture that show obstacle pixels (walls and furniture, the map's
+/// obstacle colour), as a reader sees where things stand in the way. Other cells (free,
+/// unknown, or drawn over by labels, markers and lines) are open.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Walls {
+    cols: u32,
+    rows: u32,
+    blocked: Vec<bool>,
+}
+
+/// Path distances from one place through the open cells of [`Walls`], pixels.
+pub struct Reach<'a> {
+    walls: &'a Walls,
+    dist: Vec<f32>,
+}
+
+impl Walls {
+    /// The obstacle cells of `img` outside `skip` (the legend; inclusive bounds).
+    fn of(img: &RgbImage, skip: Option<[u32; 4]>) -> Self {
+        let (cols, rows) = (img.width.div_ceil(CELL), img.height.div_ceil(CELL));
+        let mut blocked = vec![false; (cols * rows) as usize];
+        for (i, px) in img.data.chunks_exact(3).enumerate() {
+            if px == palette::OBSTACLE {
+                let (x, y) = (i as u32 % img.width, i as u32 / img.width);
+                if !skip.is_some_and(|r| x >= r[0] && x <= r[2] && y >= r[1] && y <= r[3]) {
+                    blocked[((y / CELL) * cols + x / CELL) as usize] = true;
+                }
+            }
+        }
+        Self { cols, rows, blocked }
+    }
+
+    /// True when the picture draws no obstacle at all (AVPG without obstacles).
+    pub fn is_empty(&self) -> bool {
+        !self.blocked.contains(&true)
+    }
+
+    fn cell(&self, (x, y): (f64, f64)) -> Option<usize> {
+        let (cx, cy) = ((x / f64::from(CELL)).floor(), (y / f64::from(CELL)).floor());
+        (cx >= 0.0 && cy >= 0.0 && cx < f64::from(self.cols) && cy < f64::from(self.rows))
+            .then(|| cy as usize * self.cols as usize + cx as usize)
+    }
+
+    fn centre(&self, i: usize) -> (f64, f64) {
+        let half = f64::from(CELL) / 2.0;
+        let (cx, cy) = (i % self.cols as usize, i / self.cols as usize);
+        (cx as f64 * f64::from(CELL) + half, cy as f64 * f64::from(CELL) + half)
+    }
+
+    /// True when `p` (pixels) lies in an obstacle cell.
+    pub fn blocks(&self, p: (f64, f64)) -> bool {
+        self.cell(p).is_some_and(|i| self.blocked[i])
+    }
+
+    /// Distances from `from` through open cells (steps between cell centres, 8 neighbours),
+    /// out to `max` pixels. An obstacle cell is reached but never crossed, so a label drawn
+    /// on the furniture it names is within reach while the room behind a wall is not.
+    pub fn reach(&self, from: (f64, f64), max: f64) -> Reach<'_> {
+        use std::cmp::Reverse;
+        let mut dist = vec![f32::INFINITY; self.blocked.len()];
+        let Some(start) = self.cell(from) else { return Reach { walls: self, dist } };
+        let (cols, rows) = (self.cols as i64, self.rows as i64);
+        let step = f64::from(CELL) as f32;
+        let mut heap = std::collections::BinaryHeap::new();
+        dist[start] = 0.0;
+        heap.push(Reverse((0u32, start)));
+        while let Some(Reverse((d_key, i))) = heap.pop() {
+            let d = f32::from_bits(d_key);
+            if d > dist[i] || (i != start && self.blocked[i]) {
+                continue;
+            }
+            let (x, y) = ((i as i64) % cols, (i as i64) / cols);
+            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= cols || ny >= rows {
+                    continue;
+                }
+                let j = (ny * cols + nx) as usize;
+                // A diagonal step may not cut the corner between two obstacle cells.
+                if dx != 0 && dy != 0 {
+                    let (a, b) = ((y * cols + nx) as usize, (ny * cols + x) as usize);
+                    if self.blocked[a] && self.blocked[b] {
+                        continue;
+                    }
+                }
+                let nd = d + if dx != 0 && dy != 0 { step * std::f32::consts::SQRT_2 } else { step };
+                if nd < dist[j] && f64::from(nd) <= max {
+                    dist[j] = nd;
+                    // Non-negative floats order as their bits do.
+                    heap.push(Reverse((nd.to_bits(), j)));
+                }
+            }
+        }
+        Reach { walls: self, dist }
+    }
+
+    /// The centre of the open cell nearest `p` (pixels), or `p` itself when it is open or
+    /// nothing is.
+    pub fn nearest_open(&self, p: (f64, f64)) -> (f64, f64) {
+        if !self.blocks(p) {
+            return p;
+        }
+        (0..self.blocked.len())
+            .filter(|&i| !self.blocked[i])
+            .map(|i| self.centre(i))
+            .min_by(|a, b| (a.0 - p.0).hypot(a.1 - p.1).total_cmp(&(b.0 - p.0).hypot(b.1 - p.1)))
+            .unwrap_or(p)
+    }
+}
+
+impl Reach<'_> {
+    /// The path distance to `p`, pixels, or None when no path within the limit leads there.
+    pub fn to(&self, p: (f64, f64)) -> Option<f64> {
+        let d = self.dist[self.walls.cell(p)?];
+        d.is_finite().then_some(f64::from(d))
+    }
+}
+
 /// Everything read off one picture.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Picture {
@@ -88,6 +206,8 @@ pub struct Picture {
     pub agent: Option<(f64, f64)>,
     /// The grid's transform, when at least two labels were read on each axis.
     pub axes: Option<Axes>,
+    /// Where obstacles are drawn.
+    pub walls: Walls,
 }
 
 /// The rendered look of one label, for matching.
@@ -463,6 +583,7 @@ pub fn read(img: &RgbImage, objects: &LabelReader, grid: &LabelReader, ids: Opti
         path: cells_of(&cls, palette::HISTORY, legend),
         agent: agent_of(red),
         axes: axes_of(img, &cls, grid),
+        walls: Walls::of(img, legend),
     }
 }
 
