@@ -10,6 +10,7 @@ mod map_cmd;
 mod merge;
 mod render_cmd;
 mod report;
+mod scenes_cmd;
 mod split_cmd;
 
 use anyhow::Result;
@@ -42,6 +43,8 @@ enum Command {
     Demo(demo::DemoArgs),
     /// An HTML report of an evaluation, or a comparison of two.
     Report(report::ReportArgs),
+    /// Make scene files from other sources (real homes from semantic maps).
+    Scenes(scenes_cmd::ScenesArgs),
 }
 
 /// The version and the commit it was built from (`git describe` at build time; `unknown`
@@ -64,6 +67,7 @@ where
         Command::Merge(a) => merge::merge(a),
         Command::Demo(a) => demo::demo(a),
         Command::Report(a) => report::run(a),
+        Command::Scenes(a) => scenes_cmd::run(a),
     }
 }
 

@@ -134,7 +134,13 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
 /// A split of `per_scene` episodes on each scene file of `dir` (sorted by name), the files
 /// named relative to `out`'s folder where they lie under it. Prints why a scene or a goal
 /// gives no episode; fails only when no scene gives any.
-fn split_of_scenes(dir: &Path, out: &Path, goals: &[Category], per_scene: usize, seed: u64) -> Result<Split> {
+pub(crate) fn split_of_scenes(
+    dir: &Path,
+    out: &Path,
+    goals: &[Category],
+    per_scene: usize,
+    seed: u64,
+) -> Result<Split> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("cannot read the folder {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))

@@ -81,6 +81,10 @@ pub struct SuccessRule {
     /// Whether the forced stop at the step limit is judged like a stop the agent called
     /// (habitat-lab: no).
     pub forced_stop_counts: bool,
+    /// Whether a place of the goal region must see the goal (no wall in between), as
+    /// habitat's view points and the paper's "visible" do; SemExp's maps count every place
+    /// within `view_distance`, through walls (its goal mask dilated by `success_dist`).
+    pub line_of_sight: bool,
 }
 
 impl Default for SuccessRule {
@@ -98,6 +102,7 @@ impl SuccessRule {
             require_visible: true,
             min_visible_pixels: 10,
             forced_stop_counts: false,
+            line_of_sight: true,
         }
     }
 
@@ -109,6 +114,20 @@ impl SuccessRule {
             require_visible: false,
             min_visible_pixels: 1,
             forced_stop_counts: false,
+            line_of_sight: true,
+        }
+    }
+
+    /// SemExp's rule for its Gibson episodes (`objectgoal_env.py`, `success_dist = 1.0`): the
+    /// stop's map cell lies in the goal's cells dilated by 1 m, walls or not, nothing visible.
+    pub fn semexp() -> Self {
+        Self {
+            view_distance: 1.0,
+            tolerance: 0.0,
+            require_visible: false,
+            min_visible_pixels: 1,
+            forced_stop_counts: false,
+            line_of_sight: false,
         }
     }
 }
@@ -161,7 +180,12 @@ impl GoalRegion {
                         continue;
                     }
                     let p = grid.center(c);
-                    if world.object_in_view(oi, p, reach, camera_height.min(world.scene.wall_height)) {
+                    let near = if rule.line_of_sight {
+                        world.object_in_view(oi, p, reach, camera_height.min(world.scene.wall_height))
+                    } else {
+                        world.object_distance(oi, p) <= reach
+                    };
+                    if near {
                         mask[i] = true;
                         cells.push(c);
                         cell_objects.push(k);

@@ -195,3 +195,30 @@ fn a_scene_without_episodes_says_what_failed() {
     sealed.walls.push(Wall { from: p(5.0, 3.0), to: p(5.0, 4.0), thickness: None });
     assert_eq!(sample(&World::new(sealed), &[Category::Toilet]), NoEpisode::Unreachable(vec![Category::Toilet]));
 }
+
+/// SemExp's success rule counts every place within 1 m of the goal, walls or not; the paper's
+/// (and habitat's) only the places that see it.
+#[test]
+fn semexps_goal_region_reaches_through_walls_and_the_papers_does_not() {
+    // A toilet against the east side of a wall at x = 4 (its west face at x = 4.3): places at
+    // x 3.5–3.95 on the wall's west side are within 1 m of it, behind the wall.
+    let mut scene = closed_room(
+        &[(0.0, 0.0), (10.0, 0.0), (10.0, 6.0), (0.0, 6.0)],
+        vec![block(1, Category::Toilet, (4.7, 2.0), [0.8, 0.8, 0.8])],
+    );
+    scene.walls.push(Wall { from: p(4.0, 0.0), to: p(4.0, 6.0), thickness: None });
+    let world = World::new(scene);
+    let body = BodyConfig::default();
+    let grid = NavGrid::build(&world, body.radius, body.height, 0.05);
+    let region = |rule: SuccessRule| GoalRegion::new(&world, &grid, Category::Toilet, &rule, 0.88);
+    let west = |r: &GoalRegion| r.cells().iter().filter(|c| grid.center(**c).x < 4.0).count();
+    let (paper, semexp) = (region(SuccessRule::paper()), region(SuccessRule::semexp()));
+    assert_eq!(west(&paper), 0, "the paper's region is on the toilet's side of the wall");
+    // West of the wall the body's centre stays 0.18 m + 0.05 m from it (x ≤ 3.77), and the
+    // toilet's face is at x = 4.3: a 0.47 m-deep band of places within 1 m, 0.8 m of wall
+    // long plus the corners' arcs.
+    assert!(west(&semexp) > 40, "{} places west of the wall", west(&semexp));
+    assert!(semexp.cells().len() > paper.cells().len());
+    let s = SuccessRule::semexp();
+    assert!(!s.require_visible && !s.line_of_sight && s.view_distance == 1.0 && s.tolerance == 0.0);
+}

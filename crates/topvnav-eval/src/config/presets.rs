@@ -117,6 +117,12 @@ pub const PRESETS: &[Preset] = &[
     Preset { name: "beta-0.5", description: "beta = 0.5", apply: |c| c.topvnav.fusion.beta = 0.5 },
     Preset { name: "beta-0.6", description: "beta = 0.6", apply: |c| c.topvnav.fusion.beta = 0.6 },
     Preset {
+        name: "semexp",
+        description: "SemExp's success rule for its Gibson episodes: a stop within 1 m of the goal object on the map \
+                      (success_dist), walls or not, nothing visible; for episodes on imported semantic maps",
+        apply: |c| c.sim.success = topvnav_sim::SuccessRule::semexp(),
+    },
+    Preset {
         name: "uniform-prior",
         description:
             "the built-in reasoner without its object-room table (every place alike): what its commonsense is worth",
