@@ -37,6 +37,16 @@ pub struct EpisodesArgs {
     /// With `--scenes`: the seed of the draws (the same seed and files give the same split).
     #[arg(long, default_value_t = 0, requires = "scenes")]
     seed: u64,
+    /// Make the split from habitat ObjectNav episode files instead (`*.json.gz`: one file, or
+    /// every one under a folder) on the scenes of `--scenes` (as `topvnav scenes
+    /// import-semantic-maps` writes them: `SCAN_FLOOR.json`): starts and goals from the files,
+    /// geodesic distances from the simulator, every episode left out named with its reason.
+    #[arg(long, value_name = "FILE_OR_DIR", requires_all = ["scenes", "out"])]
+    habitat_episodes: Option<PathBuf>,
+    /// With `--habitat-episodes`: how `start_rotation` is stored (default: detected per file,
+    /// from which order makes every rotation one about the vertical axis).
+    #[arg(long, value_enum, requires = "habitat_episodes")]
+    quaternion: Option<QuaternionArg>,
     /// Write the split as JSON to this file.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -54,7 +64,57 @@ pub struct EpisodesArgs {
     habitat_dataset: Option<PathBuf>,
 }
 
+/// The stored order of a quaternion.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum QuaternionArg {
+    /// `[x, y, z, w]`, as habitat-lab's datasets store it.
+    Xyzw,
+    /// `[w, x, y, z]`.
+    Wxyz,
+}
+
+/// `--habitat-episodes`: the split of the episode files on the scenes, with what was left out.
+fn split_of_habitat_episodes(files: &Path, scenes: &Path, out: &Path, order: Option<QuaternionArg>) -> Result<Split> {
+    use topvnav_sim::habitat_episodes::{episode_files, split_from_habitat, QuaternionOrder};
+    let list = episode_files(files);
+    if list.is_empty() {
+        bail!("{} holds no episode files (*.json.gz)", files.display());
+    }
+    let base = out.parent().map(Path::to_path_buf).unwrap_or_default();
+    let base = std::fs::canonicalize(&base).unwrap_or(base);
+    let name = out.file_stem().map_or("habitat".into(), |n| n.to_string_lossy().trim_end_matches(".json").to_string());
+    let order = order.map(|o| match o {
+        QuaternionArg::Xyzw => QuaternionOrder::Xyzw,
+        QuaternionArg::Wxyz => QuaternionOrder::Wxyz,
+    });
+    let (split, skipped) = split_from_habitat(&list, scenes, &base, &name, order);
+    // Reasons by kind, with the first few episodes of each.
+    let mut by: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (at, why) in &skipped {
+        let kind = why.split(" (").next().unwrap_or(why).to_string();
+        by.entry(kind).or_default().push(format!("{at}: {why}"));
+    }
+    for (kind, items) in &by {
+        eprintln!("left out {} episode{}: {kind}", items.len(), if items.len() == 1 { "" } else { "s" });
+        for line in items.iter().take(3) {
+            eprintln!("  {line}");
+        }
+    }
+    if split.episodes.is_empty() {
+        bail!("no episode of {} could be placed (reasons above)", files.display());
+    }
+    Ok(split)
+}
+
 pub fn run(a: EpisodesArgs) -> Result<()> {
+    if let (Some(files), Some(dir)) = (&a.habitat_episodes, &a.scenes) {
+        let out = a.out.as_ref().context("--habitat-episodes needs --out")?;
+        let split = split_of_habitat_episodes(files, dir, out, a.quaternion)?;
+        topvnav_files::write_atomic(out, split.to_json().as_bytes())?;
+        println!("wrote {} episodes to {}", split.episodes.len(), out.display());
+        let base = out.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
+        return summarise(&split, &base);
+    }
     if let Some(dir) = &a.scenes {
         let out = a.out.as_ref().context("--scenes needs --out")?;
         let goals = a

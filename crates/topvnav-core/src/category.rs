@@ -112,6 +112,27 @@ pub const MP3D_GOALS: [Category; 21] = [
 #[error("unknown object category `{0}` (known: chair, bed, plant, toilet, tv_monitor, sofa, … see Category::ALL)")]
 pub struct UnknownCategory(pub String);
 
+/// The names the ObjectNav community's datasets and maps give categories that are ours under
+/// another name (SemExp's and Gibson's `couch`, `potted plant`, `tv`, `dining table`, `oven`).
+pub const ALIASES: [(&str, Category); 6] = [
+    ("couch", Category::Sofa),
+    ("potted_plant", Category::Plant),
+    ("tv", Category::TvMonitor),
+    ("dining_table", Category::Table),
+    ("oven", Category::Stove),
+    ("chest_of_drawer", Category::ChestOfDrawers),
+];
+
+impl Category {
+    /// A dataset's name for a category: ours (`tv_monitor`), with spaces or capitals
+    /// (`Chest of drawers`), or an [`ALIASES`] name (`potted plant`); None when it names none
+    /// of ours (`book`, `vase`).
+    pub fn from_dataset_name(name: &str) -> Option<Category> {
+        let n = name.trim().to_lowercase().replace([' ', '-'], "_");
+        n.parse().ok().or_else(|| ALIASES.iter().find(|(a, _)| *a == n).map(|(_, c)| *c))
+    }
+}
+
 impl fmt::Display for Category {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
@@ -131,5 +152,18 @@ mod tests {
         assert!("sofa_bed".parse::<Category>().is_err());
         assert_eq!(Category::ALL.len(), 31);
         assert!(HM3D_GOALS.iter().all(|g| MP3D_GOALS.contains(g)));
+    }
+
+    #[test]
+    fn dataset_names_map_to_ours_and_unknown_ones_to_none() {
+        assert_eq!(Category::from_dataset_name("couch"), Some(Category::Sofa));
+        assert_eq!(Category::from_dataset_name("potted plant"), Some(Category::Plant));
+        assert_eq!(Category::from_dataset_name("tv"), Some(Category::TvMonitor));
+        assert_eq!(Category::from_dataset_name("dining table"), Some(Category::Table));
+        assert_eq!(Category::from_dataset_name("oven"), Some(Category::Stove));
+        assert_eq!(Category::from_dataset_name("Chest of drawers"), Some(Category::ChestOfDrawers));
+        assert_eq!(Category::from_dataset_name("tv_monitor"), Some(Category::TvMonitor));
+        assert_eq!(Category::from_dataset_name("book"), None);
+        assert_eq!(Category::from_dataset_name("vase"), None);
     }
 }

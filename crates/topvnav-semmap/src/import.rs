@@ -17,7 +17,7 @@
 //!    covered by rectangles too. The scene format's walls are its only unnamed solids, so they
 //!    are wall pieces of the full wall height: they block and hide as a tall cabinet would.
 //! 4. **Objects.** Every 8-connected part of a category channel with a name of ours
-//!    ([`CATEGORIES`]) is one object: a box over the part's bounding cells, with the height
+//!    ([`category_of`]) is one object: a box over the part's bounding cells, with the height
 //!    and elevation of its category. Parts of categories with no name of ours are counted in
 //!    [`ImportReport::unmapped`], never silently dropped.
 
@@ -44,36 +44,28 @@ impl Default for ImportConfig {
     }
 }
 
-/// A source category, the category of ours it becomes, its height and its elevation (the
-/// bottom's height above the floor), metres. The heights are typical of the furniture
-/// (a dining table's top at 0.75 m, a fridge 1.8 m); the maps give none.
-pub const CATEGORIES: &[(&str, Category, f64, f64)] = &[
-    ("chair", Category::Chair, 0.9, 0.0),
-    ("couch", Category::Sofa, 0.85, 0.0),
-    ("sofa", Category::Sofa, 0.85, 0.0),
-    ("potted plant", Category::Plant, 0.8, 0.0),
-    ("plant", Category::Plant, 0.8, 0.0),
-    ("bed", Category::Bed, 0.55, 0.0),
-    ("toilet", Category::Toilet, 0.75, 0.0),
-    ("tv", Category::TvMonitor, 0.6, 0.5),
-    ("tv_monitor", Category::TvMonitor, 0.6, 0.5),
-    ("dining table", Category::Table, 0.75, 0.0),
-    ("table", Category::Table, 0.75, 0.0),
-    ("oven", Category::Stove, 0.9, 0.0),
-    ("stove", Category::Stove, 0.9, 0.0),
-    ("sink", Category::Sink, 0.9, 0.0),
-    ("refrigerator", Category::Refrigerator, 1.8, 0.0),
+/// The height and elevation (the bottom's height above the floor) of each category the
+/// SemExp maps name, metres: typical of the furniture (a dining table's top at 0.75 m, a fridge
+/// 1.8 m); the maps give none. Other categories of ours stand 0.8 m tall on the floor.
+pub const HEIGHTS: &[(Category, f64, f64)] = &[
+    (Category::Chair, 0.9, 0.0),
+    (Category::Sofa, 0.85, 0.0),
+    (Category::Plant, 0.8, 0.0),
+    (Category::Bed, 0.55, 0.0),
+    (Category::Toilet, 0.75, 0.0),
+    (Category::TvMonitor, 0.6, 0.5),
+    (Category::Table, 0.75, 0.0),
+    (Category::Stove, 0.9, 0.0),
+    (Category::Sink, 0.9, 0.0),
+    (Category::Refrigerator, 1.8, 0.0),
 ];
 
-/// The category of ours, height and elevation of a source category: [`CATEGORIES`], else a
-/// name of ours as it is (`chest_of_drawers`, or with spaces: `chest of drawers`) at 0.8 m on
-/// the floor; None when it has no name of ours.
+/// The category of ours ([`Category::from_dataset_name`]: `couch` is `sofa`), height and
+/// elevation ([`HEIGHTS`]) of a source category; None when it has no name of ours.
 pub fn category_of(name: &str) -> Option<(Category, f64, f64)> {
-    let n = name.trim().to_lowercase();
-    if let Some(&(_, c, h, e)) = CATEGORIES.iter().find(|(s, ..)| *s == n) {
-        return Some((c, h, e));
-    }
-    n.replace(' ', "_").parse::<Category>().ok().map(|c| (c, 0.8, 0.0))
+    let c = Category::from_dataset_name(name)?;
+    let (h, e) = HEIGHTS.iter().find(|(k, ..)| *k == c).map_or((0.8, 0.0), |&(_, h, e)| (h, e));
+    Some((c, h, e))
 }
 
 /// What an import did, for its report.

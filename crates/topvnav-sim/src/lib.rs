@@ -13,6 +13,7 @@ pub mod episode;
 pub mod geom2d;
 pub mod goal;
 pub mod habitat_dataset;
+pub mod habitat_episodes;
 pub mod metrics;
 pub mod navgrid;
 pub mod oracle;
