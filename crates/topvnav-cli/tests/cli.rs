@@ -405,3 +405,85 @@ fn a_split_of_scenes_depends_on_the_files_not_their_folder_and_other_json_is_nam
     assert!(said.contains("labels.json, meta.json") && !said.contains("skipped"), "{said}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_semantic_map_imports_into_scenes_a_split_and_an_evaluation() {
+    use topvnav_semmap::npz::{npy_bytes, write_npz};
+    let dir = tmp("import");
+    std::fs::create_dir_all(&dir).unwrap();
+    // Two 3 × 4 m rooms (60 × 80 cells of 5 cm) 0.25 m apart, a 1 m door between them; a
+    // chair in one, a sofa and a vase in the other.
+    let (rows, cols) = (140usize, 90usize);
+    let mut sem = vec![0u8; 4 * rows * cols];
+    let mut set = |ch: usize, r: std::ops::Range<usize>, c: std::ops::Range<usize>| {
+        for y in r {
+            for x in c.clone() {
+                sem[ch * rows * cols + y * cols + x] = 1;
+            }
+        }
+    };
+    set(0, 5..65, 5..85);
+    set(0, 70..130, 5..85);
+    set(0, 65..70, 35..55);
+    set(1, 20..30, 20..28);
+    set(2, 110..125, 30..70);
+    set(3, 80..82, 60..62);
+    let names: Vec<u8> = ["chair", "couch", "vase"]
+        .iter()
+        .flat_map(|n| format!("{n:\0<5}").chars().flat_map(|c| (c as u32).to_le_bytes()).collect::<Vec<u8>>())
+        .collect();
+    let map = dir.join("two_rooms.npz");
+    write_npz(
+        &map,
+        &[
+            ("sem_map", npy_bytes("|u1", &[4, rows, cols], &sem)),
+            ("categories", npy_bytes("<U5", &[3], &names)),
+            (
+                "origin",
+                npy_bytes("<f8", &[2], &[0.0f64, -5.0].iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>()),
+            ),
+        ],
+    )
+    .unwrap();
+    let scenes = dir.join("homes");
+    let split = dir.join("homes.json");
+    let (ok, text) = topvnav(&[
+        "scenes",
+        "import-semantic-maps",
+        map.to_str().unwrap(),
+        "--out",
+        scenes.to_str().unwrap(),
+        "--split-out",
+        split.to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    assert!(text.contains("two_rooms_0.json") && text.contains("1 chair, 1 sofa"), "{text}");
+    assert!(text.contains("no name of ours") && text.contains("vase (1 parts)"), "{text}");
+    assert!(text.contains("episodes drawn on the scenes"), "{text}");
+    assert!(scenes.join("two_rooms_0.json").is_file());
+    let (ok, text) = topvnav(&[
+        "eval",
+        "--split",
+        split.to_str().unwrap(),
+        "--limit",
+        "1",
+        "--reasoner",
+        "frontier",
+        "--quiet",
+        "--out",
+        dir.join("run").to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    assert!(text.contains("SPL"), "{text}");
+    // A map that is not one is named.
+    std::fs::write(dir.join("bad.npz"), b"not a zip").unwrap();
+    let (ok, text) = topvnav(&[
+        "scenes",
+        "import-semantic-maps",
+        dir.join("bad.npz").to_str().unwrap(),
+        "--out",
+        scenes.to_str().unwrap(),
+    ]);
+    assert!(!ok && text.contains("bad.npz"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -69,6 +69,36 @@ pub fn parse_npy(bytes: &[u8], name: &str) -> Result<NdArray, NpyError> {
     Ok(NdArray { shape, dtype, data: data.to_vec() })
 }
 
+/// The bytes of a version-1.0 `.npy` file as `np.save` writes them (the header padded to a
+/// multiple of 64 bytes), for writing maps in the `.npz` form from Rust.
+pub fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let shape = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
+    let mut h = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend((h.len() as u16).to_le_bytes());
+    b.extend(h.as_bytes());
+    b.extend(data);
+    b
+}
+
+/// Writes an `.npz` archive of `.npy` files (stored uncompressed, as `np.savez` does).
+pub fn write_npz(path: &std::path::Path, arrays: &[(&str, Vec<u8>)]) -> Result<(), NpyError> {
+    use std::io::Write;
+    let mut z = zip::ZipWriter::new(std::fs::File::create(path)?);
+    let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for (name, bytes) in arrays {
+        z.start_file(format!("{name}.npy"), opts)?;
+        z.write_all(bytes)?;
+    }
+    z.finish()?;
+    Ok(())
+}
+
 /// Every array of an `.npz` archive, by name (without `.npy`), in archive order.
 pub fn read_npz(r: impl Read + std::io::Seek) -> Result<Vec<(String, NdArray)>, NpyError> {
     let mut zip = zip::ZipArchive::new(r)?;
@@ -87,38 +117,28 @@ pub fn read_npz(r: impl Read + std::io::Seek) -> Result<Vec<(String, NdArray)>, 
 mod tests {
     use super::*;
 
-    /// `np.save(f, np.array([[1, 2, 3], [4, 5, 6]], dtype='<i2'))`, version 1.0.
-    fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
-        let mut h = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-        while (10 + h.len() + 1) % 64 != 0 {
-            h.push(' ');
-        }
-        h.push('\n');
-        let mut b = b"\x93NUMPY\x01\x00".to_vec();
-        b.extend((h.len() as u16).to_le_bytes());
-        b.extend(h.as_bytes());
-        b.extend(data);
-        b
+    fn npy(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
+        npy_bytes(descr, shape, data)
     }
 
     #[test]
     fn an_npy_header_gives_shape_type_and_values() {
         let data: Vec<u8> = [1i16, 2, 3, 4, 5, 6].iter().flat_map(|v| v.to_le_bytes()).collect();
-        let a = parse_npy(&npy("<i2", "(2, 3)", &data), "x").unwrap();
+        let a = parse_npy(&npy("<i2", &[2, 3], &data), "x").unwrap();
         assert_eq!(a.shape, vec![2, 3]);
         assert_eq!(a.to_f64().unwrap(), vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
         // A 0-d array and a 1-tuple shape.
-        assert_eq!(parse_npy(&npy("<f8", "()", &2.5f64.to_le_bytes()), "r").unwrap().to_f64().unwrap(), vec![2.5]);
+        assert_eq!(parse_npy(&npy("<f8", &[], &2.5f64.to_le_bytes()), "r").unwrap().to_f64().unwrap(), vec![2.5]);
         let s = parse_npy(
-            &npy("<U3", "(2,)", &"ab\0cde".chars().flat_map(|c| (c as u32).to_le_bytes()).collect::<Vec<_>>()),
+            &npy("<U3", &[2], &"ab\0cde".chars().flat_map(|c| (c as u32).to_le_bytes()).collect::<Vec<_>>()),
             "c",
         )
         .unwrap();
         assert_eq!(s.to_strings().unwrap(), vec!["ab".to_string(), "cde".to_string()]);
         // The wrong amount of data names the array and both sizes.
-        let e = parse_npy(&npy("<i2", "(2, 3)", &data[..10]), "sem_map").unwrap_err().to_string();
+        let e = parse_npy(&npy("<i2", &[2, 3], &data[..10]), "sem_map").unwrap_err().to_string();
         assert!(e.starts_with("sem_map:") && e.contains("12 bytes") && e.contains("has 10"), "{e}");
-        let e = parse_npy(&npy("<c16", "(1,)", &[0; 16]), "m").unwrap_err().to_string();
+        let e = parse_npy(&npy("<c16", &[1], &[0; 16]), "m").unwrap_err().to_string();
         assert!(e.contains("c16"), "{e}");
     }
 }

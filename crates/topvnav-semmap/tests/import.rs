@@ -7,21 +7,7 @@ use topvnav_semmap::import::{import, ImportConfig};
 use topvnav_semmap::map::{read_maps, SemanticMap};
 use topvnav_sim::{BodyConfig, NavGrid, World};
 
-/// A version-1.0 `.npy` file as `np.save` writes it.
-fn npy(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
-    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-    let shape = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
-    let mut h = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-    while (10 + h.len() + 1) % 64 != 0 {
-        h.push(' ');
-    }
-    h.push('\n');
-    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-    b.extend((h.len() as u16).to_le_bytes());
-    b.extend(h.as_bytes());
-    b.extend(data);
-    b
-}
+use topvnav_semmap::npz::npy_bytes as npy;
 
 fn utf32(names: &[&str], width: usize) -> Vec<u8> {
     names
@@ -34,15 +20,8 @@ fn utf32(names: &[&str], width: usize) -> Vec<u8> {
         .collect()
 }
 
-/// Writes an `.npz` of the documented form (as `np.savez` does: stored entries).
 fn write_npz(path: &std::path::Path, entries: &[(&str, Vec<u8>)]) {
-    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
-    let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
-    for (name, bytes) in entries {
-        z.start_file(format!("{name}.npy"), opts).unwrap();
-        z.write_all(bytes).unwrap();
-    }
-    z.finish().unwrap();
+    topvnav_semmap::npz::write_npz(path, entries).unwrap();
 }
 
 const ROWS: usize = 80;
