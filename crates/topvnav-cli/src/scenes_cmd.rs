@@ -73,7 +73,7 @@ fn import_semantic_maps(a: ImportArgs) -> Result<()> {
                     topvnav_files::write_atomic(&path, done.scene.to_json().as_bytes())?;
                     let objects: Vec<String> = r.objects.iter().map(|(c, n)| format!("{n} {c}")).collect();
                     println!(
-                        "{}: {:.1} m² of floor in {} room{}, {} wall pieces, {} obstacle pieces, objects: {}{}",
+                        "{}: {:.1} m² of floor in {} room{}, {} wall pieces, {} unnamed low obstacles, objects: {}{}",
                         path.display(),
                         r.floor_area,
                         r.rooms,

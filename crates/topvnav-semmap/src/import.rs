@@ -13,9 +13,10 @@
 //!    covered by rectangles, each a wall piece along its long side, one cell (5 cm) thick
 //!    where the boundary is one cell wide.
 //! 3. **Obstacles.** Enclosed pockets that are neither floor nor a named object (a table
-//!    the map has no channel for, a cabinet, a pillar, the cells of a cup or book on it) are
-//!    covered by rectangles too. The scene format's walls are its only unnamed solids, so they
-//!    are wall pieces of the full wall height: they block and hide as a tall cabinet would.
+//!    the map has no channel for, a cabinet, the cells of a cup or book on it) are covered by
+//!    rectangles too, each an unnamed obstacle [`FURNITURE_HEIGHT`] tall; a pocket long and
+//!    thin ([`THIN_WALL`], [`LONG_WALL`]: a wall inside the floor) or larger than
+//!    [`UNSEEN_AREA`] (space the scan never saw into) becomes wall pieces of the full height.
 //! 4. **Objects.** Every 8-connected part of a category channel with a name of ours
 //!    ([`category_of`]) is one object: a box over the part's bounding cells, with the height
 //!    and elevation of its category. Parts of categories with no name of ours are counted in
@@ -81,9 +82,9 @@ pub struct ImportReport {
     pub rooms: usize,
     /// Floor parts dropped as smaller than the minimum.
     pub dropped_parts: usize,
-    /// Wall pieces along the floor's boundary.
+    /// Wall pieces along the floor's boundary and inside it.
     pub walls: usize,
-    /// Obstacle pieces inside the floor.
+    /// Unnamed low obstacles inside the floor (furniture without a category).
     pub obstacles: usize,
     /// Floor area of the kept rooms, square metres (the grown floor and what stands on it).
     pub floor_area: f64,
@@ -344,6 +345,19 @@ fn simplify(points: &[(f64, f64)], eps: f64) -> Vec<(f64, f64)> {
     }
 }
 
+/// The height of furniture the map has no name for, metres: a table's, a counter's, a low
+/// cabinet's (the maps give no heights).
+pub const FURNITURE_HEIGHT: f64 = 0.8;
+
+/// A pocket at most this wide (metres) and at least [`LONG_WALL`] long is a wall.
+pub const THIN_WALL: f64 = 0.3;
+
+/// See [`THIN_WALL`], metres.
+pub const LONG_WALL: f64 = 1.0;
+
+/// A pocket larger than this (square metres) is space the scan never saw into: full height.
+pub const UNSEEN_AREA: f64 = 4.0;
+
 /// How far a simplified outline may stray from the cells' edges, cells.
 const OUTLINE_TOLERANCE: f64 = 0.75;
 
@@ -474,9 +488,36 @@ fn import_with(map: &SemanticMap, cfg: &ImportConfig, tolerance: f64) -> Result<
     };
     let mut walls: Vec<Wall> = rectangles(&ring).into_iter().map(piece).collect();
     report.walls = walls.len();
-    let obstacle_pieces: Vec<Wall> = rectangles(&pockets).into_iter().map(piece).collect();
-    report.obstacles = obstacle_pieces.len();
-    walls.extend(obstacle_pieces);
+    // A pocket long and thin is a wall standing inside the floor, a large one space the scan
+    // never saw into: both full height. The rest is furniture the map has no name for.
+    let (mut tall, mut low) = (Grid::new(rows, cols), Grid::new(rows, cols));
+    for part in parts(&pockets, true) {
+        let (r0, r1) = (part.iter().map(|p| p.0).min().unwrap_or(0), part.iter().map(|p| p.0).max().unwrap_or(0) + 1);
+        let (c0, c1) = (part.iter().map(|p| p.1).min().unwrap_or(0), part.iter().map(|p| p.1).max().unwrap_or(0) + 1);
+        let (a, b) = (((r1 - r0) as f64) * res, ((c1 - c0) as f64) * res);
+        let wall_like = a.min(b) <= THIN_WALL && a.max(b) >= LONG_WALL;
+        let unseen = part.len() as f64 * cell_area > UNSEEN_AREA;
+        let into = if wall_like || unseen { &mut tall } else { &mut low };
+        for (r, c) in part {
+            into.set(r, c, true);
+        }
+    }
+    let inner_walls: Vec<Wall> = rectangles(&tall).into_iter().map(piece).collect();
+    report.walls += inner_walls.len();
+    walls.extend(inner_walls);
+    let obstacles: Vec<ObjectBox> = rectangles(&low)
+        .into_iter()
+        .map(|(r0, c0, r1, c1)| {
+            let (a, b) = (corner((r0, c0)), corner((r1, c1)));
+            ObjectBox {
+                center: WorldPoint::new((a.x + b.x) / 2.0, (a.y + b.y) / 2.0),
+                size: [(b.x - a.x).abs(), (b.y - a.y).abs(), FURNITURE_HEIGHT],
+                yaw: 0.0,
+                elevation: 0.0,
+            }
+        })
+        .collect();
+    report.obstacles = obstacles.len();
     // 4. Objects.
     let mut objects = Vec::new();
     for (category, height, elevation, part) in object_parts {
@@ -522,6 +563,7 @@ fn import_with(map: &SemanticMap, cfg: &ImportConfig, tolerance: f64) -> Result<
         doors: Vec::new(),
         windows: Vec::new(),
         objects,
+        obstacles,
     };
     // What is written must load.
     Scene::from_json(&scene.to_json(), &scene.name).map_err(|e| ImportError::Invalid(e.to_string()))?;

@@ -68,7 +68,10 @@ fn three_rooms() -> Vec<(&'static str, Vec<u8>)> {
 }
 
 fn three_room_map() -> SemanticMap {
-    let dir = std::env::temp_dir().join(format!("topvnav-semmap-{}", std::process::id()));
+    // One file per call: the tests run in parallel.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("topvnav-semmap-{}-{n}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("rooms.npz");
     write_npz(&path, &three_rooms());

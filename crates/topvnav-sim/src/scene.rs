@@ -120,6 +120,10 @@ pub struct Scene {
     /// The furniture and everything else an agent may look for.
     #[serde(default)]
     pub objects: Vec<Object>,
+    /// Solids without a category: in the way and in sight, never detected or looked for (an
+    /// imported map's furniture that has no name, a pillar).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObjectBox>,
 }
 
 /// A room: a simple polygon (any shape, L-shaped included) and its type.
@@ -564,6 +568,12 @@ impl Scene {
             }
         }
         let mut ids = std::collections::BTreeSet::new();
+        if let Some(e) = too_many("obstacles", self.obstacles.len(), LIMITS.walls) {
+            return Err(e);
+        }
+        for (k, b) in self.obstacles.iter().enumerate() {
+            check_box(self, &format!("obstacles[{k}]"), b, "the obstacle lies outside every room")?;
+        }
         for (i, o) in self.objects.iter().enumerate() {
             if o.id == 0 {
                 return bad(format!("objects[{i}].id"), "instance id 0 is reserved for \"no object\"");
@@ -578,26 +588,31 @@ impl Scene {
                 return Err(e);
             }
             for (k, b) in o.boxes.iter().enumerate() {
-                let f = format!("objects[{i}].boxes[{k}]");
-                finite_point(&format!("{f}.center"), b.center)?;
-                for (j, s) in b.size.iter().enumerate() {
-                    within(&format!("{f}.size[{j}]"), *s, LIMITS.box_size)?;
-                }
-                finite(&format!("{f}.yaw"), b.yaw)?;
-                finite(&format!("{f}.elevation"), b.elevation)?;
-                if b.elevation > LIMITS.height {
-                    return bad(format!("{f}.elevation"), "the box floats higher than any wall");
-                }
-                if b.elevation < 0.0 {
-                    return bad(format!("{f}.elevation"), "boxes cannot start below the floor");
-                }
-                if self.room_at(b.center).is_none() {
-                    return bad(format!("{f}.center"), "the object lies outside every room");
-                }
+                check_box(self, &format!("objects[{i}].boxes[{k}]"), b, "the object lies outside every room")?;
             }
         }
         Ok(())
     }
+}
+
+/// The checks of one box (an object's or an obstacle's) at field `f`.
+fn check_box(scene: &Scene, f: &str, b: &ObjectBox, outside: &str) -> Result<(), (String, String)> {
+    finite_point(&format!("{f}.center"), b.center)?;
+    for (j, s) in b.size.iter().enumerate() {
+        within(&format!("{f}.size[{j}]"), *s, LIMITS.box_size)?;
+    }
+    finite(&format!("{f}.yaw"), b.yaw)?;
+    finite(&format!("{f}.elevation"), b.elevation)?;
+    if b.elevation > LIMITS.height {
+        return Err((format!("{f}.elevation"), "the box floats higher than any wall".into()));
+    }
+    if b.elevation < 0.0 {
+        return Err((format!("{f}.elevation"), "boxes cannot start below the floor".into()));
+    }
+    if scene.room_at(b.center).is_none() {
+        return Err((format!("{f}.center"), outside.into()));
+    }
+    Ok(())
 }
 
 /// What a scene may hold: enough for any real home (HM3D's largest scenes have a few hundred

@@ -9,7 +9,7 @@ use topvnav_core::{Category, WorldPoint};
 /// What a prism is part of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Surface {
-    /// A wall piece (beside a door, or the lintel above one).
+    /// A wall piece (beside a door, or the lintel above one), or an unnamed obstacle.
     Wall,
     /// A box of an object: its index in `Scene::objects`.
     Object(usize),
@@ -104,6 +104,11 @@ impl World {
                 let (z0, z1) = b.z_range();
                 prisms.push(Prism { rect: b.footprint(), z0, z1, surface: Surface::Object(oi) });
             }
+        }
+        // Unnamed solids are seen and bumped into as walls are (no instance, no category).
+        for b in &scene.obstacles {
+            let (z0, z1) = b.z_range();
+            prisms.push(Prism { rect: b.footprint(), z0, z1, surface: Surface::Wall });
         }
         let bvh = Bvh::build(&prisms.iter().map(|p| p.rect.aabb()).collect::<Vec<_>>());
         let walls: Vec<u32> =

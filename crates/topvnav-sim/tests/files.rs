@@ -282,3 +282,35 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn an_unnamed_obstacle_blocks_and_is_seen_but_is_no_object() {
+    use topvnav_core::{CameraPose, Pose, WorldPoint};
+    // The example house with a 1 × 1 × 0.8 m obstacle east of a camera at (1, 1.6) facing
+    // east: its west face at x = 2.3.
+    let text = edited(|v| {
+        v["obstacles"] = serde_json::json!([{ "center": [2.8, 1.6], "size": [1.0, 1.0, 0.8] }]);
+    });
+    let scene = Scene::from_json(&text, "obstacle.json").unwrap();
+    assert_eq!(scene.obstacles.len(), 1);
+    // It round-trips, and one outside every room is named by its field.
+    assert_eq!(Scene::from_json(&scene.to_json(), "again.json").unwrap(), scene);
+    let (field, msg) = scene_error(&edited(|v| {
+        v["obstacles"] = serde_json::json!([{ "center": [90.0, 1.6], "size": [1.0, 1.0, 0.8] }]);
+    }));
+    assert_eq!(field, "obstacles[0].center");
+    assert!(msg.contains("outside every room"), "{msg}");
+    let world = World::new(scene);
+    let grid = topvnav_sim::NavGrid::build(&world, 0.18, 0.88, 0.05);
+    assert!(!grid.is_navigable_at(WorldPoint::new(2.8, 1.6)), "the body cannot stand in it");
+    let cam = CameraPose { pose: Pose::new(WorldPoint::new(1.0, 1.6), 0.0), height: 0.88, pitch: -30f64.to_radians() };
+    let f = render(&world, &cam, &SensorConfig::default());
+    // Looking down 30°, the image centre's ray meets the obstacle's west face 1.3 m ahead,
+    // 0.13 m above the floor (0.88 − 1.3·tan 30°; the floor would be 1.52 m ahead): its depth,
+    // along the optical axis, is 1.3 / cos 30° = 1.50 m.
+    let (w, h) = (f.depth.width as usize, f.depth.height as usize);
+    let d = f.depth.data[(h / 2) * w + w / 2];
+    assert!((f64::from(d) - 1.3 / 30f64.to_radians().cos()).abs() < 0.03, "depth {d}");
+    // Seen, but no instance: the semantic image has 0 there.
+    assert_eq!(f.semantic.ids[(h / 2) * w + w / 2], 0);
+}

@@ -119,6 +119,7 @@ pub fn generate_house(seed: u64) -> Scene {
         doors,
         windows,
         objects: Vec::new(),
+        obstacles: Vec::new(),
     };
     furnish(&mut scene, &open.passages, &mut Rng::derive(seed, "furniture"));
     scene

@@ -25,6 +25,7 @@ pub fn closed_room(corners: &[(f64, f64)], objects: Vec<Object>) -> Scene {
         doors: vec![],
         windows: vec![],
         objects,
+        obstacles: vec![],
     }
 }
 
