@@ -408,7 +408,7 @@ fn a_split_of_scenes_depends_on_the_files_not_their_folder_and_other_json_is_nam
 
 #[test]
 fn a_semantic_map_imports_into_scenes_a_split_and_an_evaluation() {
-    use topvnav_semmap::npz::{npy_bytes, write_npz};
+    use topvnav_semmap::npz::{map_arrays, write_npz};
     let dir = tmp("import");
     std::fs::create_dir_all(&dir).unwrap();
     // Two 3 × 4 m rooms (60 × 80 cells of 5 cm) 0.25 m apart, a 1 m door between them; a
@@ -428,23 +428,8 @@ fn a_semantic_map_imports_into_scenes_a_split_and_an_evaluation() {
     set(1, 20..30, 20..28);
     set(2, 110..125, 30..70);
     set(3, 80..82, 60..62);
-    let names: Vec<u8> = ["chair", "couch", "vase"]
-        .iter()
-        .flat_map(|n| format!("{n:\0<5}").chars().flat_map(|c| (c as u32).to_le_bytes()).collect::<Vec<u8>>())
-        .collect();
     let map = dir.join("two_rooms.npz");
-    write_npz(
-        &map,
-        &[
-            ("sem_map", npy_bytes("|u1", &[4, rows, cols], &sem)),
-            ("categories", npy_bytes("<U5", &[3], &names)),
-            (
-                "origin",
-                npy_bytes("<f8", &[2], &[0.0f64, -5.0].iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>()),
-            ),
-        ],
-    )
-    .unwrap();
+    write_npz(&map, &map_arrays(&sem, [4, rows, cols], &["chair", "couch", "vase"], [0.0, -5.0])).unwrap();
     let scenes = dir.join("homes");
     let split = dir.join("homes.json");
     let (ok, text) = topvnav(&[

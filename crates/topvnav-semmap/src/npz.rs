@@ -86,6 +86,27 @@ pub fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
     b
 }
 
+/// The arrays of the documented `.npz` map form (docs/real-homes.md): `sem_map` of shape
+/// `[C, H, W]` as bytes (channel 0 the floor), the `C − 1` category names, and the origin
+/// (Habitat `[x, z]` of cell (0, 0), metres); ready for [`write_npz`].
+pub fn map_arrays(sem: &[u8], shape: [usize; 3], names: &[&str], origin: [f64; 2]) -> Vec<(&'static str, Vec<u8>)> {
+    let width = names.iter().map(|n| n.chars().count()).max().unwrap_or(1).max(1);
+    let utf32: Vec<u8> = names
+        .iter()
+        .flat_map(|n| {
+            let mut cps: Vec<u32> = n.chars().map(|c| c as u32).collect();
+            cps.resize(width, 0);
+            cps.into_iter().flat_map(u32::to_le_bytes).collect::<Vec<u8>>()
+        })
+        .collect();
+    let origin: Vec<u8> = origin.iter().flat_map(|v| v.to_le_bytes()).collect();
+    vec![
+        ("sem_map", npy_bytes("|u1", &shape, sem)),
+        ("categories", npy_bytes(&format!("<U{width}"), &[names.len()], &utf32)),
+        ("origin", npy_bytes("<f8", &[2], &origin)),
+    ]
+}
+
 /// Writes an `.npz` archive of `.npy` files (stored uncompressed, as `np.savez` does).
 pub fn write_npz(path: &std::path::Path, arrays: &[(&str, Vec<u8>)]) -> Result<(), NpyError> {
     use std::io::Write;

@@ -7,18 +7,7 @@ use topvnav_semmap::import::{import, ImportConfig};
 use topvnav_semmap::map::{read_maps, SemanticMap};
 use topvnav_sim::{BodyConfig, NavGrid, World};
 
-use topvnav_semmap::npz::npy_bytes as npy;
-
-fn utf32(names: &[&str], width: usize) -> Vec<u8> {
-    names
-        .iter()
-        .flat_map(|n| {
-            let mut cps: Vec<u32> = n.chars().map(|c| c as u32).collect();
-            cps.resize(width, 0);
-            cps.into_iter().flat_map(u32::to_le_bytes).collect::<Vec<u8>>()
-        })
-        .collect()
-}
+use topvnav_semmap::npz::{map_arrays, npy_bytes as npy};
 
 fn write_npz(path: &std::path::Path, entries: &[(&str, Vec<u8>)]) {
     topvnav_semmap::npz::write_npz(path, entries).unwrap();
@@ -59,12 +48,9 @@ fn three_rooms() -> Vec<(&'static str, Vec<u8>)> {
             }
         }
     }
-    vec![
-        ("sem_map", npy("|u1", &[4, ROWS, COLS], &sem)),
-        ("categories", npy("<U5", &[3], &utf32(&["chair", "couch", "vase"], 5))),
-        ("resolution", npy("<f8", &[], &0.05f64.to_le_bytes())),
-        ("origin", npy("<f8", &[2], &[2.0f64, -3.0].iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>())),
-    ]
+    let mut arrays = map_arrays(&sem, [4, ROWS, COLS], &["chair", "couch", "vase"], [2.0, -3.0]);
+    arrays.push(("resolution", npy("<f8", &[], &0.05f64.to_le_bytes())));
+    arrays
 }
 
 fn three_room_map() -> SemanticMap {

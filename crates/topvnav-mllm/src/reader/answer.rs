@@ -44,7 +44,7 @@ impl Judgement<'_> {
     pub fn likelihood_near(&self, p: (f64, f64)) -> f64 {
         let labels = &self.picture.labels;
         let walls = &self.picture.walls;
-        if walls.is_empty() {
+        if walls.is_empty() || labels.is_empty() {
             return self
                 .prior
                 .likelihood_of(self.goal, labels.iter().map(|l| (l.category, dist(l.center(), p) / self.scale)));
