@@ -35,7 +35,7 @@ fn binned_tilted_rays_hit_exactly_what_a_walk_per_ray_hits() {
             let c = crate::geom2d::polygon_centroid(&room.polygon);
             let pitch = [30f64, -30.0, 60.0, -60.0][rng.below(4)].to_radians();
             let camera = CameraPose {
-                pose: Pose::new(c, rng.range(0.0, std::f64::consts::TAU)),
+                pose: Pose::new(c, (rng.below(12) as f64 * 30.0).to_radians()),
                 height: sensors.camera_height,
                 pitch,
             };
@@ -93,4 +93,59 @@ fn rendering_some_columns_draws_exactly_those_of_the_full_frame() {
         }
     }
     assert!(drawn > 0 && drawn < full.semantic.ids.len(), "{drawn}");
+}
+
+/// No pixel sees past a wall that the floor-plane ray test ([`World::wall_distance`], which
+/// the episode sampler's sight check uses) says stands across the whole height the ray
+/// passes through: the camera and the sampler agree on what a wall hides. Poses on a 5 cm
+/// grid at the agent's 30° headings, where rays run along wall faces and past door jambs.
+#[test]
+fn no_pixel_sees_past_a_wall_the_ray_test_says_blocks() {
+    let sensors = SensorConfig { colour: false, min_depth: 0.0, max_depth: FAR as f32, ..SensorConfig::default() };
+    let k = sensors.intrinsics();
+    let (w, focal) = (k.width as usize, k.focal());
+    let (mut rays, mut stopped) = (0usize, 0usize);
+    for seed in 0..8u64 {
+        let world = World::new(crate::procgen::generate_house(30_000 + seed));
+        let mut rng = Rng::derive(seed, "grid poses");
+        for _ in 0..12 {
+            let room = &world.scene.rooms[rng.below(world.scene.rooms.len())];
+            let c0 = crate::geom2d::polygon_centroid(&room.polygon);
+            let grid = |x: f64| (x * 20.0).round() / 20.0;
+            let c = WorldPoint::new(grid(c0.x + rng.range(-2.0, 2.0)), grid(c0.y + rng.range(-2.0, 2.0)));
+            if world.room_index_at(c).is_none() {
+                continue;
+            }
+            let heading = (rng.below(12) as f64 * 30.0).to_radians();
+            let camera = CameraPose { pose: Pose::new(c, heading), height: sensors.camera_height, pitch: 0.0 };
+            let frame = render(&world, &camera, &sensors);
+            let basis = Basis::new(&camera);
+            for v in (0..k.height as usize).step_by(4) {
+                let b = (v as f64 + 0.5 - k.height as f64 / 2.0) / focal;
+                for u in 0..w {
+                    let dir = basis.ray((u as f64 + 0.5 - w as f64 / 2.0) / focal, b);
+                    let n = dir[0].hypot(dir[1]);
+                    let unit = WorldPoint::new(dir[0] / n, dir[1] / n);
+                    let depth = f64::from(frame.depth.data[v * w + u]);
+                    let z = camera.height + depth * dir[2];
+                    let (z0, z1) = (z.min(camera.height) + 1e-6, z.max(camera.height) - 1e-6);
+                    let wall = world.wall_distance(c, unit, FAR, (z0, z1.max(z0)));
+                    // A camera closer than 25 cm to a wall stands in it (no agent does).
+                    if wall < 0.25 || depth >= FAR - 1.0 {
+                        continue;
+                    }
+                    rays += 1;
+                    stopped += usize::from(wall < FAR);
+                    assert!(
+                        depth * n <= wall + 1e-3,
+                        "house {seed} at ({:.2}, {:.2}) heading {heading:.3} pixel ({u}, {v}): drawn {:.3} m away, a wall at {wall:.3} m",
+                        c.x,
+                        c.y,
+                        depth * n
+                    );
+                }
+            }
+        }
+    }
+    assert!(rays > 500_000 && stopped > rays / 4, "{rays} rays, {stopped} with a wall across");
 }
