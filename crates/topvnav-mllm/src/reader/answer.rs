@@ -87,20 +87,26 @@ impl Judgement<'_> {
         PriorReasoner::alpha(self.likelihood_near(a), share).clamp(0.0, 1.0)
     }
 
+    /// α of every marker read, in the picture's marker order (one path search around the
+    /// walls each; [`Self::target`] takes these so that a question asking for both pays once).
+    pub fn scores(&self) -> Vec<f64> {
+        self.picture.markers.iter().map(|m| self.score(m.anchor)).collect()
+    }
+
     /// Where the goal probably is, pixels, never on a drawn obstacle (moved to the nearest
-    /// open cell): see [`Self::unchecked_target`].
-    pub fn target(&self) -> (f64, f64) {
-        self.picture.walls.nearest_open(self.unchecked_target())
+    /// open cell), given [`Self::scores`]: see [`Self::unchecked_target`].
+    pub fn target(&self, scores: &[f64]) -> (f64, f64) {
+        self.picture.walls.nearest_open(self.unchecked_target(scores))
     }
 
     /// Beyond the most open frontier of the best key area (away from the path), or that area
     /// itself; without markers, the frontier nearest the robot; with nothing at all, the robot
     /// (or the image's centre).
-    fn unchecked_target(&self) -> (f64, f64) {
+    fn unchecked_target(&self, scores: &[f64]) -> (f64, f64) {
         let p = self.picture;
         let centre = (f64::from(p.width) / 2.0, f64::from(p.height) / 2.0);
         let agent = p.agent.unwrap_or(centre);
-        let best = p.markers.iter().map(|m| (self.score(m.anchor), m)).max_by(|a, b| a.0.total_cmp(&b.0));
+        let best = scores.iter().copied().zip(&p.markers).max_by(|a, b| a.0.total_cmp(&b.0));
         let Some((_, m)) = best else {
             return p
                 .frontier

@@ -131,20 +131,23 @@ impl Reader {
             Some((x, y)) => json!([round1(x), round1(y)]),
             None => json!([p.0.round(), p.1.round()]),
         };
-        let scores = || {
+        let listed = |alphas: &[f64]| {
             let mut s = serde_json::Map::new();
-            for m in &pic.markers {
+            for (m, a) in pic.markers.iter().zip(alphas) {
                 if let Some(id) = m.id {
-                    s.insert(id.to_string(), json!(round3(judge.score(m.anchor))));
+                    s.insert(id.to_string(), json!(round3(*a)));
                 }
             }
             Value::Object(s)
         };
         let answer = match asked.question {
             Question::SelectRegion => json!({ "center": place(judge.region()) }),
-            Question::PredictTarget => json!({ "target": place(judge.target()) }),
-            Question::ScoreMarkers => json!({ "scores": scores() }),
-            Question::TargetAndScores => json!({ "target": place(judge.target()), "scores": scores() }),
+            Question::PredictTarget => json!({ "target": place(judge.target(&judge.scores())) }),
+            Question::ScoreMarkers => json!({ "scores": listed(&judge.scores()) }),
+            Question::TargetAndScores => {
+                let alphas = judge.scores();
+                json!({ "target": place(judge.target(&alphas)), "scores": listed(&alphas) })
+            }
         };
         let read = json!({ "read": {
             "labels": pic.labels.iter().map(|l| json!([l.category.name(), l.rect[0], l.rect[1], l.rect[2], l.rect[3]])).collect::<Vec<_>>(),
