@@ -6,7 +6,7 @@ use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{bin, records, tmp, topvnav};
+use common::{bin, records, tmp, topvnav, two_shards};
 
 #[test]
 fn the_prior_reasoner_succeeds_end_to_end_and_saves_its_maps() {
@@ -101,25 +101,8 @@ fn an_evaluation_killed_part_way_resumes_with_every_episode_exactly_once() {
 #[test]
 fn shards_merge_into_the_whole() {
     let dir = tmp("shards");
-    let (a, b, m) = (dir.join("a"), dir.join("b"), dir.join("merged"));
-    for (shard, d) in [("0/2", &a), ("1/2", &b)] {
-        let (ok, text) = topvnav(&[
-            "eval",
-            "--split",
-            "val-mini",
-            "--limit",
-            "4",
-            "--shard",
-            shard,
-            "--reasoner",
-            "frontier",
-            "--out",
-            d.to_str().unwrap(),
-            "--quiet",
-        ]);
-        assert!(ok, "{text}");
-        assert_eq!(records(d).len(), 2);
-    }
+    let ((a, b), m) = (two_shards(&dir, 4), dir.join("merged"));
+    assert_eq!((records(&a).len(), records(&b).len()), (2, 2));
     let (ok, text) = topvnav(&["merge", a.to_str().unwrap(), b.to_str().unwrap(), "--out", m.to_str().unwrap()]);
     assert!(ok, "{text}");
     let ids: BTreeSet<String> = records(&m).iter().map(|r| r["episode_id"].as_str().unwrap().to_string()).collect();

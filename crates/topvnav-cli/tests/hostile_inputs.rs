@@ -6,7 +6,7 @@
 //! server listens on 127.0.0.1 only; every file lies in a temporary folder.
 
 mod common;
-use common::{lines, records, tmp, topvnav};
+use common::{lines, records, tmp, topvnav, two_shards};
 use std::path::Path;
 use topvnav_testkit::{Reply, Server};
 
@@ -122,24 +122,7 @@ fn redirects_are_never_followed_and_are_counted_with_their_target() {
 #[test]
 fn merge_keeps_every_record_takes_the_lock_and_never_writes_its_inputs() {
     let dir = tmp("merge2");
-    let (a, b, m) = (dir.join("a"), dir.join("b"), dir.join("m"));
-    for (shard, d) in [("0/2", &a), ("1/2", &b)] {
-        let (ok, text) = topvnav(&[
-            "eval",
-            "--split",
-            "val-mini",
-            "--limit",
-            "2",
-            "--shard",
-            shard,
-            "--reasoner",
-            "frontier",
-            "--out",
-            d.to_str().unwrap(),
-            "--quiet",
-        ]);
-        assert!(ok, "{text}");
-    }
+    let ((a, b), m) = (two_shards(&dir, 2), dir.join("m"));
     let (sa, sm) = (a.to_str().unwrap(), m.to_str().unwrap());
     let a_before = std::fs::read(a.join("episodes.jsonl")).unwrap();
     let (ok, text) = topvnav(&["merge", sa, "--out", sm]);

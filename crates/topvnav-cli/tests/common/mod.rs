@@ -37,3 +37,17 @@ pub fn records(dir: &Path) -> Vec<serde_json::Value> {
         .filter_map(|l| serde_json::from_str(l).ok())
         .collect()
 }
+
+/// Runs the first `limit` episodes of `val-mini` with the frontier explorer as two shards,
+/// `0/2` into `dir/a` and `1/2` into `dir/b`, and returns those folders.
+pub fn two_shards(dir: &Path, limit: usize) -> (PathBuf, PathBuf) {
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let limit = limit.to_string();
+    for (shard, d) in [("0/2", &a), ("1/2", &b)] {
+        let out = d.to_str().unwrap();
+        let args = ["eval", "--split", "val-mini", "--limit", &limit, "--shard", shard, "--reasoner", "frontier"];
+        let (ok, text) = topvnav(&[&args[..], &["--out", out, "--quiet"]].concat());
+        assert!(ok, "{text}");
+    }
+    (a, b)
+}
