@@ -150,7 +150,7 @@ fn the_results_tables_are_made_from_the_committed_results() {
         toml::from_str(&std::fs::read_to_string(root().join("results/tables.toml")).unwrap()).unwrap();
     let tables = spec["table"].as_array().unwrap();
     let bless = std::env::var("TOPVNAV_BLESS_DOCS").is_ok_and(|v| v == "1");
-    let docs = ["README.md", "docs/results.md"];
+    let docs = ["README.md", "docs/results.md", "docs/deviations.md"];
     let mut texts: Vec<String> = docs.iter().map(|d| std::fs::read_to_string(root().join(d)).unwrap()).collect();
     let mut stale = Vec::new();
     for t in tables {

@@ -248,6 +248,41 @@ fn every_setting_the_paper_preset_changes_or_keeps_against_the_paper_has_a_row_i
     }
 }
 
+/// Each file of `results/rules/` (the per-rule measurements of docs/deviations.md) sets one
+/// rule of the defaults (or two that act only together) to what `--preset paper` sets it to,
+/// and together they cover every
+/// decision rule the preset changes (not the image settings, which the built-in reasoner that
+/// measured them cannot see).
+#[test]
+fn every_rule_file_of_the_results_sets_what_the_paper_preset_sets() {
+    let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../results/rules"));
+    let defaults = flat(&EvalConfig::default());
+    let mut paper = EvalConfig::default();
+    paper.apply_preset("paper").unwrap();
+    let paper = flat(&paper);
+    let mut covered = std::collections::BTreeSet::new();
+    let mut files: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    for f in &files {
+        let c = EvalConfig::load(f).unwrap();
+        let changed: Vec<(String, String)> = flat(&c).into_iter().filter(|(k, v)| defaults.get(k) != Some(v)).collect();
+        assert!(!changed.is_empty(), "{} changes nothing", f.display());
+        for (k, v) in changed {
+            assert_eq!(paper.get(&k), Some(&v), "{} sets {k} = {v}, the paper preset does not", f.display());
+            covered.insert(k);
+        }
+    }
+    let image_only =
+        |k: &str| k.starts_with("topvnav.avpg.") || k.starts_with("topvnav.dms.") || k == "topvnav.fused_query";
+    let uncovered: Vec<&String> = paper
+        .iter()
+        .filter(|(k, v)| defaults.get(*k) != Some(*v) && !image_only(k) && !covered.contains(*k))
+        .map(|(k, _)| k)
+        .collect();
+    assert!(uncovered.is_empty(), "the paper preset changes {uncovered:?}, which no file of results/rules/ measures");
+    assert!(files.len() >= 10, "{} rule files", files.len());
+}
+
 #[test]
 fn keys_of_earlier_versions_are_read_as_what_they_became_and_named() {
     // A configuration as `OUT/config.toml` was written before the body, the clients' and
