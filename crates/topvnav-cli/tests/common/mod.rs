@@ -45,8 +45,20 @@ pub fn two_shards(dir: &Path, limit: usize) -> (PathBuf, PathBuf) {
     let limit = limit.to_string();
     for (shard, d) in [("0/2", &a), ("1/2", &b)] {
         let out = d.to_str().unwrap();
-        let args = ["eval", "--split", "val-mini", "--limit", &limit, "--shard", shard, "--reasoner", "frontier"];
-        let (ok, text) = topvnav(&[&args[..], &["--out", out, "--quiet"]].concat());
+        let (ok, text) = topvnav(&[
+            "eval",
+            "--split",
+            "val-mini",
+            "--limit",
+            &limit,
+            "--shard",
+            shard,
+            "--reasoner",
+            "frontier",
+            "--out",
+            out,
+            "--quiet",
+        ]);
         assert!(ok, "{text}");
     }
     (a, b)

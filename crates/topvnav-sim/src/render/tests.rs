@@ -44,12 +44,10 @@ fn binned_tilted_rays_hit_exactly_what_a_walk_per_ray_hits() {
             };
             let basis = Basis::new(&camera);
             let bins = DirectionBins::new(&world, c);
-            let focal = k.focal();
             // Every 7th pixel of every 5th row: 4,400 rays a pose.
-            for v in (0..k.height as usize).step_by(5) {
-                for u in (0..k.width as usize).step_by(7) {
-                    let a = (u as f64 + 0.5 - k.width as f64 / 2.0) / focal;
-                    let b = (v as f64 + 0.5 - k.height as f64 / 2.0) / focal;
+            for v in (0..k.height).step_by(5) {
+                for u in (0..k.width).step_by(7) {
+                    let (a, b) = k.ray(u, v);
                     let dir = basis.ray(a, b);
                     let start = floor_or_ceiling(camera.height, dir[2], world.scene.wall_height);
                     let (mut fast, mut slow) = (start, start);
@@ -81,7 +79,7 @@ fn rendering_some_columns_draws_exactly_those_of_the_full_frame() {
     let mut drawn = 0;
     for i in 0..full.semantic.ids.len() {
         let u = i % w;
-        let a = (u as f64 + 0.5 - w as f64 / 2.0) / sensors.intrinsics().focal();
+        let a = sensors.intrinsics().ray(u as u32, 0).0;
         let kept = {
             let basis = Basis::new(&camera);
             let d = basis.ray(a, 0.0);
@@ -106,7 +104,6 @@ fn rendering_some_columns_draws_exactly_those_of_the_full_frame() {
 fn no_pixel_sees_past_a_wall_the_ray_test_says_blocks() {
     let sensors = SensorConfig { colour: false, min_depth: 0.0, max_depth: FAR as f32, ..SensorConfig::default() };
     let k = sensors.intrinsics();
-    let (w, focal) = (k.width as usize, k.focal());
     let (mut rays, mut stopped) = (0usize, 0usize);
     for seed in 0..8u64 {
         let world = World::new(crate::procgen::generate_house(30_000 + seed));
@@ -123,13 +120,13 @@ fn no_pixel_sees_past_a_wall_the_ray_test_says_blocks() {
             let camera = CameraPose { pose: Pose::new(c, heading), height: sensors.camera_height, pitch: 0.0 };
             let frame = render(&world, &camera, &sensors);
             let basis = Basis::new(&camera);
-            for v in (0..k.height as usize).step_by(4) {
-                let b = (v as f64 + 0.5 - k.height as f64 / 2.0) / focal;
-                for u in 0..w {
-                    let dir = basis.ray((u as f64 + 0.5 - w as f64 / 2.0) / focal, b);
+            for v in (0..k.height).step_by(4) {
+                for u in 0..k.width {
+                    let (a, b) = k.ray(u, v);
+                    let dir = basis.ray(a, b);
                     let n = dir[0].hypot(dir[1]);
                     let unit = WorldPoint::new(dir[0] / n, dir[1] / n);
-                    let depth = f64::from(frame.depth.data[v * w + u]);
+                    let depth = f64::from(frame.depth.get(u, v));
                     let z = camera.height + depth * dir[2];
                     let (z0, z1) = (z.min(camera.height) + 1e-6, z.max(camera.height) - 1e-6);
                     let wall = world.wall_distance(c, unit, FAR, (z0, z1.max(z0)));
