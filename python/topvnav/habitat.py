@@ -164,6 +164,18 @@ def _merge_config(args: argparse.Namespace, habitat_settings: Optional[dict] = N
         detector["kind"] = args.detector
     if args.detector_url:
         detector.setdefault("http", {})["url"] = args.detector_url
+    # A flag that only matters with another is refused where that other is not in force.
+    kind = reasoner.get("kind", "prior")
+    for flag, given in (("--base-url", args.base_url), ("--model", args.model)):
+        if given and kind != "openai":
+            raise SystemExit(
+                f"{flag} is for a model server, but the reasoner is {kind}: add --reasoner openai, or leave {flag} out"
+            )
+    if args.detector_url and detector.get("kind") != "http":
+        raise SystemExit(
+            f"--detector-url is for a detection server, but the detector is {detector.get('kind', 'the default')}: "
+            "add --detector http, or leave --detector-url out"
+        )
     if habitat_settings:
         sim = cfg.setdefault("sim", {})
         for section, values in habitat_settings["sim"].items():

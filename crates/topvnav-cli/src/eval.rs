@@ -160,6 +160,24 @@ pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
     if a.detector_url.is_some() {
         cfg.detector.http.url = a.detector_url.clone();
     }
+    // A flag that only matters with another is refused where that other is not in force,
+    // never silently ignored.
+    if cfg.reasoner.kind != ReasonerKind::Openai {
+        for (flag, given) in [("--base-url", a.base_url.is_some()), ("--model", a.model.is_some())] {
+            if given {
+                bail!(
+                    "{flag} is for a model server, but the reasoner is {}: add --reasoner openai, or leave {flag} out",
+                    value_name(&cfg.reasoner.kind)
+                );
+            }
+        }
+    }
+    if a.detector_url.is_some() && cfg.detector.kind != DetectorKind::Http {
+        bail!(
+            "--detector-url is for a detection server, but the detector is {}: add --detector http, or leave --detector-url out",
+            value_name(&cfg.detector.kind)
+        );
+    }
     cfg.validate().map_err(|e| match (a.beta, e) {
         (Some(b), ConfigError::Key { key, message, .. }) if key == "topvnav.fusion.beta" => {
             anyhow::anyhow!("--beta {b}: {message} (topvnav.fusion.beta)")
@@ -167,6 +185,11 @@ pub fn resolve(a: &EvalArgs) -> Result<EvalConfig> {
         (_, e) => e.into(),
     })?;
     Ok(cfg)
+}
+
+/// The command-line word of a choice (`prior`, `ground_truth`).
+fn value_name(v: &impl clap::ValueEnum) -> String {
+    v.to_possible_value().map_or_else(String::new, |p| p.get_name().to_string())
 }
 
 /// Parses `I/N`.

@@ -47,6 +47,18 @@ pub struct RenderArgs {
 }
 
 pub fn run(a: RenderArgs) -> Result<()> {
+    if !(a.pitch.is_finite() && a.pitch.abs() <= 90.0) {
+        bail!("--pitch {}: give degrees from -90 to 90", a.pitch);
+    }
+    if let Some(p) = &a.pose {
+        let max = topvnav_sim::episode::MAX_COORDINATE;
+        if !p.iter().all(|v| v.is_finite()) || p[0].abs() > max || p[1].abs() > max || p[2].abs() > 100.0 {
+            bail!("--pose {} {} {}: give finite metres within ±{max} and a heading in radians", p[0], p[1], p[2]);
+        }
+    }
+    if let (Some(out), Some(scene)) = (&a.write_scene, &a.scene) {
+        topvnav_files::refuse_input(out, &[scene])?;
+    }
     let scene = match (&a.scene, a.seed) {
         (Some(path), _) => Scene::load(path)?,
         (None, Some(seed)) => generate_house(seed),
@@ -62,8 +74,11 @@ pub fn run(a: RenderArgs) -> Result<()> {
         let text = topvnav_files::read_text(path, topvnav_files::Kind::Poses)?;
         let raw: Vec<[f64; 3]> = serde_json::from_str(&text)
             .with_context(|| format!("{}: expected a JSON list of [x, y, heading] triples", path.display()))?;
-        if raw.iter().flatten().any(|v| !v.is_finite()) {
-            bail!("{}: poses must be finite numbers", path.display());
+        let max = topvnav_sim::episode::MAX_COORDINATE;
+        if let Some(i) = raw.iter().position(|p| {
+            !p.iter().all(|v| v.is_finite()) || p[0].abs() > max || p[1].abs() > max || p[2].abs() > 100.0
+        }) {
+            bail!("{}: pose {i}: poses must be finite metres within ±{max} and headings in radians", path.display());
         }
         raw.iter().map(|p| Pose::new(WorldPoint::new(p[0], p[1]), p[2])).collect()
     } else {

@@ -8,6 +8,12 @@ use std::time::Instant;
 use topvnav_core::category::HM3D_GOALS;
 use topvnav_semmap::import::{import, ImportConfig};
 use topvnav_semmap::map::read_maps;
+use topvnav_sim::habitat_episodes::{scene_stem, MAX_STEM_BYTES};
+
+/// A name from a file as it may be printed: control characters escaped, at most 60 characters.
+fn printable(s: &str) -> String {
+    s.chars().flat_map(char::escape_debug).take(60).collect()
+}
 
 /// Make scene files from other sources.
 #[derive(Debug, Args)]
@@ -54,51 +60,68 @@ fn import_semantic_maps(a: ImportArgs) -> Result<()> {
         bail!("--growth {} m: give 0 to 1 m", a.growth);
     }
     let cfg = ImportConfig { growth: a.growth, ..ImportConfig::default() };
-    topvnav_files::create_dir(&a.out, &a.out)?;
+    if let Some(out) = &a.split_out {
+        topvnav_files::refuse_input(out, &a.files)?;
+    }
+    // Every map is read and named before anything is written: two floors that would be
+    // written as one file are an error naming both, and no output is an input.
     let started = Instant::now();
+    let mut named: Vec<(PathBuf, PathBuf, topvnav_semmap::map::SemanticMap)> = Vec::new();
+    let mut by_name: std::collections::HashMap<PathBuf, String> = std::collections::HashMap::new();
+    for file in &a.files {
+        for map in read_maps(file)? {
+            let label = format!("{} floor {:?} of {}", printable(&map.scene), printable(&map.floor), file.display());
+            let stem = scene_stem(&map.scene, Some(&map.floor)).with_context(|| {
+                format!("{label}: the scene's name and floor make a file name over {MAX_STEM_BYTES} bytes")
+            })?;
+            let path = a.out.join(format!("{stem}.json"));
+            if let Some(first) = by_name.insert(path.clone(), label.clone()) {
+                bail!(
+                    "{first} and {label} would both be written as {} (names keep ASCII letters, digits, - and _; \
+                     every other character is written _): rename one, or import them into separate folders",
+                    path.display()
+                );
+            }
+            topvnav_files::refuse_input(&path, &a.files)?;
+            named.push((file.clone(), path, map));
+        }
+    }
+    topvnav_files::create_dir(&a.out, &a.out)?;
     let (mut written, mut failed) = (0usize, 0usize);
     let mut unmapped = std::collections::BTreeMap::<String, usize>::new();
-    for file in &a.files {
-        let maps = read_maps(file)?;
-        for map in maps {
-            let label = format!("{} floor {}", map.scene, map.floor);
-            match import(&map, &cfg) {
-                Ok(done) => {
-                    let r = &done.report;
-                    let safe: String = format!("{}_{}", map.scene, map.floor)
-                        .chars()
-                        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' })
-                        .collect();
-                    let path = a.out.join(format!("{safe}.json"));
-                    topvnav_files::write_atomic(&path, done.scene.to_json().as_bytes())?;
-                    let objects: Vec<String> = r.objects.iter().map(|(c, n)| format!("{n} {c}")).collect();
-                    println!(
-                        "{}: {:.1} m² of floor in {} room{}, {} wall pieces, {} unnamed low obstacles, objects: {}{}",
-                        path.display(),
-                        r.floor_area,
-                        r.rooms,
-                        if r.rooms == 1 { "" } else { "s" },
-                        r.walls,
-                        r.obstacles,
-                        if objects.is_empty() { "none".to_string() } else { objects.join(", ") },
-                        if r.dropped_parts > 0 {
-                            format!(" ({} floor crumbs left out)", r.dropped_parts)
-                        } else {
-                            String::new()
-                        }
-                    );
-                    if r.objects_off_floor > 0 {
-                        println!("  {} object parts lay on no kept floor and were left out", r.objects_off_floor);
+    for (file, path, map) in named {
+        let label = format!("{} floor {}", printable(&map.scene), printable(&map.floor));
+        match import(&map, &cfg) {
+            Ok(done) => {
+                let r = &done.report;
+                topvnav_files::write_atomic(&path, done.scene.to_json().as_bytes())?;
+                let objects: Vec<String> = r.objects.iter().map(|(c, n)| format!("{n} {c}")).collect();
+                println!(
+                    "{}: {:.1} m² of floor in {} room{}, {} wall pieces, {} unnamed low obstacles, objects: {}{}",
+                    path.display(),
+                    r.floor_area,
+                    r.rooms,
+                    if r.rooms == 1 { "" } else { "s" },
+                    r.walls,
+                    r.obstacles,
+                    if objects.is_empty() { "none".to_string() } else { objects.join(", ") },
+                    if r.dropped_parts > 0 {
+                        format!(" ({} floor crumbs left out)", r.dropped_parts)
+                    } else {
+                        String::new()
                     }
-                    for (c, n) in &r.unmapped {
-                        *unmapped.entry(c.clone()).or_default() += n;
-                    }
-                    written += 1;
+                );
+                if r.objects_off_floor > 0 {
+                    println!("  {} object parts lay on no kept floor and were left out", r.objects_off_floor);
                 }
-                Err(e) => {
-                    eprintln!("skipped {} of {}: {e}", label, file.display());
-                    failed += 1;
+                for (c, n) in &r.unmapped {
+                    *unmapped.entry(c.clone()).or_default() += n;
                 }
+                written += 1;
+            }
+            Err(e) => {
+                eprintln!("skipped {} of {}: {e}", label, file.display());
+                failed += 1;
             }
         }
     }
@@ -119,8 +142,9 @@ fn import_semantic_maps(a: ImportArgs) -> Result<()> {
     // The same check as `topvnav episodes --scenes`: every skipped scene or goal named.
     println!("checking the scenes as `topvnav episodes --scenes {}` does:", a.out.display());
     let split_path = a.split_out.clone().unwrap_or_else(|| a.out.join("split.json"));
-    let split = crate::split_cmd::split_of_scenes(&a.out, &split_path, &HM3D_GOALS, 5, 0)
-        .context("no scene gave an episode")?;
+    let split =
+        crate::split_cmd::split_of_scenes(&a.out, &split_path, &HM3D_GOALS, 5, 0, &topvnav_sim::SimConfig::default())
+            .context("no scene gave an episode")?;
     println!("{} episodes drawn on the scenes", split.episodes.len());
     if let Some(out) = &a.split_out {
         topvnav_files::write_atomic(out, split.to_json().as_bytes())?;

@@ -11,10 +11,7 @@ use topvnav_core::{Category, Rng};
 use topvnav_sim::episode::sample_episodes;
 use topvnav_sim::habitat_dataset::write_habitat_dataset;
 use topvnav_sim::oracle::oracle_action;
-use topvnav_sim::{
-    BodyConfig, Env, Episode, GoalRegion, House, NavGrid, Scene, SceneRef, SensorConfig, SimConfig, Split, SuccessRule,
-    World,
-};
+use topvnav_sim::{Env, Episode, GoalRegion, House, Scene, SceneRef, SimConfig, Split};
 
 /// Write a split to a JSON file, print its summary, or walk one of its episodes with the
 /// oracle follower and write the walk as a poses file for `topvnav render --poses`.
@@ -47,6 +44,15 @@ pub struct EpisodesArgs {
     /// from which order makes every rotation one about the vertical axis).
     #[arg(long, value_enum, requires = "habitat_episodes")]
     quaternion: Option<QuaternionArg>,
+    /// With `--scenes` or `--habitat-episodes`: the presets whose body, sensors and success
+    /// rule the episodes are checked under (as `eval --preset`; `semexp` for SemExp's rule):
+    /// only episodes `eval` can play under them are written.
+    #[arg(long)]
+    preset: Option<String>,
+    /// With `--scenes` or `--habitat-episodes`: a configuration file whose `[sim]` the
+    /// episodes are checked under (as `eval --config`).
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// Write the split as JSON to this file.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -73,25 +79,11 @@ enum QuaternionArg {
     Wxyz,
 }
 
-/// `--habitat-episodes`: the split of the episode files on the scenes, with what was left out.
-fn split_of_habitat_episodes(files: &Path, scenes: &Path, out: &Path, order: Option<QuaternionArg>) -> Result<Split> {
-    use topvnav_sim::habitat_episodes::{episode_files, split_from_habitat, QuaternionOrder};
-    let list = episode_files(files);
-    if list.is_empty() {
-        bail!("{} holds no episode files (*.json.gz)", files.display());
-    }
-    let base = out.parent().map(Path::to_path_buf).unwrap_or_default();
-    let base = std::fs::canonicalize(&base).unwrap_or(base);
-    let name = out.file_stem().map_or("habitat".into(), |n| n.to_string_lossy().trim_end_matches(".json").to_string());
-    let order = order.map(|o| match o {
-        QuaternionArg::Xyzw => QuaternionOrder::Xyzw,
-        QuaternionArg::Wxyz => QuaternionOrder::Wxyz,
-    });
-    let (split, skipped) = split_from_habitat(&list, scenes, &base, &name, order);
-    // Reasons by kind, with the first few episodes of each.
+/// Prints what was left out, by reason, with the first few of each.
+fn print_left_out(skipped: &[(String, String)]) {
     let mut by: BTreeMap<String, Vec<String>> = BTreeMap::new();
-    for (at, why) in &skipped {
-        let kind = why.split(" (").next().unwrap_or(why).to_string();
+    for (at, why) in skipped {
+        let kind = reason_kind(why);
         by.entry(kind).or_default().push(format!("{at}: {why}"));
     }
     for (kind, items) in &by {
@@ -100,18 +92,87 @@ fn split_of_habitat_episodes(files: &Path, scenes: &Path, out: &Path, order: Opt
             eprintln!("  {line}");
         }
     }
+}
+
+/// A reason without its particulars (coordinates, names), to group by.
+fn reason_kind(why: &str) -> String {
+    let head = why.split(" (").next().unwrap_or(why);
+    let head: String = head.split(|c: char| c == '(' || c.is_ascii_digit()).next().unwrap_or(head).trim_end().into();
+    head.trim_end_matches([':', ',', ' ']).to_string()
+}
+
+/// `--habitat-episodes`: the split of the episode files on the scenes, with what was left out.
+fn split_of_habitat_episodes(
+    files: &Path,
+    scenes: &Path,
+    out: &Path,
+    order: Option<QuaternionArg>,
+    sim: &SimConfig,
+) -> Result<Split> {
+    use topvnav_sim::habitat_episodes::{episode_files, split_from_habitat, QuaternionOrder};
+    let walk = episode_files(files)?;
+    for (p, why) in &walk.passed_over {
+        eprintln!("passed over {}: {why}", p.display());
+    }
+    if walk.files.is_empty() {
+        bail!("{} holds no episode files (*.json.gz)", files.display());
+    }
+    topvnav_files::refuse_input(out, &walk.files)?;
+    let base = out.parent().map(Path::to_path_buf).unwrap_or_default();
+    let base = std::fs::canonicalize(&base).unwrap_or(base);
+    let name = out.file_stem().map_or("habitat".into(), |n| n.to_string_lossy().trim_end_matches(".json").to_string());
+    let order = order.map(|o| match o {
+        QuaternionArg::Xyzw => QuaternionOrder::Xyzw,
+        QuaternionArg::Wxyz => QuaternionOrder::Wxyz,
+    });
+    let made = split_from_habitat(&walk.files, scenes, &base, &name, order, sim);
+    let (split, skipped, renamed) = (made.split, made.left_out, made.renamed);
+    print_left_out(&skipped);
+    if !renamed.is_empty() {
+        eprintln!(
+            "{} episode id{} made valid and unique (control characters, over {} bytes, or used twice):",
+            renamed.len(),
+            if renamed.len() == 1 { "" } else { "s" },
+            topvnav_sim::episode::MAX_EPISODE_ID_BYTES
+        );
+        for (at, id) in renamed.iter().take(3) {
+            eprintln!("  {at} is {id}");
+        }
+    }
     if split.episodes.is_empty() {
-        bail!("no episode of {} could be placed (reasons above)", files.display());
+        if skipped.is_empty() {
+            bail!("the episode files of {} hold no episodes", files.display());
+        }
+        bail!("no episode of {} can be played (the reasons above); nothing was written", files.display());
     }
     Ok(split)
 }
 
+/// The simulator settings episodes are checked under: `--config`, then `--preset`.
+fn sim_config(a: &EpisodesArgs) -> Result<SimConfig> {
+    Ok(crate::eval::config_with(a.config.as_deref(), a.preset.as_deref())?.sim)
+}
+
+/// Writes a split made here: checked to read back as `eval` reads it, never over an input.
+fn write_split(split: &Split, out: &Path, inputs: &[PathBuf]) -> Result<()> {
+    let json = split.to_json();
+    Split::from_json(&json, &out.display().to_string())
+        .context("internal error: the split made does not read back; please report it")?;
+    topvnav_files::refuse_input(out, inputs)?;
+    topvnav_files::write_atomic(out, json.as_bytes())?;
+    println!("wrote {} episodes to {}", split.episodes.len(), out.display());
+    Ok(())
+}
+
 pub fn run(a: EpisodesArgs) -> Result<()> {
+    if (a.preset.is_some() || a.config.is_some()) && a.scenes.is_none() {
+        bail!("--preset and --config choose the rule episodes are checked under: give them with --scenes or --habitat-episodes");
+    }
     if let (Some(files), Some(dir)) = (&a.habitat_episodes, &a.scenes) {
         let out = a.out.as_ref().context("--habitat-episodes needs --out")?;
-        let split = split_of_habitat_episodes(files, dir, out, a.quaternion)?;
-        topvnav_files::write_atomic(out, split.to_json().as_bytes())?;
-        println!("wrote {} episodes to {}", split.episodes.len(), out.display());
+        let sim = sim_config(&a)?;
+        let split = split_of_habitat_episodes(files, dir, out, a.quaternion, &sim)?;
+        write_split(&split, out, std::slice::from_ref(files))?;
         let base = out.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
         return summarise(&split, &base);
     }
@@ -123,16 +184,18 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
             .map(|g| g.trim().parse::<Category>().map_err(anyhow::Error::msg))
             .collect::<Result<Vec<_>>>()?;
         let goals = if goals.is_empty() { HM3D_GOALS.to_vec() } else { goals };
-        let split = split_of_scenes(dir, out, &goals, a.per_scene, a.seed)?;
-        topvnav_files::write_atomic(out, split.to_json().as_bytes())?;
-        println!("wrote {} episodes to {}", split.episodes.len(), out.display());
+        if a.per_scene == 0 {
+            bail!("--per-scene 0 draws no episode: give 1 or more");
+        }
+        let sim = sim_config(&a)?;
+        let split = split_of_scenes(dir, out, &goals, a.per_scene, a.seed, &sim)?;
+        write_split(&split, out, &[])?;
         let base = out.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
         return summarise(&split, &base);
     }
     let split = Split::named_or_file(&a.split)?;
     if let Some(out) = &a.out {
-        topvnav_files::write_atomic(out, split.to_json().as_bytes())?;
-        println!("wrote {} episodes to {}", split.episodes.len(), out.display());
+        write_split(&split, out, &[PathBuf::from(&a.split)])?;
     }
     if let Some(dir) = &a.habitat_dataset {
         let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
@@ -200,6 +263,7 @@ pub(crate) fn split_of_scenes(
     goals: &[Category],
     per_scene: usize,
     seed: u64,
+    sim: &SimConfig,
 ) -> Result<Split> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("cannot read the folder {}", dir.display()))?
@@ -213,8 +277,9 @@ pub(crate) fn split_of_scenes(
     let name = dir.file_name().map_or("scenes".into(), |n| n.to_string_lossy().into_owned());
     let base = out.parent().map(Path::to_path_buf).unwrap_or_default();
     let base = std::fs::canonicalize(&base).unwrap_or(base);
-    let (agent, sensors, rule) = (BodyConfig::default(), SensorConfig::default(), SuccessRule::default());
+    let (agent, sensors, rule) = (sim.body, sim.sensors, sim.success);
     let mut episodes = Vec::new();
+    let mut unplayable = Vec::new();
     let mut not_scenes = Vec::new();
     for (h, file) in files.iter().enumerate() {
         let text = match topvnav_files::read_text(file, topvnav_files::Kind::Scene) {
@@ -235,11 +300,11 @@ pub(crate) fn split_of_scenes(
                 continue;
             }
         };
-        let world = World::new(scene);
-        let grid = NavGrid::build(&world, agent.radius, agent.height, 0.05);
+        let house = House::new(scene, &agent);
+        let (world, grid) = (&house.world, &house.grid);
         // The draws depend on the file's content and the seed, not on its folder or name.
         let mut rng = Rng::derive(seed, &format!("{:016x}", topvnav_core::rng::fnv1a(text.as_bytes())));
-        let drawn = match sample_episodes(&world, &grid, goals, (&rule, &sensors, &agent), per_scene, &mut rng) {
+        let drawn = match sample_episodes(world, grid, goals, (&rule, &sensors, &agent), per_scene, &mut rng) {
             Ok(d) => d,
             Err(why) => {
                 eprintln!("skipped {}: {why}", file.display());
@@ -254,7 +319,7 @@ pub(crate) fn split_of_scenes(
             if drawn.iter().any(|(_, c, _)| c == g) || !world.scene.objects.iter().any(|o| o.category == *g) {
                 continue;
             }
-            let region = GoalRegion::new(&world, &grid, *g, &rule, sensors.camera_height);
+            let region = GoalRegion::new(world, grid, *g, &rule, sensors.camera_height);
             if !main.is_some_and(|m| region.cells().iter().any(|c| labels[grid.index(*c)] == m as u32)) {
                 eprintln!(
                     "{}: no {} episode: no {g} is reachable from the largest navigable area",
@@ -266,13 +331,18 @@ pub(crate) fn split_of_scenes(
         let path = std::fs::canonicalize(file).unwrap_or_else(|_| file.clone());
         let scene_path = path.strip_prefix(&base).map(Path::to_path_buf).unwrap_or(path.clone());
         for (k, (start, goal, d)) in drawn.into_iter().enumerate() {
-            episodes.push(Episode {
+            let episode = Episode {
                 id: format!("{name}/{h:03}-{k}"),
                 scene: SceneRef::File(scene_path.clone()),
                 start,
                 goal,
                 geodesic_distance: (d * 1000.0).round() / 1000.0,
-            });
+            };
+            // The test `eval` applies, under the same rule: what is written plays.
+            match topvnav_sim::playable(&house, sim, &episode) {
+                Ok(_) => episodes.push(episode),
+                Err(e) => unplayable.push((episode.id.clone(), topvnav_sim::habitat_episodes::playable_reason(&e))),
+            }
         }
     }
     if !not_scenes.is_empty() {
@@ -281,8 +351,9 @@ pub(crate) fn split_of_scenes(
             not_scenes.join(", ")
         );
     }
+    print_left_out(&unplayable);
     if episodes.is_empty() {
-        bail!("no scene of {} gave an episode (reasons above)", dir.display());
+        bail!("no scene of {} gave an episode (the reasons above)", dir.display());
     }
     Ok(Split { name, episodes })
 }

@@ -36,7 +36,7 @@ fn files_that_never_end_are_refused_by_name_in_bounded_memory() {
         ),
         (
             vec!["eval".into(), "--split".into(), "/dev/zero".into(), "--out".into(), out.into()],
-            "/dev/zero: (file): /dev/zero is a character device".into(),
+            "/dev/zero is a character device".into(),
         ),
         (
             vec!["eval".into(), "--config".into(), "/dev/zero".into(), "--out".into(), out.into()],
@@ -44,7 +44,7 @@ fn files_that_never_end_are_refused_by_name_in_bounded_memory() {
         ),
         (
             vec!["render".into(), "--scene".into(), "/dev/zero".into(), "--out".into(), out.into()],
-            "/dev/zero: (file): /dev/zero is a character device".into(),
+            "/dev/zero is a character device".into(),
         ),
     ];
     if has_fifo {

@@ -106,7 +106,8 @@ pub const RANGES: &[(&str, f64, f64)] = &[
     ("detector.http.breaker_cooldown_s", 0.0, 3600.0),
     ("detector.ground_truth.min_pixels", 0.0, 1e7),
     ("detector.ground_truth.max_depth", 0.1, 50.0),
-    ("detector.simulated.seed", 0.0, u64::MAX as f64),
+    // A seed is a TOML integer: at most 2^63 − 1 (TOML has no larger one).
+    ("detector.simulated.seed", 0.0, i64::MAX as f64),
     ("detector.simulated.recall", 0.0, 1.0),
     ("detector.simulated.hard_recall", 0.0, 1.0),
     ("detector.simulated.half_pixels", 0.0, 1e7),
@@ -130,6 +131,15 @@ pub const RANGES: &[(&str, f64, f64)] = &[
     ("detector.simulated.mask_morph", 0.0, 64.0),
     ("detector.simulated.box_jitter", 0.0, 1.0),
 ];
+
+/// A range's end as written: TOML's largest integer exactly (a float would print 2^63).
+fn show(x: f64) -> String {
+    if x == i64::MAX as f64 {
+        i64::MAX.to_string()
+    } else {
+        x.to_string()
+    }
+}
 
 /// How settings must relate to each other: `(key a, key b, what a must be to b)`.
 const ORDER: &[(&str, &str, &str)] = &[
@@ -167,8 +177,10 @@ pub fn check(v: &serde_json::Value) -> Result<(), (String, String)> {
         let Some(&(_, lo, hi)) = RANGES.iter().find(|(k, _, _)| k == key) else { continue };
         match x {
             Some(x) if (lo..=hi).contains(x) => {}
-            Some(x) => return Err((key.clone(), format!("{x} is outside the range {lo} to {hi}"))),
-            None => return Err((key.clone(), format!("expected a finite number from {lo} to {hi}"))),
+            Some(x) => {
+                return Err((key.clone(), format!("{} is outside the range {} to {}", show(*x), show(lo), show(hi))))
+            }
+            None => return Err((key.clone(), format!("expected a finite number from {} to {}", show(lo), show(hi)))),
         }
     }
     for &(a, b, rel) in ORDER {
@@ -202,7 +214,7 @@ pub fn range(key: &str) -> Option<(f64, f64)> {
 pub fn markdown_table() -> String {
     let mut t = String::from("| key | least | greatest |\n|---|---|---|\n");
     for (k, lo, hi) in RANGES {
-        t.push_str(&format!("| `{k}` | {lo} | {hi} |\n"));
+        t.push_str(&format!("| `{k}` | {} | {} |\n", show(*lo), show(*hi)));
     }
     for (a, b, rel) in ORDER {
         t.push_str(&format!("| `{a}` | {rel} `{b}` | |\n"));

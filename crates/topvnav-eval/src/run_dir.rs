@@ -63,7 +63,8 @@ impl RunDir {
     /// Refuses a run folder where a symbolic link stands in place of one of the run's own
     /// files or of `maps/` (checked before any episode runs, so no work is lost to it).
     pub fn refuse_links(&self) -> Result<(), topvnav_files::FileError> {
-        for p in [self.episodes(), self.rejected(), self.summary(), self.config(), self.root.join("maps")] {
+        for p in [self.episodes(), self.rejected(), self.summary(), self.config(), self.root.join("maps"), self.cache()]
+        {
             topvnav_files::refuse_symlink(&p)?;
         }
         Ok(())

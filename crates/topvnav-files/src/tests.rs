@@ -1,4 +1,6 @@
 use super::*;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
 
 /// A fresh folder for one test.
 fn folder(name: &str) -> PathBuf {
@@ -6,6 +8,16 @@ fn folder(name: &str) -> PathBuf {
     std::fs::remove_dir_all(&d).ok();
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// Fails when a writer left a temporary file in `d`.
+fn assert_no_temporary_files(d: &Path) {
+    let left: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
 }
 
 #[test]
@@ -89,12 +101,7 @@ fn writes_never_go_through_a_link_and_never_leave_half_a_file() {
     s.write_all(b"GIF89a").unwrap();
     s.finish().unwrap();
     assert_eq!(std::fs::read(&gif).unwrap(), b"GIF89a");
-    let left: Vec<String> = std::fs::read_dir(&d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".tmp"))
-        .collect();
-    assert!(left.is_empty(), "{left:?}");
+    assert_no_temporary_files(&d);
 }
 
 #[test]
@@ -129,6 +136,114 @@ fn folders_inside_a_run_are_created_refusing_links_among_their_parts() {
 fn the_documented_table_lists_every_kind() {
     let t = markdown_table();
     assert_eq!(t.lines().count(), 2 + Kind::ALL.len());
-    assert!(t.contains("| `--config`, `OUT/config.toml` | configuration | 1 MiB |"), "{t}");
-    assert!(t.contains("| scene | 32 MiB |"), "{t}");
+    assert!(t.contains("| `--config`, `OUT/config.toml` | configuration | 1 MiB | — |"), "{t}");
+    assert!(t.contains("| semantic map | 1024 MiB | 1024 MiB |"), "{t}");
+    assert!(t.contains("| scene | 32 MiB | — |"), "{t}");
+}
+
+/// Makes a FIFO at `path`; false where `mkfifo` is missing.
+fn mkfifo(path: &Path) -> bool {
+    std::process::Command::new("mkfifo").arg(path).status().is_ok_and(|s| s.success())
+}
+
+#[test]
+fn only_a_regular_file_is_ever_replaced_by_a_write() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = folder("replace");
+    // A FIFO (no privilege needed) at the target: refused, and still a FIFO afterwards.
+    let fifo = d.join("scene.json");
+    if mkfifo(&fifo) {
+        let e = write_atomic(&fifo, b"{}").unwrap_err();
+        assert!(matches!(e, FileError::WouldReplace { what: "a FIFO", .. }), "{e}");
+        assert!(e.to_string().ends_with("is a FIFO; topvnav replaces only regular files: choose another path"), "{e}");
+        assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+        assert!(matches!(Streamed::create(&fifo), Err(FileError::WouldReplace { .. })));
+        assert!(matches!(open_append(&fifo), Err(FileError::WouldReplace { .. })));
+    }
+    // A character device (as root: `mknod X c 1 3` is /dev/null's twin): never replaced.
+    let dev = d.join("null");
+    let made = std::process::Command::new("mknod").arg(&dev).args(["c", "1", "3"]).status().is_ok_and(|s| s.success());
+    if made {
+        let e = write_atomic(&dev, b"{}").unwrap_err();
+        assert!(matches!(e, FileError::WouldReplace { what: "a character device", .. }), "{e}");
+        assert!(std::fs::symlink_metadata(&dev).unwrap().file_type().is_char_device());
+    }
+    // A folder at the target.
+    std::fs::create_dir(d.join("report.html")).unwrap();
+    assert!(matches!(
+        write_atomic(&d.join("report.html"), b"x"),
+        Err(FileError::WouldReplace { what: "a folder", .. })
+    ));
+    // No temporary file is left beside any of them.
+    assert_no_temporary_files(&d);
+}
+
+#[test]
+fn what_a_decompressor_yields_stops_at_the_inflated_cap() {
+    let path = Path::new("big.json.gz");
+    let limit = Kind::EpisodeFile.inflated_limit().unwrap();
+    // Exactly the cap is fine.
+    let mut ok = Inflating::new(std::io::repeat(7).take(limit), path, Kind::EpisodeFile);
+    assert_eq!(std::io::copy(&mut ok, &mut std::io::sink()).unwrap(), limit);
+    // One byte more is the cap's error, naming the file, kind and cap.
+    let mut endless = Inflating::new(std::io::repeat(0), path, Kind::EpisodeFile);
+    let e = std::io::copy(&mut endless, &mut std::io::sink()).unwrap_err();
+    let fe = file_error_of(&e).expect("the cap's error");
+    assert!(matches!(fe, FileError::Inflated { limit: l, .. } if *l == limit), "{fe}");
+    assert_eq!(
+        fe.to_string(),
+        format!("big.json.gz: inflates to more than {limit} bytes; a habitat episodes file may inflate to at most {limit} bytes (docs/config.md, file limits)")
+    );
+    assert!(endless.inflated() <= limit + 1);
+    // A streamed input is checked as a read one.
+    assert!(matches!(open(Path::new("/dev/zero"), Kind::EpisodeFile), Err(FileError::NotRegular { .. })));
+}
+
+#[test]
+fn a_walk_reads_regular_files_once_and_names_links_and_fifos() {
+    let d = folder("walk");
+    std::fs::create_dir_all(d.join("val/content")).unwrap();
+    std::fs::write(d.join("val/val.json.gz"), b"x").unwrap();
+    std::fs::write(d.join("val/content/a.json.gz"), b"x").unwrap();
+    std::fs::write(d.join("val/content/notes.txt"), b"x").unwrap();
+    // A folder linked to itself, a link to a file, a FIFO with an accepted name.
+    std::os::unix::fs::symlink(d.join("val"), d.join("val/content/loop")).unwrap();
+    std::os::unix::fs::symlink(d.join("val/val.json.gz"), d.join("val/copy.json.gz")).unwrap();
+    let fifo = mkfifo(&d.join("val/content/fifo.json.gz"));
+    let w = walk(&d, |p| p.to_string_lossy().ends_with(".json.gz")).unwrap();
+    assert_eq!(w.files, vec![d.join("val/content/a.json.gz"), d.join("val/val.json.gz")]);
+    let over: Vec<(String, &str)> = w
+        .passed_over
+        .iter()
+        .map(|(p, why)| (p.strip_prefix(&d).unwrap().display().to_string(), why.as_str()))
+        .collect();
+    let mut want = vec![
+        ("val/content/loop".to_string(), "a symbolic link, not followed"),
+        ("val/copy.json.gz".to_string(), "a symbolic link, not followed"),
+    ];
+    if fifo {
+        want.push(("val/content/fifo.json.gz".to_string(), "a FIFO, not a regular file"));
+    }
+    want.sort();
+    assert_eq!(over, want);
+    // A file named directly is itself, a link to it followed.
+    assert_eq!(walk(&d.join("val/copy.json.gz"), |_| true).unwrap().files, vec![d.join("val/copy.json.gz")]);
+}
+
+#[test]
+fn an_output_that_is_an_input_under_any_name_is_refused() {
+    let d = folder("same");
+    let input = d.join("train_info.pbz2");
+    std::fs::write(&input, b"map").unwrap();
+    std::os::unix::fs::symlink(&input, d.join("alias.json")).unwrap();
+    std::fs::hard_link(&input, d.join("hard.json")).unwrap();
+    std::fs::write(d.join("other.json"), b"x").unwrap();
+    for out in ["train_info.pbz2", "alias.json", "hard.json", "./train_info.pbz2"] {
+        let e = refuse_input(&d.join(out), &[&input]).unwrap_err();
+        assert!(matches!(e, FileError::OutputIsInput { .. }), "{out}: {e}");
+        assert!(e.to_string().contains("is also an input of this command"), "{e}");
+    }
+    refuse_input(&d.join("other.json"), &[&input]).unwrap();
+    refuse_input(&d.join("missing.json"), &[&input]).unwrap();
+    assert_eq!(std::fs::read(&input).unwrap(), b"map");
 }

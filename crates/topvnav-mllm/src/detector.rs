@@ -179,35 +179,34 @@ impl HttpDetector {
         });
         self.requests += 1;
         // Waiting on the server holds no core ([`crate::gate`]).
-        let request = self.agent.post(self.config.endpoint()).set("Content-Type", "application/json");
-        let reply = match crate::gate::waiting(|| request.send_string(&body.to_string()).map_err(Box::new)) {
-            Ok(r) if (300..400).contains(&r.status()) => {
+        let request = self.agent.post(self.config.endpoint()).header("Content-Type", "application/json");
+        let reply = match crate::gate::waiting(|| request.send(&body.to_string()).map_err(Box::new)) {
+            Ok(r) if (300..400).contains(&r.status().as_u16()) => {
                 let to = crate::http::location(&r);
                 return Err(failed(
                     "redirect",
-                    format!("HTTP {} redirecting to {to:?}; redirects are never followed", r.status()),
+                    format!("HTTP {} redirecting to {to:?}; redirects are never followed", r.status().as_u16()),
                 ));
             }
+            Ok(r) if !(200..300).contains(&r.status().as_u16()) => {
+                return Err(failed("http_error", format!("HTTP {}", r.status().as_u16())))
+            }
             Ok(r) => r,
-            Err(e) => match *e {
-                ureq::Error::Status(code, _) => return Err(failed("http_error", format!("HTTP {code}"))),
-                ureq::Error::Transport(t) => {
-                    return Err(match transport_error(&t) {
-                        ReasonerError::Timeout => failed("timeout", t.to_string()),
-                        other => failed("transport", other.to_string()),
-                    })
-                }
-            },
+            Err(e) => {
+                return Err(match transport_error(&e) {
+                    ReasonerError::Timeout => failed("timeout", e.to_string()),
+                    other => failed("transport", other.to_string()),
+                })
+            }
         };
         let limits = self.config.limits();
         let max = limits.max_reply_bytes;
         let mut buf = Vec::new();
-        std::io::Read::read_to_end(&mut std::io::Read::take(reply.into_reader(), max as u64 + 1), &mut buf).map_err(
-            |e| match e.kind() {
-                std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock => failed("timeout", e.to_string()),
-                _ => failed("transport", e.to_string()),
-            },
-        )?;
+        std::io::Read::read_to_end(&mut std::io::Read::take(crate::http::body(reply), max as u64 + 1), &mut buf)
+            .map_err(|e| {
+                let cause = if crate::http::io_timed_out(&e) { "timeout" } else { "transport" };
+                failed(cause, e.to_string())
+            })?;
         if buf.len() > max {
             return Err(failed("reply_too_large", format!("the reply is longer than {max} bytes")));
         }

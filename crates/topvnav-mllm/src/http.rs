@@ -3,16 +3,77 @@
 //! question, the image and the key anywhere), which addresses are accepted, and how a key
 //! is kept out of every text the program stores or prints.
 
+use std::sync::Arc;
 use std::time::Duration;
 
-/// An HTTP client with `timeout` per request that follows no redirect.
+/// A server's reply: its status, headers and body.
+pub type Response = ureq::http::Response<ureq::Body>;
+
+/// An HTTP client with `timeout` per request, from the first byte sent to the last read of
+/// the body, that follows no redirect (a 3xx is handed back as it came) and hands back
+/// every status as a reply (4xx and 5xx too, for their bodies); TLS by rustls on ring.
+/// Informational 1xx replies a server sends before its answer are skipped.
 pub fn client(timeout: Duration) -> ureq::Agent {
-    ureq::AgentBuilder::new().timeout(timeout).redirects(0).build()
+    // ring, as before, rather than aws-lc-rs (a C library built with cmake): rustls marks
+    // ring's provider deprecated for its lack of post-quantum key exchange, which the
+    // servers this client talks to (a model server, mostly on the same machine) do not need.
+    #[allow(deprecated)]
+    let tls = ureq::tls::TlsConfig::builder()
+        .provider(ureq::tls::TlsProvider::Rustls)
+        .unversioned_rustls_crypto_provider(Arc::new(rustls::crypto::ring::default_provider()))
+        .build();
+    ureq::Agent::config_builder()
+        .timeout_global(Some(timeout))
+        .max_redirects(0)
+        .http_status_as_error(false)
+        .tls_config(tls)
+        .build()
+        .into()
+}
+
+/// A header of a reply, as text (None when missing or not text).
+pub fn header<'a>(resp: &'a Response, name: &str) -> Option<&'a str> {
+    resp.headers().get(name).and_then(|v| v.to_str().ok())
+}
+
+/// The body of a reply, read as it comes (bounded by the caller and the client's timeout).
+pub fn body(resp: Response) -> impl std::io::Read {
+    resp.into_body().into_reader()
+}
+
+/// Whether a failure of the client is its timeout.
+pub fn timed_out(e: &ureq::Error) -> bool {
+    match e {
+        ureq::Error::Timeout(_) => true,
+        ureq::Error::Io(io) => io_timed_out(io),
+        _ => false,
+    }
+}
+
+/// Whether a failure to read a body is the client's timeout (the body's reader hands the
+/// client's own error back inside an I/O error).
+pub fn io_timed_out(e: &std::io::Error) -> bool {
+    matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock)
+        || e.get_ref().and_then(|inner| inner.downcast_ref::<ureq::Error>()).is_some_and(timed_out)
+}
+
+/// `url` as it may be printed: whatever stands before an `@` of its authority (a user and
+/// password) written `[credentials]`.
+pub fn shown_url(url: &str) -> String {
+    let Some((scheme, rest)) = url.split_once("://") else { return url.to_string() };
+    let end = rest.find(['/', '?', '#']).unwrap_or(rest.len());
+    match rest[..end].rfind('@') {
+        Some(at) => format!("{scheme}://[credentials]{}", &rest[at..]),
+        None => url.to_string(),
+    }
 }
 
 /// Checks a server address given by a user: `http://` or `https://`, a host, an optional
-/// numeric port. The error says what is wrong in words (the caller names the setting).
+/// numeric port. The error says what is wrong in words (the caller names the setting), and
+/// never shows a password the address holds.
 pub fn check_url(url: &str) -> Result<(), String> {
+    let shown = shown_url(url);
+    let url = shown.as_str();
     let lower = url.to_ascii_lowercase();
     let Some(rest) = lower.strip_prefix("http://").or_else(|| lower.strip_prefix("https://")) else {
         let scheme = url.split_once("://").map_or("none", |(s, _)| s);
@@ -72,8 +133,8 @@ pub fn redact(text: &str, secret: Option<&str>) -> String {
 }
 
 /// The `Location` a 3xx reply points to, as sent (empty when it sends none).
-pub fn location(resp: &ureq::Response) -> String {
-    resp.header("Location").unwrap_or("").chars().take(500).collect()
+pub fn location(resp: &Response) -> String {
+    header(resp, "Location").unwrap_or("").chars().take(500).collect()
 }
 
 #[cfg(test)]
@@ -93,10 +154,12 @@ mod tests {
             ("http://host:80x/v1", "port \"80x\""),
             ("http://host:0/", "port \"0\""),
             ("http://user:pw@host/", "credentials"),
+            ("http://admin:hunter2@localhost:8000/v1", "\"http://[credentials]@localhost:8000/v1\" holds credentials"),
             ("http://[::1/", "closing"),
         ] {
             let e = check_url(bad).unwrap_err();
             assert!(e.contains(says), "{bad}: {e}");
+            assert!(!e.contains("hunter2") && !e.contains(":pw@"), "a password leaked: {e}");
         }
     }
 

@@ -470,3 +470,20 @@ fn the_vendored_request_schema_refuses_what_openai_would() {
         assert!(!request_schema().is_valid(&bad), "accepted {bad}");
     }
 }
+
+/// A server (or a proxy before it) that sends `100 Continue`, or `103 Early Hints`, before
+/// its answer unasked: RFC 9110 §15.2 asks a client to skip such informational replies, so
+/// the preflight passes and the question gets its answer.
+#[test]
+fn informational_replies_before_the_answer_are_skipped() {
+    let f = fixture();
+    let answer = Reply::chat(r#"{"reasoning": "beds are in bedrooms", "center": {"x": 25.0, "y": 25.0}}"#);
+    let server = Server::scripted(vec![
+        Reply::chat("ok").after_interim(100),
+        answer.clone().after_interim(100).after_interim(103),
+    ]);
+    let mut c = client(&server.url("/v1"), "m");
+    c.preflight().expect("a 100 Continue before the preflight's answer is skipped");
+    c.select_region(&query(&f, Category::Bed, H)).expect("1xx replies before the answer are skipped");
+    assert_eq!(server.hits(), 2);
+}

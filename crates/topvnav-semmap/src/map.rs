@@ -77,9 +77,24 @@ impl SemanticMap {
     }
 }
 
+/// The most cells a side of a map may have (500 m at 5 cm).
+pub const MAX_SIDE: usize = 10_000;
+
+/// The most cells a map's floor plane may have (a 200 m square at 5 cm: larger than any
+/// home's scan); checked before a map's cells are read.
+pub const MAX_CELLS: usize = 16_000_000;
+
+/// The most channels a map may have (SemExp's have 16).
+pub const MAX_CHANNELS: usize = 256;
+
+/// The finest and coarsest cells read, metres (SemExp's are 5 cm).
+pub const RESOLUTION_RANGE: (f64, f64) = (0.01, 1.0);
+
+/// The largest origin or floor height read, metres.
+pub const MAX_COORDINATE: f64 = 10_000.0;
+
 /// An error of a map file: the file, the field, what is wrong.
-#[derive(Debug, thiserror::Error)]
-#[error("{file}: {field}{}{message}", if field.is_empty() { "" } else { ": " })]
+#[derive(Debug)]
 pub struct MapError {
     /// The file.
     pub file: String,
@@ -89,34 +104,96 @@ pub struct MapError {
     pub message: String,
 }
 
+impl std::fmt::Display for MapError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match (self.file.is_empty(), self.field.is_empty()) {
+            (true, _) => write!(f, "{}", self.message),
+            (false, true) => write!(f, "{}: {}", self.file, self.message),
+            (false, false) => write!(f, "{}: {}: {}", self.file, self.field, self.message),
+        }
+    }
+}
+
+impl std::error::Error for MapError {}
+
+impl From<topvnav_files::FileError> for MapError {
+    /// A file error names its file itself.
+    fn from(e: topvnav_files::FileError) -> Self {
+        MapError { file: String::new(), field: String::new(), message: e.to_string() }
+    }
+}
+
+/// The arrays of the `.npz` form, the only entries of an archive that are inflated.
+const NPZ_ARRAYS: [&str; 5] = ["sem_map", "categories", "origin", "resolution", "floor_height"];
+
+/// Checks a `sem_map`'s shape before its cells are read.
+fn check_shape(shape: &[usize]) -> Result<(), String> {
+    let &[c, rows, cols] = shape else {
+        return Err(format!("has shape {shape:?}, not (channels, rows, columns)"));
+    };
+    if c == 0 || rows == 0 || cols == 0 {
+        return Err(format!("has shape {shape:?}: empty"));
+    }
+    if c > MAX_CHANNELS || rows > MAX_SIDE || cols > MAX_SIDE || rows * cols > MAX_CELLS {
+        return Err(format!(
+            "has shape {shape:?}: at most {MAX_CHANNELS} channels, {MAX_SIDE} cells a side and {MAX_CELLS} cells are read"
+        ));
+    }
+    Ok(())
+}
+
 /// Reads every floor of a map file: SemExp's `*.pbz2` (or an uncompressed `*.pkl`), or the
-/// `.npz` form (one floor).
+/// `.npz` form (one floor). The file goes through `topvnav_files` (a regular file, within
+/// the semantic-map caps on disk and inflated).
 pub fn read_maps(path: &Path) -> Result<Vec<SemanticMap>, MapError> {
     let file = path.display().to_string();
     let err = |field: &str, message: String| MapError { file: file.clone(), field: field.to_string(), message };
-    let f = std::fs::File::open(path).map_err(|e| err("", format!("cannot open: {e}")))?;
+    let kind = topvnav_files::Kind::SemanticMap;
+    let f = topvnav_files::open(path, kind)?.into_inner();
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
     if name.ends_with(".npz") {
-        let arrays = read_npz(std::io::BufReader::new(f)).map_err(|e| match e {
+        let check = |array: &str, shape: &[usize], _: &crate::pickle::Dtype| match array {
+            "sem_map" => check_shape(shape),
+            _ if shape.iter().product::<usize>() > 1 << 16 => Err(format!("has shape {shape:?}, far too large")),
+            _ => Ok(()),
+        };
+        let arrays = read_npz(std::io::BufReader::new(f), path, &NPZ_ARRAYS, &check).map_err(|e| match e {
             NpyError::Array { array, what } => err(&array, what),
+            NpyError::Io(io) => match topvnav_files::into_file_error(io) {
+                Ok(fe) => fe.into(),
+                Err(io) => err("", format!("not a readable .npz archive: {io}")),
+            },
             e => err("", format!("not a readable .npz archive: {e}")),
         })?;
         let stem = name.trim_end_matches(".npz");
         return Ok(vec![from_npz(stem, arrays).map_err(|(field, m)| err(&field, m))?]);
     }
+    let reader = std::io::BufReader::new(f);
     let value = if name.ends_with(".pbz2") || name.ends_with(".bz2") {
-        pickle::load(bzip2::read::MultiBzDecoder::new(f))
+        pickle::load(topvnav_files::Inflating::new(bzip2::read::MultiBzDecoder::new(reader), path, kind))
     } else {
-        pickle::load(f)
+        pickle::load(reader)
     }
     .map_err(|e| match e {
-        PickleError::Io(io) => err("", format!("not a readable bz2 stream: {io}")),
+        PickleError::Io(io) => match topvnav_files::into_file_error(io) {
+            Ok(fe) => fe.into(),
+            Err(io) => err("", format!("not a readable bz2 stream: {io}")),
+        },
         e => err("", format!("not a pickle this reader takes: {e}")),
     })?;
     from_semexp(value).map_err(|(field, m)| err(&field, m))
 }
 
 type FieldError = (String, String);
+
+/// A number within ±[`MAX_COORDINATE`], or why not.
+fn coordinate(v: f64, what: &str) -> Result<f64, String> {
+    if v.is_finite() && v.abs() <= MAX_COORDINATE * 100.0 {
+        Ok(v)
+    } else {
+        Err(format!("{what} {v} is not a finite number of realistic size"))
+    }
+}
 
 /// The floors of SemExp's `{scene: {floor: {"sem_map", "origin", "floor_height"}}}`.
 pub fn from_semexp(v: Value) -> Result<Vec<SemanticMap>, FieldError> {
@@ -125,12 +202,13 @@ pub fn from_semexp(v: Value) -> Result<Vec<SemanticMap>, FieldError> {
     };
     let mut out = Vec::new();
     for (k, floors) in scenes {
-        let scene = k.key_text();
+        let scene = k.key_text().ok_or_else(|| (String::new(), format!("a scene's key is {}, not a str", k.kind())))?;
         let Value::Dict(floors) = floors else {
             return Err((scene, format!("is {}, not a dict of floors", floors.kind())));
         };
         for (fk, info) in floors {
-            let floor = fk.key_text();
+            let floor =
+                fk.key_text().ok_or_else(|| (scene.clone(), format!("a floor's key is {}, not an int", fk.kind())))?;
             let at = |f: &str| format!("{scene}[{floor}].{f}");
             let Value::Dict(info) = info else {
                 return Err((format!("{scene}[{floor}]"), format!("is {}, not a dict", info.kind())));
@@ -147,7 +225,16 @@ pub fn from_semexp(v: Value) -> Result<Vec<SemanticMap>, FieldError> {
                 _ => None,
             }
             .ok_or_else(|| (at("origin"), "missing, or not two numbers [x_cm, z_cm]".to_string()))?;
-            let floor_height = get("floor_height").and_then(Value::as_f64).unwrap_or(0.0);
+            for o in &origin {
+                coordinate(*o, "the origin's").map_err(|e| (at("origin"), format!("{e} (centimetres)")))?;
+            }
+            let floor_height = match get("floor_height") {
+                None => 0.0,
+                Some(v) => v
+                    .as_f64()
+                    .filter(|h| h.is_finite() && h.abs() <= MAX_COORDINATE)
+                    .ok_or_else(|| (at("floor_height"), format!("is {}, not a finite number of metres", v.kind())))?,
+            };
             let names = SEMEXP_CATEGORIES.iter().map(|s| s.to_string()).collect::<Vec<_>>();
             out.push(channels_of(sem, &names, &at("sem_map"))?.into_map(
                 scene.clone(),
@@ -173,21 +260,27 @@ fn from_npz(stem: &str, arrays: Vec<(String, NdArray)>) -> Result<SemanticMap, F
         match get(k) {
             Some(a) => a
                 .to_f64()
-                .filter(|v| v.len() == 1)
+                .filter(|v| v.len() == 1 && v[0].is_finite())
                 .map(|v| v[0])
-                .ok_or_else(|| (k.to_string(), "not one number".to_string())),
+                .ok_or_else(|| (k.to_string(), "not one finite number".to_string())),
             None => default.ok_or_else(|| (k.to_string(), "missing".to_string())),
         }
     };
     let resolution = scalar("resolution", Some(SEMEXP_RESOLUTION))?;
-    if !(resolution > 0.0 && resolution <= 1.0) {
-        return Err(("resolution".into(), format!("{resolution} m per cell (0 to 1 m are read)")));
+    let (lo, hi) = RESOLUTION_RANGE;
+    if !(lo..=hi).contains(&resolution) {
+        return Err(("resolution".into(), format!("{resolution} m per cell ({lo} to {hi} m are read)")));
     }
     let origin = get("origin")
         .and_then(NdArray::to_f64)
-        .filter(|o| o.len() == 2 && o.iter().all(|v| v.is_finite()))
-        .ok_or_else(|| ("origin".to_string(), "missing, or not two numbers [x, z] in metres".to_string()))?;
+        .filter(|o| o.len() == 2 && o.iter().all(|v| v.is_finite() && v.abs() <= MAX_COORDINATE))
+        .ok_or_else(|| {
+            ("origin".to_string(), format!("missing, or not two numbers [x, z] in metres within ±{MAX_COORDINATE}"))
+        })?;
     let floor_height = scalar("floor_height", Some(0.0))?;
+    if floor_height.abs() > MAX_COORDINATE {
+        return Err(("floor_height".into(), format!("{floor_height} m is beyond ±{MAX_COORDINATE} m")));
+    }
     Ok(channels_of(sem, &names, "sem_map")?.into_map(
         stem.to_string(),
         "0".into(),
@@ -230,17 +323,13 @@ impl Channels {
 /// Splits a (C, H, W) array into the floor and the named channels (a cell is set where the
 /// value is above 0).
 fn channels_of(sem: &NdArray, names: &[String], field: &str) -> Result<Channels, FieldError> {
-    let &[c, rows, cols] = sem.shape.as_slice() else {
-        return Err((field.into(), format!("has shape {:?}, not (channels, rows, columns)", sem.shape)));
-    };
-    if c == 0 || rows == 0 || cols == 0 || rows > 20_000 || cols > 20_000 {
-        return Err((field.into(), format!("has shape {:?}: empty, or over 20,000 cells a side", sem.shape)));
-    }
+    check_shape(&sem.shape).map_err(|e| (field.to_string(), e))?;
+    let (c, rows, cols) = (sem.shape[0], sem.shape[1], sem.shape[2]);
     if c - 1 > names.len() {
         return Err((field.into(), format!("has {} category channels and {} names for them", c - 1, names.len())));
     }
-    let values = sem.to_f64().ok_or_else(|| (field.to_string(), "holds strings, not numbers".to_string()))?;
+    let set = sem.positive().ok_or_else(|| (field.to_string(), "holds strings, not numbers".to_string()))?;
     let plane = rows * cols;
-    let mask = |k: usize| values[k * plane..(k + 1) * plane].iter().map(|&v| v > 0.0).collect::<Vec<bool>>();
+    let mask = |k: usize| set[k * plane..(k + 1) * plane].to_vec();
     Ok(Channels { rows, cols, floor: mask(0), channels: (1..c).map(|k| (names[k - 1].clone(), mask(k))).collect() })
 }

@@ -2,8 +2,9 @@
 //! read without NumPy: the array header (`{'descr': '<f8', 'fortran_order': False,
 //! 'shape': (16, 234, 216), }`) and the raw data after it.
 
-use crate::pickle::{Dtype, NdArray};
+use crate::pickle::{byte_size, Dtype, NdArray};
 use std::io::Read;
+use std::sync::Arc;
 
 /// An error of an `.npy` or `.npz` file, naming the array where there is one.
 #[derive(Debug, thiserror::Error)]
@@ -24,19 +25,52 @@ pub enum NpyError {
     },
 }
 
+/// Why a shape is refused, in words.
+pub type Reason = String;
+
+/// A caller's check of an array's name, shape and type before its bytes are read.
+pub type ShapeCheck<'a> = &'a dyn Fn(&str, &[usize], &Dtype) -> Result<(), Reason>;
+
+/// The most bytes an `.npy` header may have (NumPy writes under 200).
+const MAX_HEADER: usize = 64 * 1024;
+
+/// The most entries an `.npz` archive may list (a map has five).
+pub const MAX_ENTRIES: usize = 1000;
+
 /// Parses one `.npy` file's bytes.
 pub fn parse_npy(bytes: &[u8], name: &str) -> Result<NdArray, NpyError> {
+    read_npy(&mut &bytes[..], name, u64::MAX, &|_, _, _| Ok(()))
+}
+
+/// Reads one `.npy` array from `r`, its header first: the shape is checked by `check` and
+/// its bytes against `budget` before anything is allocated, then exactly those bytes are
+/// read and nothing may follow them.
+fn read_npy(r: &mut dyn Read, name: &str, budget: u64, check: ShapeCheck<'_>) -> Result<NdArray, NpyError> {
     let bad = |what: &str| NpyError::Array { array: name.to_string(), what: what.to_string() };
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+    let mut lead = [0u8; 8];
+    r.read_exact(&mut lead).map_err(|_| bad("not a .npy array (shorter than its magic)"))?;
+    if &lead[..6] != b"\x93NUMPY" {
         return Err(bad("not a .npy array (no \\x93NUMPY magic)"));
     }
-    let (len, start) = match bytes[6] {
-        1 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
-        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+    let len = match lead[6] {
+        1 => {
+            let mut l = [0u8; 2];
+            r.read_exact(&mut l).map_err(|_| bad("the header runs past the end"))?;
+            usize::from(u16::from_le_bytes(l))
+        }
+        2 | 3 => {
+            let mut l = [0u8; 4];
+            r.read_exact(&mut l).map_err(|_| bad("the header runs past the end"))?;
+            u32::from_le_bytes(l) as usize
+        }
         v => return Err(bad(&format!(".npy format version {v}"))),
     };
-    let header = bytes.get(start..start + len).ok_or_else(|| bad("the header runs past the end"))?;
-    let header = std::str::from_utf8(header).map_err(|_| bad("the header is not text"))?;
+    if len > MAX_HEADER {
+        return Err(bad(&format!("a header of {len} bytes (at most {MAX_HEADER})")));
+    }
+    let mut header = vec![0u8; len];
+    r.read_exact(&mut header).map_err(|_| bad("the header runs past the end"))?;
+    let header = std::str::from_utf8(&header).map_err(|_| bad("the header is not text"))?;
     let field = |key: &str| -> Option<&str> {
         let at = header.find(&format!("'{key}'"))? + key.len() + 2;
         Some(header[at..].trim_start().strip_prefix(':')?.trim_start())
@@ -56,17 +90,28 @@ pub fn parse_npy(bytes: &[u8], name: &str) -> Result<NdArray, NpyError> {
     if fortran && shape.iter().filter(|&&n| n > 1).count() > 1 {
         return Err(bad("a Fortran-ordered array (save it with np.ascontiguousarray)"));
     }
-    let data = &bytes[start + len..];
-    let n: usize = shape.iter().product();
-    if n.checked_mul(dtype.size) != Some(data.len()) {
-        return Err(bad(&format!(
-            "shape {shape:?} of {}-byte elements needs {} bytes, the file has {}",
+    check(name, &shape, &dtype).map_err(|e| bad(&e))?;
+    let need = byte_size(&shape, &dtype).map(|n| n as u64).filter(|&n| n <= budget).ok_or_else(|| {
+        bad(&format!(
+            "shape {shape:?} of {}-byte elements needs {}; at most {budget} bytes are left of what the archive may inflate to",
             dtype.size,
-            n * dtype.size,
+            byte_size(&shape, &dtype).map_or("more than 2^64 bytes".to_string(), |n| format!("{n} bytes"))
+        ))
+    })?;
+    let mut data = Vec::with_capacity(need.min(64 << 20) as usize);
+    r.take(need).read_to_end(&mut data)?;
+    if data.len() as u64 != need {
+        return Err(bad(&format!(
+            "shape {shape:?} of {}-byte elements needs {need} bytes, the file has {}",
+            dtype.size,
             data.len()
         )));
     }
-    Ok(NdArray { shape, dtype, data: data.to_vec() })
+    let mut more = [0u8; 1];
+    if r.read(&mut more)? > 0 {
+        return Err(bad(&format!("more bytes follow the {need} that shape {shape:?} needs")));
+    }
+    NdArray::new(shape, dtype, Arc::new(data)).map_err(|e| bad(&e))
 }
 
 /// The bytes of a version-1.0 `.npy` file as `np.save` writes them (the header padded to a
@@ -120,16 +165,40 @@ pub fn write_npz(path: &std::path::Path, arrays: &[(&str, Vec<u8>)]) -> Result<(
     Ok(())
 }
 
-/// Every array of an `.npz` archive, by name (without `.npy`), in archive order.
-pub fn read_npz(r: impl Read + std::io::Seek) -> Result<Vec<(String, NdArray)>, NpyError> {
+/// The arrays of an `.npz` archive (the file `path`) that `wanted` names, by name (without
+/// `.npy`), in archive order: other entries are never inflated. Each array's header is read
+/// first and `check(name, shape, dtype)` asked before its bytes are; what all of them
+/// inflate to is capped as the semantic-map kind's ([`topvnav_files::Kind::SemanticMap`]).
+pub fn read_npz(
+    r: impl Read + std::io::Seek,
+    path: &std::path::Path,
+    wanted: &[&str],
+    check: ShapeCheck<'_>,
+) -> Result<Vec<(String, NdArray)>, NpyError> {
+    let kind = topvnav_files::Kind::SemanticMap;
+    let cap = kind.inflated_limit().unwrap_or(kind.limit());
     let mut zip = zip::ZipArchive::new(r)?;
-    let mut out = Vec::new();
+    if zip.len() > MAX_ENTRIES {
+        return Err(NpyError::Array {
+            array: String::new(),
+            what: format!("the archive lists {} entries (at most {MAX_ENTRIES})", zip.len()),
+        });
+    }
+    let mut out: Vec<(String, NdArray)> = Vec::new();
+    let mut used = 0u64;
     for i in 0..zip.len() {
-        let mut entry = zip.by_index(i)?;
-        let name = entry.name().trim_end_matches(".npy").to_string();
-        let mut bytes = Vec::with_capacity(entry.size().min(1 << 28) as usize);
-        entry.read_to_end(&mut bytes)?;
-        out.push((name.clone(), parse_npy(&bytes, &name)?));
+        let entry = zip.by_index(i)?;
+        let name = entry.name().strip_suffix(".npy").unwrap_or(entry.name()).to_string();
+        if !wanted.contains(&name.as_str()) {
+            continue;
+        }
+        if out.iter().any(|(n, _)| *n == name) {
+            return Err(NpyError::Array { array: name, what: "the archive holds two arrays of this name".into() });
+        }
+        let mut counted = topvnav_files::Inflating::with_limit(entry, path, kind, cap - used);
+        let array = read_npy(&mut counted, &name, cap - used, check)?;
+        used += counted.inflated();
+        out.push((name, array));
     }
     Ok(out)
 }

@@ -131,39 +131,47 @@ pub struct StepResult {
     pub end: Option<EndReason>,
 }
 
+/// Whether `episode` can be played in `house` under `cfg` (its body and success rule), with
+/// the goal's region when it can: the scene has the goal, the start is navigable floor, some
+/// place satisfies the success rule, and a path leads there. The one test every command
+/// applies: `eval` before it runs a split, `episodes` before it writes one.
+pub fn playable(house: &House, cfg: &SimConfig, episode: &Episode) -> Result<GoalRegion, EnvError> {
+    let bad = |field, message: String| EnvError::Episode { id: episode.id.clone(), field, message };
+    if !house.world.scene.objects.iter().any(|o| o.category == episode.goal) {
+        return Err(bad("goal", format!("the scene has no {}", episode.goal)));
+    }
+    let start = episode.start.position;
+    if house.world.disc_collides(start, cfg.body.radius, cfg.body.height) || house.world.room_index_at(start).is_none()
+    {
+        return Err(bad("start", format!("({:.3}, {:.3}) is not navigable floor", start.x, start.y)));
+    }
+    let region = GoalRegion::new(&house.world, &house.grid, episode.goal, &cfg.success, cfg.sensors.camera_height);
+    // Without a region no stop can succeed and no distance to it is finite: an episode on
+    // such a goal measures nothing.
+    if region.cells().is_empty() {
+        return Err(bad(
+            "goal",
+            format!(
+                "no navigable place lies within {} m of any {} with a clear view of it",
+                cfg.success.view_distance, episode.goal
+            ),
+        ));
+    }
+    // A start from which no path leads to the goal would be scored against a straight line:
+    // refuse it instead.
+    if !region.distance_near(&house.grid, start).is_finite() {
+        return Err(bad(
+            "start",
+            format!("no path leads from ({:.3}, {:.3}) to any {}", start.x, start.y, episode.goal),
+        ));
+    }
+    Ok(region)
+}
+
 impl Env {
-    /// Starts `episode` in `house` (which must be the episode's scene).
+    /// Starts `episode` in `house` (which must be the episode's scene), when [`playable`].
     pub fn new(house: Arc<House>, cfg: SimConfig, episode: Episode) -> Result<Env, EnvError> {
-        let bad = |field, message: String| EnvError::Episode { id: episode.id.clone(), field, message };
-        if !house.world.scene.objects.iter().any(|o| o.category == episode.goal) {
-            return Err(bad("goal", format!("the scene has no {}", episode.goal)));
-        }
-        let start = episode.start.position;
-        if house.world.disc_collides(start, cfg.body.radius, cfg.body.height)
-            || house.world.room_index_at(start).is_none()
-        {
-            return Err(bad("start", format!("({:.3}, {:.3}) is not navigable floor", start.x, start.y)));
-        }
-        let region = GoalRegion::new(&house.world, &house.grid, episode.goal, &cfg.success, cfg.sensors.camera_height);
-        // Without a region no stop can succeed and no distance to it is finite: an episode
-        // on such a goal measures nothing.
-        if region.cells().is_empty() {
-            return Err(bad(
-                "goal",
-                format!(
-                    "no navigable place lies within {} m of any {} with a clear view of it",
-                    cfg.success.view_distance, episode.goal
-                ),
-            ));
-        }
-        // A start from which no path leads to the goal would be scored against a straight
-        // line: refuse it instead.
-        if !region.distance_near(&house.grid, start).is_finite() {
-            return Err(bad(
-                "start",
-                format!("no path leads from ({:.3}, {:.3}) to any {}", start.x, start.y, episode.goal),
-            ));
-        }
+        let region = playable(&house, &cfg, &episode)?;
         let state = AgentState { pose: episode.start, pitch: 0.0 };
         let last = observe_episode(&house.world, &cfg.sensors, &state, episode.start);
         let mut env = Env {

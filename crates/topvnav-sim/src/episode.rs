@@ -70,11 +70,11 @@ pub struct Split {
 
 /// A split file that could not be read or is malformed: which file, which field, what.
 #[derive(Debug, thiserror::Error)]
-#[error("{file}: {field}: {message}")]
+#[error("{}", crate::scene::located(file, field, message))]
 pub struct SplitError {
     /// The file.
     pub file: String,
-    /// The offending field, e.g. `episodes[4].goal`.
+    /// The offending field, e.g. `episodes[4].goal`; empty for the file as a whole.
     pub field: String,
     /// What is wrong.
     pub message: String,
@@ -160,7 +160,7 @@ impl Split {
         let file = path.display().to_string();
         let err = |field: &str, message: String| SplitError { file: file.clone(), field: field.into(), message };
         let text = topvnav_files::read_text(path, topvnav_files::Kind::Split)
-            .map_err(|e| err("(file)", format!("{e} (built-in splits: val-mini, val, val-mp3d, train)")))?;
+            .map_err(|e| err("", format!("{e} (built-in splits: val-mini, val, val-mp3d, train)")))?;
         Self::from_json(&text, &file)
     }
 
@@ -169,10 +169,11 @@ impl Split {
         let err = |field: &str, message: String| SplitError { file: file.to_string(), field: field.into(), message };
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let de = &mut serde_json::Deserializer::from_str(text);
-        let split: Split = serde_path_to_error::deserialize(de).map_err(|e| {
+        let split: Split = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
-            err(if path == "." { "(document)" } else { &path }, e.into_inner().to_string())
+            err(if path == "." { "" } else { &path }, e.into_inner().to_string())
         })?;
+        de.end().map_err(|e| err("", format!("{e}: a split file holds one JSON document")))?;
         let mut ids = std::collections::BTreeSet::new();
         for (i, ep) in split.episodes.iter().enumerate() {
             if let Some(why) = id_problem(&ep.id) {
@@ -531,4 +532,32 @@ pub fn id_problem(id: &str) -> Option<String> {
         return Some(format!("the id {id:?} holds the control character {:?}; ids must be printable", c));
     }
     None
+}
+
+/// `raw` made a valid episode id ([`id_problem`]) that `used` does not hold yet, and added
+/// to it: control characters written `?`, an id over [`MAX_EPISODE_ID_BYTES`] cut and given
+/// a hash of the whole, a second use given `~2` (then `~3`, …). A valid, unused id is kept
+/// as it is.
+pub fn unique_id(raw: &str, used: &mut std::collections::HashSet<String>) -> String {
+    let mut id: String = raw.chars().map(|c| if c.is_control() { '?' } else { c }).collect();
+    if id.is_empty() {
+        id.push('?');
+    }
+    // Room for the hash and a `~N` suffix.
+    let room = MAX_EPISODE_ID_BYTES - 24;
+    if id.len() > room {
+        let mut cut = room;
+        while !id.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        id = format!("{}~{:016x}", &id[..cut], fnv1a(raw.as_bytes()));
+    }
+    let mut out = id.clone();
+    let mut n = 1;
+    while used.contains(&out) {
+        n += 1;
+        out = format!("{id}~{n}");
+    }
+    used.insert(out.clone());
+    out
 }

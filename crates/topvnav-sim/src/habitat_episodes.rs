@@ -10,15 +10,11 @@
 //! patterns at once would be the zero quaternion), and a rotation that fits neither is
 //! refused. Geodesic distances are the simulator's, not the file's.
 
+use crate::env::{House, SimConfig};
 use crate::episode::{Episode, SceneRef, Split};
-use crate::goal::{GoalRegion, SuccessRule};
-use crate::navgrid::NavGrid;
 use crate::scene::Scene;
-use crate::world::World;
-use crate::BodyConfig;
 use serde_json::Value;
 use std::collections::BTreeMap;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use topvnav_core::habitat::HabitatPose;
 use topvnav_core::{Category, Pose};
@@ -84,100 +80,183 @@ pub fn scan_of(scene_id: &str) -> String {
 /// An episode of a file, or its id and why it cannot be read.
 pub type Parsed = Result<HabitatEpisode, (String, String)>;
 
-/// The episodes of one file's JSON (`{"episodes": [...]}`), each with its problem.
+/// The most episodes one file may hold (habitat-lab's HM3D train files hold under 100,000
+/// a scan).
+pub const MAX_EPISODES_PER_FILE: usize = 1_000_000;
+
+/// The episodes of one file's JSON (`{"episodes": [...]}`), each with its problem: the
+/// text, or a file read as [`read_episode_file`] reads it.
 pub fn parse_episodes(text: &str) -> Result<Vec<Parsed>, String> {
-    let v: Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
-    let eps = v.get("episodes").and_then(Value::as_array).ok_or("no \"episodes\" array")?;
-    Ok(eps
-        .iter()
-        .enumerate()
-        .map(|(i, e)| {
-            let id = e.get("episode_id").map_or(i.to_string(), |v| v.as_str().map_or(v.to_string(), str::to_string));
-            let nums = |k: &str, n: usize| -> Result<Vec<f64>, (String, String)> {
-                e.get(k)
-                    .and_then(Value::as_array)
-                    .filter(|a| a.len() == n)
-                    .and_then(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<f64>>>())
-                    .ok_or_else(|| (id.clone(), format!("{k} is not {n} numbers")))
-            };
-            let p = nums("start_position", 3)?;
-            let q = nums("start_rotation", 4)?;
-            let scene =
-                e.get("scene_id").and_then(Value::as_str).ok_or_else(|| (id.clone(), "no scene_id".to_string()))?;
-            let category = e
-                .get("object_category")
-                .and_then(Value::as_str)
-                .ok_or_else(|| (id.clone(), "no object_category".to_string()))?;
-            let floor = e.get("floor_id").map_or("0".to_string(), |f| f.as_str().map_or(f.to_string(), str::to_string));
-            Ok(HabitatEpisode {
-                id: id.clone(),
-                scan: scan_of(scene),
-                floor,
-                position: [p[0], p[1], p[2]],
-                rotation: [q[0], q[1], q[2], q[3]],
-                category: category.to_string(),
-            })
-        })
-        .collect())
+    episodes_of(&mut serde_json::Deserializer::from_str(text)).map_err(|e| e.to_string())
 }
 
-/// Reads a `*.json.gz` (or plain `*.json`) episode file, capped at 1 GiB uncompressed.
-pub fn read_episode_file(path: &Path) -> Result<String, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
-    let mut text = String::new();
-    if bytes.starts_with(&[0x1f, 0x8b]) {
-        flate2::read::GzDecoder::new(&bytes[..])
-            .take(1 << 30)
-            .read_to_string(&mut text)
-            .map_err(|e| format!("not a readable gzip of UTF-8 JSON: {e}"))?;
-    } else {
-        text = String::from_utf8(bytes).map_err(|_| "not UTF-8".to_string())?;
-    }
-    Ok(text)
-}
-
-/// The episode files under `path`: itself, or every `*.json.gz` below it, in name order.
-pub fn episode_files(path: &Path) -> Vec<PathBuf> {
-    if path.is_file() {
-        return vec![path.to_path_buf()];
-    }
-    let mut out = Vec::new();
-    let mut stack = vec![path.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(rd) = std::fs::read_dir(&d) else { continue };
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.to_string_lossy().ends_with(".json.gz") {
-                out.push(p);
+/// Reads `{"episodes": [...], …}` from `de`: the other top-level fields (a content file's
+/// `goals_by_category`, often most of it) are skipped unread, at most
+/// [`MAX_EPISODES_PER_FILE`] episodes are kept, and nothing may follow the document.
+fn episodes_of<'de, R: serde_json::de::Read<'de>>(
+    de: &mut serde_json::Deserializer<R>,
+) -> Result<Vec<Parsed>, serde_json::Error> {
+    use serde::de::{DeserializeSeed, Error as _, IgnoredAny, MapAccess, SeqAccess, Visitor};
+    struct Top;
+    struct Episodes;
+    impl<'de> Visitor<'de> for Episodes {
+        type Value = Vec<Value>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an array of episodes")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<Value>, A::Error> {
+            let mut out = Vec::new();
+            while let Some(v) = seq.next_element::<Value>()? {
+                if out.len() == MAX_EPISODES_PER_FILE {
+                    return Err(A::Error::custom(format!("more than {MAX_EPISODES_PER_FILE} episodes in one file")));
+                }
+                out.push(v);
             }
+            Ok(out)
         }
     }
-    out.sort();
-    out
+    impl<'de> DeserializeSeed<'de> for Episodes {
+        type Value = Vec<Value>;
+        fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Vec<Value>, D::Error> {
+            d.deserialize_seq(self)
+        }
+    }
+    impl<'de> Visitor<'de> for Top {
+        type Value = Option<Vec<Value>>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an object with an \"episodes\" array")
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+            let mut episodes = None;
+            while let Some(k) = map.next_key::<String>()? {
+                if k == "episodes" {
+                    if episodes.is_some() {
+                        return Err(A::Error::custom("\"episodes\" given twice"));
+                    }
+                    episodes = Some(map.next_value_seed(Episodes)?);
+                } else {
+                    map.next_value::<IgnoredAny>()?;
+                }
+            }
+            Ok(episodes)
+        }
+    }
+    let eps = serde::Deserializer::deserialize_map(&mut *de, Top)?;
+    de.end()?;
+    let eps = eps.ok_or_else(|| serde_json::Error::custom("no \"episodes\" array"))?;
+    Ok(eps.iter().enumerate().map(|(i, e)| episode_of(i, e)).collect())
 }
 
+/// One episode of a file's `episodes` array (at index `i`).
+fn episode_of(i: usize, e: &Value) -> Parsed {
+    let id = match e.get("episode_id") {
+        None => i.to_string(),
+        Some(Value::String(s)) => s.clone(),
+        Some(Value::Number(n)) => n.to_string(),
+        Some(v) => return Err((i.to_string(), format!("episode_id is {v}, not a string or a number"))),
+    };
+    let nums = |k: &str, n: usize| -> Result<Vec<f64>, (String, String)> {
+        e.get(k)
+            .and_then(Value::as_array)
+            .filter(|a| a.len() == n)
+            .and_then(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<f64>>>())
+            .filter(|v| v.iter().all(|x| x.is_finite() && x.abs() <= crate::episode::MAX_COORDINATE))
+            .ok_or_else(|| (id.clone(), format!("{k} is not {n} finite numbers")))
+    };
+    let p = nums("start_position", 3)?;
+    let q = nums("start_rotation", 4)?;
+    let scene = e.get("scene_id").and_then(Value::as_str).ok_or_else(|| (id.clone(), "no scene_id".to_string()))?;
+    let category = e
+        .get("object_category")
+        .and_then(Value::as_str)
+        .ok_or_else(|| (id.clone(), "no object_category".to_string()))?;
+    let floor = match e.get("floor_id") {
+        None | Some(Value::Null) => "0".to_string(),
+        Some(Value::String(s)) => s.clone(),
+        Some(Value::Number(n)) => n.to_string(),
+        Some(v) => return Err((id.clone(), format!("floor_id is {v}, not a string or a number"))),
+    };
+    Ok(HabitatEpisode {
+        id: id.clone(),
+        scan: scan_of(scene),
+        floor,
+        position: [p[0], p[1], p[2]],
+        rotation: [q[0], q[1], q[2], q[3]],
+        category: category.to_string(),
+    })
+}
+
+/// Reads a `*.json.gz` (or plain `*.json`) episode file through `topvnav_files`: a regular
+/// file within the episode-file caps on disk and inflated (counted while inflating).
+pub fn read_episode_file(path: &Path) -> Result<Vec<Parsed>, String> {
+    use std::io::BufRead;
+    let kind = topvnav_files::Kind::EpisodeFile;
+    let mut r = std::io::BufReader::new(topvnav_files::open(path, kind).map_err(|e| e.to_string())?);
+    let gzip = r.fill_buf().map_err(|e| format!("{}: cannot read: {e}", path.display()))?.starts_with(&[0x1f, 0x8b]);
+    let parsed = if gzip {
+        let inflated = topvnav_files::Inflating::new(flate2::bufread::MultiGzDecoder::new(r), path, kind);
+        episodes_of(&mut serde_json::Deserializer::from_reader(std::io::BufReader::new(inflated)))
+    } else {
+        episodes_of(&mut serde_json::Deserializer::from_reader(r))
+    };
+    parsed.map_err(|e| {
+        let why = match e.io_error_kind() {
+            Some(_) => match topvnav_files::into_file_error(std::io::Error::from(e)) {
+                Ok(fe) => return fe.to_string(),
+                Err(io) => format!("not a readable gzip of JSON: {io}"),
+            },
+            None => format!("not an ObjectNav episode file: {e}"),
+        };
+        format!("{}: {why}", path.display())
+    })
+}
+
+/// The episode files under `path`: itself, or every `*.json.gz` below it, in name order,
+/// no link below it followed; with what was passed over and why.
+pub fn episode_files(path: &Path) -> Result<topvnav_files::Walk, topvnav_files::FileError> {
+    topvnav_files::walk(path, |p| p.to_string_lossy().ends_with(".json.gz"))
+}
+
+/// The file name (without `.json`) of a scan's floor as `topvnav scenes
+/// import-semantic-maps` writes it: `SCAN_FLOOR`, every character but ASCII letters, digits,
+/// `-` and `_` written `_` (so no name from a file can leave the folder); None when it would
+/// be longer than [`MAX_STEM_BYTES`].
+pub fn scene_stem(scan: &str, floor: Option<&str>) -> Option<String> {
+    let safe = |s: &str| -> String {
+        s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
+    };
+    let stem = match floor {
+        Some(f) => format!("{}_{}", safe(scan), safe(f)),
+        None => safe(scan),
+    };
+    (!stem.is_empty() && stem.len() <= MAX_STEM_BYTES).then_some(stem)
+}
+
+/// The longest scene file name written or looked up, bytes (before `.json`).
+pub const MAX_STEM_BYTES: usize = 200;
+
 /// A split of habitat episodes on the scenes of `scenes`, named `name`, scene paths relative
-/// to `base`; with each episode left out and why. `order` forces the quaternion order (else
-/// each file's is detected).
+/// to `base`, every episode checked as `eval` checks it under `sim` ([`crate::playable`]:
+/// its body, sensors and success rule); with each episode left out and why. `order` forces
+/// the quaternion order (else each file's is detected). Ids are `NAME/SCAN_FLOOR-ID`, made
+/// valid and unique ([`crate::episode::unique_id`]), those changed listed.
 pub fn split_from_habitat(
     files: &[PathBuf],
     scenes: &Path,
     base: &Path,
     name: &str,
     order: Option<QuaternionOrder>,
-) -> (Split, Vec<(String, String)>) {
-    let body = BodyConfig::default();
-    let rule = SuccessRule::default();
+    sim: &SimConfig,
+) -> HabitatSplit {
     let mut skipped = Vec::new();
+    let mut renamed = Vec::new();
     let mut episodes = Vec::new();
-    // Scenes are loaded once each, with their grids and goal regions.
-    type Loaded = Option<(PathBuf, World, NavGrid, BTreeMap<Category, GoalRegion>)>;
-    let mut loaded: BTreeMap<(String, String), Loaded> = BTreeMap::new();
+    let mut used = std::collections::HashSet::new();
+    // Scenes are loaded once each.
+    let mut loaded: BTreeMap<(String, String), Option<(PathBuf, House)>> = BTreeMap::new();
     for file in files {
         let label = file.display().to_string();
-        let parsed = match read_episode_file(file).and_then(|t| parse_episodes(&t)) {
+        let parsed = match read_episode_file(file) {
             Ok(p) => p,
             Err(e) => {
                 skipped.push((label, e));
@@ -190,11 +269,11 @@ pub fn split_from_habitat(
             let e = match e {
                 Ok(e) => e,
                 Err((id, why)) => {
-                    skipped.push((format!("{label} #{id}"), why));
+                    skipped.push((format!("{label} #{}", printable(&id)), why));
                     continue;
                 }
             };
-            let at = format!("{label} #{}", e.id);
+            let at = format!("{label} #{}", printable(&e.id));
             let Some(o) = file_order else {
                 skipped.push((at, "the file's start rotations are about the vertical axis in neither [x, y, z, w] nor [w, x, y, z] order".into()));
                 continue;
@@ -212,25 +291,31 @@ pub fn split_from_habitat(
             };
             let key = (e.scan.clone(), e.floor.clone());
             let entry = loaded.entry(key).or_insert_with(|| {
-                let candidates =
-                    [scenes.join(format!("{}_{}.json", e.scan, e.floor)), scenes.join(format!("{}.json", e.scan))];
-                let path = candidates.into_iter().find(|p| p.is_file())?;
+                let candidates = [scene_stem(&e.scan, Some(&e.floor)), scene_stem(&e.scan, None)];
+                let path = candidates
+                    .into_iter()
+                    .flatten()
+                    .map(|s| scenes.join(format!("{s}.json")))
+                    .find(|p| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_file()))?;
                 let scene = Scene::load(&path).ok()?;
-                let world = World::new(scene);
-                let grid = NavGrid::build(&world, body.radius, body.height, 0.05);
-                Some((path, world, grid, BTreeMap::new()))
+                Some((path, House::new(scene, &sim.body)))
             });
-            let Some((path, world, grid, regions)) = entry else {
+            let Some((path, house)) = entry else {
+                let stem = scene_stem(&e.scan, Some(&e.floor)).unwrap_or_else(|| "(a name too long)".into());
                 skipped.push((
                     at,
-                    format!("no readable scene {}_{}.json or {}.json in {}", e.scan, e.floor, e.scan, scenes.display()),
+                    format!(
+                        "no readable scene {stem}.json or {}.json in {}",
+                        scene_stem(&e.scan, None).unwrap_or_default(),
+                        scenes.display()
+                    ),
                 ));
                 continue;
             };
             let start = HabitatPose { position: e.position, yaw: 0.0 }.to_world().position;
             // A start within 0.1 m of where the body fits moves there (the maps' floors are
             // 5 cm cells; the body keeps 0.18 m from walls).
-            let Some(cell) = grid.nearest_navigable(start, 0.1) else {
+            let Some(cell) = house.grid.nearest_navigable(start, 0.1) else {
                 skipped.push((
                     at,
                     format!(
@@ -240,27 +325,59 @@ pub fn split_from_habitat(
                 ));
                 continue;
             };
-            let start = if grid.is_navigable_at(start) { start } else { grid.center(cell) };
-            let region = regions.entry(goal).or_insert_with(|| {
-                GoalRegion::new(world, grid, goal, &rule, crate::SensorConfig::default().camera_height)
-            });
-            let d = region.view_points.distance(grid, start);
-            if region.cells().is_empty() || !d.is_finite() {
-                skipped.push((at, format!("no {goal} is reachable from the start")));
-                continue;
+            let start = if house.grid.is_navigable_at(start) { start } else { house.grid.center(cell) };
+            let id = crate::episode::unique_id(&format!("{name}/{}_{}-{}", e.scan, e.floor, e.id), &mut used);
+            if id != format!("{name}/{}_{}-{}", e.scan, e.floor, e.id) {
+                renamed.push((at.clone(), id.clone()));
             }
             let scene_path = std::fs::canonicalize(&*path).unwrap_or(path.clone());
             let scene_path = scene_path.strip_prefix(base).map(Path::to_path_buf).unwrap_or(scene_path);
-            episodes.push(Episode {
-                id: format!("{name}/{}_{}-{}", e.scan, e.floor, e.id),
+            let mut episode = Episode {
+                id,
                 scene: SceneRef::File(scene_path),
                 start: Pose::new(start, heading),
                 goal,
-                geodesic_distance: (d * 1000.0).round() / 1000.0,
-            });
+                geodesic_distance: 0.0,
+            };
+            match crate::playable(house, sim, &episode) {
+                Ok(region) => {
+                    let d = region.distance_near(&house.grid, start);
+                    episode.geodesic_distance = (d * 1000.0).round() / 1000.0;
+                    episodes.push(episode);
+                }
+                Err(why) => {
+                    used.remove(&episode.id);
+                    skipped.push((at, playable_reason(&why)));
+                }
+            }
         }
     }
-    (Split { name: name.to_string(), episodes }, skipped)
+    HabitatSplit { split: Split { name: name.to_string(), episodes }, left_out: skipped, renamed }
+}
+
+/// What [`split_from_habitat`] made of the files.
+#[derive(Debug, Clone)]
+pub struct HabitatSplit {
+    /// The playable episodes.
+    pub split: Split,
+    /// Each episode left out, `(file #id, why)`.
+    pub left_out: Vec<(String, String)>,
+    /// Each episode whose id was changed to be valid and unique, `(file #id, new id)`.
+    pub renamed: Vec<(String, String)>,
+}
+
+/// Why an episode is not playable, without the episode's id (the caller names it).
+pub fn playable_reason(e: &crate::env::EnvError) -> String {
+    match e {
+        crate::env::EnvError::Episode { field, message, .. } => format!("{field}: {message}"),
+        e => e.to_string(),
+    }
+}
+
+/// An id from a file as it may be printed: control characters escaped, at most 60 characters.
+fn printable(id: &str) -> String {
+    let s: String = id.chars().flat_map(char::escape_debug).take(60).collect();
+    s
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ pub mod world;
 
 pub use detector::{SimulatedDetector, SimulatedDetectorConfig};
 pub use dynamics::{AgentState, BodyConfig};
-pub use env::{Env, House, HouseCache, SimConfig};
+pub use env::{playable, Env, House, HouseCache, SimConfig};
 pub use episode::{Episode, SceneRef, Split};
 pub use goal::{GoalRegion, SuccessRule};
 pub use metrics::EpisodeMetrics;

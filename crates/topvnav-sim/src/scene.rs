@@ -234,13 +234,24 @@ impl Wall {
     }
 }
 
+/// `file: field: message`, the field left out when empty and the file when the message
+/// names it already (an error of `topvnav_files`).
+pub(crate) fn located(file: &str, field: &str, message: &str) -> String {
+    match (field.is_empty(), message.starts_with(file) || message.starts_with(&format!("cannot read {file}"))) {
+        (true, true) => message.to_string(),
+        (true, false) => format!("{file}: {message}"),
+        (false, _) => format!("{file}: {field}: {message}"),
+    }
+}
+
 /// A scene that could not be read, parsed or validated: which file, which field, what.
 #[derive(Debug, thiserror::Error)]
-#[error("{file}: {field}: {message}")]
+#[error("{}", crate::scene::located(file, field, message))]
 pub struct SceneError {
     /// The file (or `<memory>` for a scene built in code).
     pub file: String,
-    /// The offending field as a path, e.g. `objects[3].boxes[0].size`.
+    /// The offending field as a path, e.g. `objects[3].boxes[0].size`; empty for the file
+    /// as a whole.
     pub field: String,
     /// What is wrong with it.
     pub message: String,
@@ -252,7 +263,7 @@ impl Scene {
         let file = path.display().to_string();
         let text = topvnav_files::read_text(path, topvnav_files::Kind::Scene).map_err(|e| SceneError {
             file: file.clone(),
-            field: "(file)".into(),
+            field: "".into(),
             message: e.to_string(),
         })?;
         Self::from_json(&text, &file)
@@ -275,13 +286,18 @@ impl Scene {
     pub fn from_json_noting(text: &str, file: &str, notes: &mut Vec<String>) -> Result<Scene, SceneError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let de = &mut serde_json::Deserializer::from_str(text);
-        let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
+        let scene: Scene = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
             SceneError {
                 file: file.to_string(),
-                field: if path == "." { "(document)".into() } else { path },
+                field: if path == "." { "".into() } else { path },
                 message: e.into_inner().to_string(),
             }
+        })?;
+        de.end().map_err(|e| SceneError {
+            file: file.to_string(),
+            field: "".into(),
+            message: format!("{e}: a scene file holds one JSON document"),
         })?;
         let mut scene = scene;
         scene.join_walls_under_doors();

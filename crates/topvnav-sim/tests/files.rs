@@ -163,7 +163,8 @@ fn malformed_split_files_name_the_field() {
     v["episodes"][0]["start"]["heading"] = "north".into();
     assert_eq!(Split::load(&write("heading.json", &v.to_string())).unwrap_err().field, "episodes[0].start.heading");
     let e = Split::load(&dir.join("missing.json")).unwrap_err();
-    assert_eq!(e.field, "(file)");
+    assert_eq!(e.field, "");
+    assert!(e.to_string().starts_with("cannot read ") && e.to_string().matches("missing.json").count() == 1, "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -56,9 +56,13 @@ fn episode_files_in_either_quaternion_order_give_the_same_starts_and_name_what_t
         })
         .collect();
     let base = std::fs::canonicalize(&dir).unwrap();
-    let (split, skipped) = split_from_habitat(&files, &scenes, &base, "homes", None);
+    let topvnav_sim::habitat_episodes::HabitatSplit { split, left_out: skipped, renamed } =
+        split_from_habitat(&files, &scenes, &base, "homes", None, &topvnav_sim::SimConfig::default());
     let ids: Vec<&str> = split.episodes.iter().map(|e| e.id.as_str()).collect();
-    assert_eq!(ids, ["homes/Home_0-a", "homes/Home_0-b", "homes/Home_0-a"]);
+    // Episode `a` of both files: the second made unique, and said.
+    assert_eq!(ids, ["homes/Home_0-a", "homes/Home_0-b", "homes/Home_0-a~2"]);
+    assert_eq!(renamed.len(), 1, "{renamed:?}");
+    assert!(renamed[0].0.ends_with("wxyz.json.gz #a") && renamed[0].1 == "homes/Home_0-a~2", "{renamed:?}");
     let (a, b) = (&split.episodes[0], &split.episodes[2]);
     assert_eq!(a.start, b.start, "the same start in either order");
     assert!((a.start.heading - 110f64.to_radians()).abs() < 1e-9, "{}", a.start.heading.to_degrees());

@@ -106,3 +106,20 @@ fn replace_number(v: &mut serde_json::Value, k: usize, x: f64, seen: &mut usize)
         _ => {}
     }
 }
+
+#[test]
+fn a_scene_or_split_followed_by_more_text_is_refused() {
+    for tail in ["\n{}garbage", "garbage", "\n{}"] {
+        let e = scene_error(&format!("{HOUSE}{tail}"));
+        assert!(
+            e.starts_with("s.json: trailing characters at line") && e.ends_with("a scene file holds one JSON document"),
+            "{e}"
+        );
+    }
+    let split = "{\"name\": \"s\", \"episodes\": [{\"id\": \"e\", \"scene\": {\"seed\": 1}, \"start\": {\"position\": [1, 2], \"heading\": 0}, \"goal\": \"bed\", \"geodesic_distance\": 4}]}";
+    assert!(Split::from_json(split, "f.json").is_ok());
+    let e = Split::from_json(&format!("{split}]]garbage"), "f.json").unwrap_err().to_string();
+    assert!(e.starts_with("f.json: trailing characters at line 1"), "{e}");
+    // Whitespace after the document is not an error.
+    assert!(Split::from_json(&format!("{split}\n\n"), "f.json").is_ok());
+}

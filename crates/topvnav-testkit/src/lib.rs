@@ -43,6 +43,9 @@ pub struct Reply {
     pub headers: Vec<(String, String)>,
     /// How the body is sent.
     pub mode: Body,
+    /// Informational replies (`100 Continue`, `103 Early Hints`) sent before this one, as
+    /// servers behind some proxies do unasked.
+    pub interim: Vec<u16>,
 }
 
 impl Reply {
@@ -53,7 +56,14 @@ impl Reply {
 
     /// `status` with `body`, at once.
     pub fn status(status: u16, body: impl Into<String>) -> Self {
-        Self { status, body: body.into(), delay: Duration::ZERO, headers: Vec::new(), mode: Body::Whole }
+        Self {
+            status,
+            body: body.into(),
+            delay: Duration::ZERO,
+            headers: Vec::new(),
+            mode: Body::Whole,
+            interim: Vec::new(),
+        }
     }
 
     /// This reply, after `delay`.
@@ -65,6 +75,12 @@ impl Reply {
     /// This reply with a header added.
     pub fn header(mut self, name: &str, value: &str) -> Self {
         self.headers.push((name.to_string(), value.to_string()));
+        self
+    }
+
+    /// This reply, preceded by an informational reply of `status` (1xx).
+    pub fn after_interim(mut self, status: u16) -> Self {
+        self.interim.push(status);
         self
     }
 
@@ -181,6 +197,11 @@ fn respond(stream: &mut std::net::TcpStream, reply: &Reply) -> std::io::Result<(
         300..=399 => "Redirect",
         _ => "Error",
     };
+    for code in &reply.interim {
+        let words = if *code == 100 { "Continue" } else { "Early Hints" };
+        stream.write_all(format!("HTTP/1.1 {code} {words}\r\n\r\n").as_bytes())?;
+        stream.flush()?;
+    }
     let mut head =
         format!("HTTP/1.1 {} {reason}\r\nContent-Type: application/json\r\nConnection: close\r\n", reply.status);
     for (k, v) in &reply.headers {

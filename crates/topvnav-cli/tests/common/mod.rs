@@ -63,3 +63,82 @@ pub fn two_shards(dir: &Path, limit: usize) -> (PathBuf, PathBuf) {
     }
     (a, b)
 }
+
+/// A floor key of a SemExp map pickle.
+pub enum FloorKey<'a> {
+    /// An int, as SemExp writes them.
+    Int(u8),
+    /// A float.
+    Float(f64),
+    /// A str.
+    Str(&'a str),
+}
+
+/// A map's scenes: each scene's key and its floors' keys.
+pub type MapKeys<'a> = [(&'a str, Vec<FloorKey<'a>>)];
+
+/// A protocol-4 pickle of SemExp's `{scene: {floor: {"sem_map", "origin"}}}` form (what a
+/// `*_info.pbz2` holds, uncompressed: a `.pkl`), every floor the same `uint8` map of
+/// `shape` with `origin` [0, 0], written as Python and NumPy write it.
+pub fn semexp_pickle(scenes: &MapKeys, sem: &[u8], shape: [u16; 3]) -> Vec<u8> {
+    let text = |s: &str| {
+        let mut v = vec![0x8c, s.len() as u8];
+        v.extend(s.as_bytes());
+        v
+    };
+    let mut b = b"\x80\x04}(".to_vec();
+    for (scene, floors) in scenes {
+        b.extend(text(scene));
+        b.extend(b"}(");
+        for f in floors {
+            match f {
+                FloorKey::Int(i) => b.extend([b'K', *i]),
+                FloorKey::Float(x) => {
+                    b.push(b'G');
+                    b.extend(x.to_be_bytes());
+                }
+                FloorKey::Str(s) => b.extend(text(s)),
+            }
+            b.extend(b"}(");
+            b.extend(text("sem_map"));
+            b.extend(b"\x8c\x15numpy.core.multiarray\x8c\x0c_reconstruct\x93\x8c\x05numpy\x8c\x07ndarray\x93K\x00\x85C\x01b\x87R(K\x01(");
+            for d in shape {
+                b.push(b'M');
+                b.extend(d.to_le_bytes());
+            }
+            b.extend(b"t\x8c\x05numpy\x8c\x05dtype\x93\x8c\x02u1\x89\x88\x87R(K\x03\x8c\x01|NNNJ\xff\xff\xff\xffJ\xff\xff\xff\xffK\x00tb\x89B");
+            b.extend((sem.len() as u32).to_le_bytes());
+            b.extend(sem);
+            b.extend(b"tb");
+            b.extend(text("origin"));
+            b.extend(b"](K\x00K\x00eu");
+        }
+        b.extend(b"u");
+    }
+    b.extend(b"u.");
+    b
+}
+
+/// A 60 × 120 cell map (3 × 6 m) for [`semexp_pickle`]: two rooms joined by a 1 m door, a
+/// chair in the far corner of the second.
+pub fn small_map() -> (Vec<u8>, [u16; 3]) {
+    let (rows, cols) = (60usize, 120usize);
+    let mut sem = vec![0u8; 2 * rows * cols];
+    let mut floor = |r: std::ops::Range<usize>, c: std::ops::Range<usize>| {
+        for y in r {
+            for x in c.clone() {
+                sem[y * cols + x] = 1;
+            }
+        }
+    };
+    floor(5..55, 5..55);
+    floor(5..55, 60..115);
+    floor(20..40, 55..60);
+    for r in 44..52 {
+        for c in 104..112 {
+            sem[r * cols + c] = 0;
+            sem[rows * cols + r * cols + c] = 1;
+        }
+    }
+    (sem, [2, rows as u16, cols as u16])
+}

@@ -191,16 +191,19 @@ impl EvalConfig {
         let mut doc: toml::Table = text.parse().map_err(|e: toml::de::Error| {
             // A value the parser itself refuses (an integer too large, a float out of
             // range) is named by where it stands in the text.
-            let key = match e.span().and_then(|span| key_at(text, span.start)) {
-                Some((key, line)) => format!("{key} (line {line})"),
-                None => "(document)".into(),
+            let key = match e.span() {
+                Some(span) => match key_at(text, span.start) {
+                    Some((key, line)) => format!("{key} (line {line})"),
+                    None => format!("line {}", text[..span.start.min(text.len())].matches('\n').count() + 1),
+                },
+                None => "the file".into(),
             };
             key_error(key, e.message().to_string())
         })?;
         legacy::migrate(&mut doc, notes).map_err(|(key, message)| key_error(key, message))?;
         let cfg: Self = serde_path_to_error::deserialize(toml::Value::Table(doc)).map_err(|e| {
             let path = e.path().to_string();
-            key_error(if path == "." { "(document)".into() } else { path }, e.into_inner().to_string())
+            key_error(if path == "." { "the top level".into() } else { path }, e.into_inner().to_string())
         })?;
         cfg.check_ranges(file)?;
         Ok(cfg)

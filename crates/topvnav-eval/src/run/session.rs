@@ -103,6 +103,18 @@ impl Session {
             eprintln!("taking over {}: the run that held it (process {pid}) is no longer running", out.display())
         })?;
         run.refuse_links()?;
+        // Replies are cached in a folder: a file where it should be would cache nothing.
+        if cfg.reasoner.kind == crate::ReasonerKind::Openai && cfg.reasoner.cache != topvnav_mllm::CacheMode::Off {
+            let dir = cfg.reasoner.cache_dir.as_ref().map(std::path::PathBuf::from).unwrap_or_else(|| run.cache());
+            if let Ok(m) = std::fs::metadata(&dir) {
+                if !m.is_dir() {
+                    return Err(RunError::Other(format!(
+                        "[reasoner] cache_dir: {} is not a folder, so no reply could be cached: name a folder, or set `cache = \"off\"`",
+                        dir.display()
+                    )));
+                }
+            }
+        }
         let jsonl = run.episodes();
         if opts.fresh {
             std::fs::remove_file(&jsonl).ok();

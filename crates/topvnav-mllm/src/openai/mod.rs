@@ -435,27 +435,26 @@ impl OpenAiReasoner {
         let mut attempt = 0;
         loop {
             self.requests += 1;
-            let mut req = agent.post(&url).set("Content-Type", "application/json");
+            let mut req = agent.post(&url).header("Content-Type", "application/json");
             if let Some(k) = &self.config.api_key {
-                req = req.set("Authorization", &format!("Bearer {k}"));
+                req = req.header("Authorization", &format!("Bearer {k}"));
             }
-            let (err, retry_after) = match req.send_string(body) {
-                Ok(resp) if (300..400).contains(&resp.status()) => {
-                    return Err(ReasonerError::Redirect {
-                        status: resp.status(),
-                        location: crate::http::location(&resp),
-                    })
+            let (err, retry_after) = match req.send(body) {
+                Ok(resp) => {
+                    let status = resp.status().as_u16();
+                    match status {
+                        200..=299 => return read_capped(resp, self.config.max_reply_bytes),
+                        300..=399 => {
+                            return Err(ReasonerError::Redirect { status, location: crate::http::location(&resp) })
+                        }
+                        429 | 500.. => {
+                            let wait = retry_after(&resp);
+                            (http_error(status, resp), wait)
+                        }
+                        _ => return Err(http_error(status, resp)),
+                    }
                 }
-                Ok(resp) if !(200..300).contains(&resp.status()) => return Err(http_error(resp.status(), resp)),
-                Ok(resp) => return read_capped(resp, self.config.max_reply_bytes),
-                Err(ureq::Error::Status(code, resp)) if code != 429 && code < 500 => {
-                    return Err(http_error(code, resp))
-                }
-                Err(ureq::Error::Status(code, resp)) => {
-                    let wait = retry_after(&resp);
-                    (http_error(code, resp), wait)
-                }
-                Err(ureq::Error::Transport(t)) => (transport_error(&t), None),
+                Err(e) => (transport_error(&e), None),
             };
             if attempt >= self.config.retries {
                 return Err(err);
@@ -540,19 +539,19 @@ fn logged<T>(answer: T, asked: Asked, rejected: Vec<String>) -> Reply<T> {
 
 /// An HTTP error status with the server's words: the start of its body, read up to a few
 /// KiB (a server could send anything).
-fn http_error(status: u16, resp: ureq::Response) -> ReasonerError {
+fn http_error(status: u16, resp: crate::http::Response) -> ReasonerError {
     use std::io::Read;
     let mut buf = Vec::new();
-    let _ = resp.into_reader().take(8 * 1024).read_to_end(&mut buf);
+    let _ = crate::http::body(resp).take(8 * 1024).read_to_end(&mut buf);
     ReasonerError::Http { status, message: reply::server_words(&String::from_utf8_lossy(&buf)) }
 }
 
 /// The body of a reply, read up to `max` bytes: a longer one (an endless stream, say) is
 /// not read further and is unusable, and so is one that is not UTF-8.
-fn read_capped(resp: ureq::Response, max: usize) -> Result<String, ReasonerError> {
+fn read_capped(resp: crate::http::Response, max: usize) -> Result<String, ReasonerError> {
     use std::io::Read;
     let mut buf = Vec::new();
-    resp.into_reader().take(max as u64 + 1).read_to_end(&mut buf).map_err(|e| io_error(&e))?;
+    crate::http::body(resp).take(max as u64 + 1).read_to_end(&mut buf).map_err(|e| io_error(&e))?;
     if buf.len() > max {
         return Err(ReasonerError::Unusable(format!("the reply is longer than {max} bytes")));
     }
@@ -560,15 +559,16 @@ fn read_capped(resp: ureq::Response, max: usize) -> Result<String, ReasonerError
 }
 
 /// A server's `Retry-After` in seconds, if it sent one.
-fn retry_after(resp: &ureq::Response) -> Option<Duration> {
-    let secs: f64 = resp.header("Retry-After")?.trim().parse().ok()?;
+fn retry_after(resp: &crate::http::Response) -> Option<Duration> {
+    let secs: f64 = crate::http::header(resp, "Retry-After")?.trim().parse().ok()?;
     (secs.is_finite() && secs >= 0.0).then(|| Duration::from_secs_f64(secs.min(3600.0)))
 }
 
 fn io_error(e: &std::io::Error) -> ReasonerError {
-    match e.kind() {
-        std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock => ReasonerError::Timeout,
-        _ => ReasonerError::Transport(e.to_string()),
+    if crate::http::io_timed_out(e) {
+        ReasonerError::Timeout
+    } else {
+        ReasonerError::Transport(e.to_string())
     }
 }
 
@@ -590,17 +590,12 @@ pub fn png_bytes(img: &RgbImage, max_side: u32) -> Vec<u8> {
     out
 }
 
-/// A ureq transport failure as a timeout or another transport error.
-pub(crate) fn transport_error(t: &ureq::Transport) -> ReasonerError {
-    let text = t.to_string();
-    let timed_out = std::error::Error::source(t)
-        .and_then(|s| s.downcast_ref::<std::io::Error>())
-        .is_some_and(|io| matches!(io.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock))
-        || text.contains("timed out");
-    if timed_out {
+/// A failure of the HTTP client as a timeout or another transport error.
+pub(crate) fn transport_error(e: &ureq::Error) -> ReasonerError {
+    if crate::http::timed_out(e) {
         ReasonerError::Timeout
     } else {
-        ReasonerError::Transport(text)
+        ReasonerError::Transport(e.to_string())
     }
 }
 
