@@ -240,7 +240,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     // A split file may hold episodes its scenes cannot play: all of them are named now,
     // rather than the run dying at the first (built-in splits are valid by construction).
     if !topvnav_sim::episode::BUILTIN_SPLITS.iter().any(|s| s.name == a.split) {
-        check_episodes(&cfg, &episodes, &base, &houses)?;
+        check_episodes(&a, &cfg, &episodes, &base, &houses)?;
     }
     let remote = cfg.reasoner.kind == ReasonerKind::Openai || cfg.detector.kind == DetectorKind::Http;
     let animation = |dir: &Path| crate::animation::Animation::watcher(&dir.join("episode.gif"));
@@ -263,7 +263,13 @@ pub fn run(a: EvalArgs) -> Result<()> {
 
 /// Loads every episode's scene and starts it once; every episode that cannot be played is
 /// listed in one error.
-fn check_episodes(cfg: &EvalConfig, episodes: &[Episode], base: &Path, houses: &HouseCache) -> Result<()> {
+fn check_episodes(
+    a: &EvalArgs,
+    cfg: &EvalConfig,
+    episodes: &[Episode],
+    base: &Path,
+    houses: &HouseCache,
+) -> Result<()> {
     let bad: Vec<String> = episodes
         .par_iter()
         .filter_map(|ep| {
@@ -277,7 +283,19 @@ fn check_episodes(cfg: &EvalConfig, episodes: &[Episode], base: &Path, houses: &
     if bad.is_empty() {
         return Ok(());
     }
-    bail!("{} of {} episodes cannot be played; nothing was run:\n  {}", bad.len(), episodes.len(), bad.join("\n  "))
+    let mut cmd = format!("topvnav episodes --split {} --out playable.json", a.split);
+    if let Some(p) = &a.preset {
+        cmd += &format!(" --preset {p}");
+    }
+    if let Some(c) = &a.config {
+        cmd += &format!(" --config {}", c.display());
+    }
+    bail!(
+        "{} of {} episodes cannot be played; nothing was run:\n  {}\n`{cmd}` writes the ones that can be",
+        bad.len(),
+        episodes.len(),
+        bad.join("\n  ")
+    )
 }
 
 /// The most episodes run in parallel: each holds a simulator, an agent and a thread.

@@ -148,6 +148,33 @@ fn split_of_habitat_episodes(
     Ok(split)
 }
 
+/// Keeps the episodes of `split` that `eval` can play under `sim` (scene files relative to
+/// `base`); the others, `(id, why)`.
+pub(crate) fn keep_playable(split: &mut Split, base: &Path, sim: &SimConfig) -> Vec<(String, String)> {
+    use rayon::prelude::*;
+    let houses = topvnav_sim::HouseCache::default();
+    let verdicts: Vec<Option<String>> = split
+        .episodes
+        .par_iter()
+        .map(|ep| match houses.get(&ep.scene, base, &sim.body) {
+            Err(e) => Some(e),
+            Ok(h) => {
+                topvnav_sim::playable(&h, sim, ep).err().map(|e| topvnav_sim::habitat_episodes::playable_reason(&e))
+            }
+        })
+        .collect();
+    let mut left_out = Vec::new();
+    let mut kept = Vec::new();
+    for (ep, why) in std::mem::take(&mut split.episodes).into_iter().zip(verdicts) {
+        match why {
+            Some(w) => left_out.push((ep.id, w)),
+            None => kept.push(ep),
+        }
+    }
+    split.episodes = kept;
+    left_out
+}
+
 /// The simulator settings episodes are checked under: `--config`, then `--preset`.
 fn sim_config(a: &EpisodesArgs) -> Result<SimConfig> {
     Ok(crate::eval::config_with(a.config.as_deref(), a.preset.as_deref())?.sim)
@@ -165,8 +192,8 @@ fn write_split(split: &Split, out: &Path, inputs: &[PathBuf]) -> Result<()> {
 }
 
 pub fn run(a: EpisodesArgs) -> Result<()> {
-    if (a.preset.is_some() || a.config.is_some()) && a.scenes.is_none() {
-        bail!("--preset and --config choose the rule episodes are checked under: give them with --scenes or --habitat-episodes");
+    if (a.preset.is_some() || a.config.is_some()) && a.scenes.is_none() && a.out.is_none() {
+        bail!("--preset and --config choose the rule episodes are checked under: give them with --out (and --scenes or --habitat-episodes)");
     }
     if let (Some(files), Some(dir)) = (&a.habitat_episodes, &a.scenes) {
         let out = a.out.as_ref().context("--habitat-episodes needs --out")?;
@@ -193,8 +220,18 @@ pub fn run(a: EpisodesArgs) -> Result<()> {
         let base = out.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
         return summarise(&split, &base);
     }
-    let split = Split::named_or_file(&a.split)?;
+    let mut split = Split::named_or_file(&a.split)?;
     if let Some(out) = &a.out {
+        // A split written plays: episodes `eval` would refuse under the rule in force are
+        // left out, each named (the built-in splits are valid by construction).
+        if !topvnav_sim::episode::BUILTIN_SPLITS.iter().any(|s| s.name == a.split) {
+            let base = Path::new(&a.split).parent().map(Path::to_path_buf).unwrap_or_default();
+            let left_out = keep_playable(&mut split, &base, &sim_config(&a)?);
+            print_left_out(&left_out);
+            if split.episodes.is_empty() {
+                bail!("no episode of {} can be played (the reasons above); nothing was written", a.split);
+            }
+        }
         write_split(&split, out, &[PathBuf::from(&a.split)])?;
     }
     if let Some(dir) = &a.habitat_dataset {

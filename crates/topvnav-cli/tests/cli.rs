@@ -116,6 +116,14 @@ fn bad_inputs_get_clear_errors() {
     assert!(text.contains(&format!("episode {e3}: start")) && text.contains(&format!("{e7}: ")), "{text}");
     assert!(text.contains("no-such-house.json"), "{text}");
     assert!(!out.join("episodes.jsonl").exists());
+    // The refusal names the command that writes the playable part, and that command does.
+    let cmd = format!("topvnav episodes --split {} --out playable.json", split.display());
+    assert!(text.contains(&cmd), "{text}");
+    let playable = dir.join("playable.json");
+    let (ok, text) = topvnav(&["episodes", "--split", split.to_str().unwrap(), "--out", playable.to_str().unwrap()]);
+    assert!(ok && text.contains("wrote 28 episodes") && text.contains("left out 1 episode: start"), "{text}");
+    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&playable).unwrap()).unwrap();
+    assert_eq!(written["episodes"].as_array().unwrap().len(), 28);
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -201,3 +201,42 @@ proptest! {
         prop_assert_eq!(made.iter().collect::<std::collections::HashSet<_>>().len(), made.len());
     }
 }
+
+#[test]
+fn an_unplayable_episode_is_left_out_with_its_reason_and_the_rule_in_force_decides_which() {
+    // A toilet behind a wall that no door crosses: within 1 m of places on the start's side
+    // (SemExp's rule counts them), out of their view (the paper's does not). A sofa on the
+    // start's side.
+    let dir = tmp("rule");
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let mut scene = closed_room(
+        &[(0.0, 0.0), (10.0, 0.0), (10.0, 6.0), (0.0, 6.0)],
+        vec![
+            block(1, Category::Toilet, (4.7, 2.0), [0.8, 0.8, 0.8]),
+            block(2, Category::Sofa, (1.0, 5.4), [1.6, 0.8, 0.8]),
+        ],
+    );
+    scene.walls.push(topvnav_sim::scene::Wall { from: common::p(4.0, 0.0), to: common::p(4.0, 6.0), thickness: None });
+    std::fs::write(scenes.join("Home_0.json"), scene.to_json()).unwrap();
+    let one = |id: &str, category: &str| {
+        format!(
+            r#"{{"episode_id": "{id}", "scene_id": "Home.glb", "start_position": [2.0, 0.0, -2.0], "start_rotation": [0, 0, 0, 1], "object_category": "{category}"}}"#
+        )
+    };
+    let f = dir.join("e.json.gz");
+    std::fs::write(&f, gz(format!(r#"{{"episodes": [{}, {}]}}"#, one("t", "toilet"), one("s", "couch")).as_bytes()))
+        .unwrap();
+    let base = std::fs::canonicalize(&dir).unwrap();
+    let run = |sim: SimConfig| split_from_habitat(std::slice::from_ref(&f), &scenes, &base, "s", None, &sim);
+    let paper = run(SimConfig::default());
+    assert_eq!(paper.split.episodes.iter().map(|e| e.id.as_str()).collect::<Vec<_>>(), ["s/Home_0-s"]);
+    assert_eq!(paper.left_out.len(), 1);
+    assert!(
+        paper.left_out[0].0.ends_with("#t") && paper.left_out[0].1.starts_with("start: no path leads"),
+        "{:?}",
+        paper.left_out
+    );
+    let semexp = run(SimConfig { success: topvnav_sim::SuccessRule::semexp(), ..SimConfig::default() });
+    assert_eq!(semexp.split.episodes.len(), 2, "{:?}", semexp.left_out);
+}
