@@ -79,6 +79,11 @@ pub struct EpisodeRecord {
     /// Goal instances the agent forgot because later frames contradicted them.
     #[serde(default)]
     pub goals_forgotten: u32,
+    /// How the agent's navigation went, as it saw it: when it first detected and believed
+    /// the goal, how often it found no place to approach it from, why it stopped, the most
+    /// collisions at one place (absent in records written before it was kept).
+    #[serde(default)]
+    pub navigation: topvnav_core::acting::agent::Navigation,
     /// What a picture-reading reasoner read of the images of its PTD questions
     /// (`--reasoner reader`); absent for the others.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -501,6 +506,7 @@ pub fn record_of(
         stopped_at_false_detection: outcome.stopped_at_false_detection,
         claimed_goal: Some(agent.stopped_at_goal),
         goals_forgotten: agent.forgotten,
+        navigation: agent.navigation,
         legibility: stats.legibility,
         unmapped_instances: outcome.unmapped_instances,
     }

@@ -69,8 +69,13 @@ pub struct Plan {
 pub struct Planner {
     /// Its settings.
     pub config: PlannerConfig,
-    /// Cells closer than this to an obstacle are impassable, metres.
+    /// Cells closer than this to a seen obstacle are impassable, metres.
     pub radius: f64,
+    /// Cells closer than this to a collision mark ([`cell_flags::BLOCKED`]) are impassable,
+    /// metres: the body's own radius, whatever `radius` is, since a mark is where the body
+    /// itself was stopped (a squeeze may try a gap the map draws too narrow, never one the
+    /// body could not pass).
+    pub blocked_radius: f64,
 }
 
 impl Default for Planner {
@@ -102,9 +107,17 @@ impl CostWindow {
 }
 
 impl Planner {
-    /// A planner with these settings that keeps `radius` metres from obstacles.
+    /// A planner with these settings that keeps `radius` metres from obstacles and from
+    /// collision marks.
     pub fn new(config: PlannerConfig, radius: f64) -> Self {
-        Self { config, radius }
+        Self { config, radius, blocked_radius: radius }
+    }
+
+    /// A planner that keeps `radius` from seen obstacles but `blocked_radius` from
+    /// collision marks (the squeeze: a narrower body for the map's gaps, the real one for
+    /// the places the body was stopped at).
+    pub fn squeezing(config: PlannerConfig, radius: f64, blocked_radius: f64) -> Self {
+        Self { config, radius, blocked_radius }
     }
 
     /// The planner of `body`: its radius plus the margin.
@@ -112,9 +125,10 @@ impl Planner {
         Self::new(config, body.radius + config.radius_margin)
     }
 
-    /// The same planner for a body of `radius` metres.
+    /// The same planner for a body of `radius` metres (collision marks kept at the body's
+    /// own radius when it is larger).
     pub fn with_radius(&self, radius: f64) -> Self {
-        Self::new(self.config, radius)
+        Self::squeezing(self.config, radius, self.blocked_radius.max(radius))
     }
 
     /// The planning window around the explored area and `pts`, with its cells' costs.
@@ -155,17 +169,23 @@ impl Planner {
                 }
             }
         }
-        // Inflate obstacles: impassable within the radius, expensive within the clearance.
-        let hard = self.radius * g.cells_per_meter;
-        let soft = (self.radius + self.config.clearance) * g.cells_per_meter;
-        let reach = soft.ceil() as i32;
-        let offsets: Vec<(i32, i32, bool)> = (-reach..=reach)
-            .flat_map(|dr| (-reach..=reach).map(move |dc| (dr, dc)))
-            .filter_map(|(dr, dc)| {
-                let d = f64::from(dr * dr + dc * dc).sqrt();
-                (d <= soft).then_some((dr, dc, d <= hard))
-            })
-            .collect();
+        // Inflate obstacles: impassable within the radius, expensive within the clearance;
+        // collision marks by the body's own radius.
+        let offsets = |radius: f64| -> Vec<(i32, i32, bool)> {
+            let hard = radius * g.cells_per_meter;
+            let soft = (radius + self.config.clearance) * g.cells_per_meter;
+            let reach = soft.ceil() as i32 + 1;
+            (-reach..=reach)
+                .flat_map(|dr| (-reach..=reach).map(move |dc| (dr, dc)))
+                .filter_map(|(dr, dc)| {
+                    // From a cell's centre to the nearest point of the obstacle cell: the
+                    // body's radius is kept from the obstacle's surface, not its centre.
+                    let d = surface_distance(dr, dc);
+                    (d < soft).then_some((dr, dc, d < hard))
+                })
+                .collect()
+        };
+        let (seen, marked) = (offsets(self.radius), offsets(self.blocked_radius.max(self.radius)));
         let near = self.config.near_obstacle_cost as f32;
         for r in 0..rows {
             for (k, &f) in row_flags(r).iter().enumerate() {
@@ -173,7 +193,8 @@ impl Planner {
                     continue;
                 }
                 let c = Cell::new(r0 + r, c0 + k as i32);
-                for &(dr, dc, is_hard) in &offsets {
+                let offsets = if f & cell_flags::BLOCKED != 0 { &marked } else { &seen };
+                for &(dr, dc, is_hard) in offsets {
                     if let Some(i) = w.idx(Cell::new(c.row + dr, c.col + dc)) {
                         if is_hard {
                             cost[i] = f32::INFINITY;
@@ -200,11 +221,28 @@ impl Planner {
         let (w, mut cost) = self.window(map, pts);
         let start = g.cell_of(from)?;
         let si = w.idx(start)?;
+        // The escape hatch: cells near the start that the inflation closed, opened where
+        // they lie no nearer an obstacle than the start does, so a path out of the band
+        // leads away from what the body touches, never along it.
         let esc = (self.radius * g.cells_per_meter * 0.6).ceil() as i32;
+        let reach = (self.radius.max(self.blocked_radius) * g.cells_per_meter).ceil() as i32 + esc + 1;
+        let clearance = |c: Cell| -> f64 {
+            let mut best = f64::INFINITY;
+            for dr in -reach..=reach {
+                for dc in -reach..=reach {
+                    if map.is_obstacle(Cell::new(c.row + dr, c.col + dc)) {
+                        best = best.min(surface_distance(dr, dc));
+                    }
+                }
+            }
+            best
+        };
+        let here = clearance(start);
         for dr in -esc..=esc {
             for dc in -esc..=esc {
-                if let Some(i) = w.idx(Cell::new(start.row + dr, start.col + dc)) {
-                    if !map.is_obstacle(w.cell(i)) && cost[i].is_infinite() {
+                let c = Cell::new(start.row + dr, start.col + dc);
+                if let Some(i) = w.idx(c) {
+                    if !map.is_obstacle(c) && cost[i].is_infinite() && clearance(c) >= here {
                         cost[i] = self.config.near_obstacle_cost as f32 * 2.0;
                     }
                 }
@@ -339,6 +377,14 @@ impl CostField {
             .map(|c| self.at(c))
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// The distance from a cell's centre to the nearest point of the cell `(dr, dc)` cells
+/// away, in cells: what the body's radius is kept from (an obstacle cell's surface is up to
+/// half a cell nearer than its centre).
+fn surface_distance(dr: i32, dc: i32) -> f64 {
+    let gap = |d: i32| (f64::from(d.abs()) - 0.5).max(0.0);
+    gap(dr).hypot(gap(dc))
 }
 
 const NEIGHBOURS: [(i32, i32, f32); 8] = [

@@ -58,10 +58,12 @@ fn the_cost_field_gives_every_goal_the_cost_its_plan_has() {
 #[test]
 fn a_door_too_narrow_for_the_body_is_passed_with_the_squeeze_radius() {
     // Two 3 m × 4 m rooms side by side, split by a 0.2 m wall at x ∈ [2.9, 3.1] with a
-    // 0.30 m door at y ∈ [1.85, 2.15]. The full radius (0.18 m) needs 0.36 m: shut. The
-    // squeeze radius (0.13 m) needs 0.26 m: open, and the path runs straight through the
-    // door, from (1, 2) to (5, 2): 4 m (a little more on the 5 cm grid).
-    let map = walled_area(|p| (2.9..3.1).contains(&p.x) && !(1.85..2.15).contains(&p.y));
+    // 0.35 m door at y ∈ [1.825, 2.175] (the map's cells: 0.35 m between the obstacle
+    // cells' faces). A cell's centre must keep the radius from those faces: the full
+    // radius (0.18 m) needs 0.36 m: shut. The squeeze radius (0.13 m) leaves the middle
+    // 0.09 m: open, and the path runs straight through the door, from (1, 2) to (5, 2): 4 m
+    // (a little more on the 5 cm grid).
+    let map = walled_area(|p| (2.9..3.1).contains(&p.x) && !(1.825..2.175).contains(&p.y));
     let (from, goal) = (WorldPoint::new(1.0, 2.0), WorldPoint::new(5.0, 2.0));
     let full = Planner::default();
     assert!(full.plan(&map, from, goal, 0.1).is_none(), "the body does not fit the door");

@@ -60,7 +60,7 @@ impl Agent {
                 }
             };
             if let Some(plan) = planner.plan(map, p, goal.goal, goal.tolerance) {
-                if let Some(a) = self.policy.action(pose, &plan) {
+                if let Some(a) = self.policy.action(pose, &plan, map) {
                     self.escape.reached();
                     self.since_decision += 1;
                     return a;

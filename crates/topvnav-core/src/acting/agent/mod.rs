@@ -26,7 +26,7 @@ use crate::geometry::{Pose, WorldPoint};
 use crate::perception::alignment::AlignmentConfig;
 use crate::perception::detection::Detector;
 use crate::perception::frontier::Frontier;
-use crate::perception::map::{cell_flags, MapConfig, TopViewMap};
+use crate::perception::map::{MapConfig, TopViewMap};
 use crate::perception::objects::{ObjectConfig, ObjectInstance, ObjectMap};
 use crate::perception::observation::Observation;
 use crate::planning::{Planner, PlannerConfig};
@@ -112,6 +112,36 @@ impl Default for AgentConfig {
     }
 }
 
+/// How an episode's navigation went, as the agent saw it: for the record, and the failure
+/// causes a report names ([`crate::acting::agent`] fills it in).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Navigation {
+    /// The first step at which the detector reported the goal category.
+    pub goal_detected_step: Option<u32>,
+    /// The first step at which a goal instance passed the goal checks (the agent believed it).
+    pub goal_believed_step: Option<u32>,
+    /// Times an approach to a believed instance found no reachable place in view of it.
+    pub approach_unreachable: u32,
+    /// Why the agent stopped, if it did.
+    pub stop: Option<StopReason>,
+    /// The most collisions within [`CLUSTER_RADIUS`] of one place.
+    pub collision_cluster: u32,
+}
+
+/// How near to each other collisions count as one place, metres.
+pub const CLUSTER_RADIUS: f64 = 0.5;
+
+/// Why the agent stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// It claimed to stand at a goal instance.
+    AtGoal,
+    /// No reachable frontier was left on its map, with the squeeze and the search turns
+    /// done.
+    NothingLeft,
+}
+
 /// Why the agent does what it does this step (for logs and tests).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -165,6 +195,9 @@ pub struct Agent {
     pub detector_failures: std::collections::BTreeMap<String, u32>,
     /// Frames the detector was asked about.
     pub detector_frames: u32,
+    /// How the agent's navigation went: what it saw and believed, where it could not
+    /// approach, why it stopped ([`Navigation`]).
+    pub navigation: Navigation,
     /// Frames the detector failed on (no answer: each such frame had no detections).
     pub detector_failed_frames: u32,
     last_frontiers: Vec<Frontier>,
@@ -174,6 +207,8 @@ pub struct Agent {
     seen_now: Vec<u32>,
     /// Forward steps blocked in a row.
     blocked_in_a_row: u32,
+    /// Where forward steps were blocked, map frame.
+    bumps: Vec<WorldPoint>,
     /// Actions queued by the escape manoeuvre.
     pending: Vec<Action>,
     /// Goal instances set aside until a step (no way found to stand in view of them).
@@ -201,7 +236,11 @@ impl Agent {
     ) -> Self {
         Self {
             planner: Planner::for_body(config.planner, &body),
-            squeeze: Planner::new(config.planner, config.planner.squeeze_radius),
+            squeeze: Planner::squeezing(
+                config.planner,
+                config.planner.squeeze_radius,
+                body.radius + config.planner.radius_margin,
+            ),
             policy: LocalPolicy::new(&config.planner, &body),
             body,
             squeezes: 0,
@@ -225,10 +264,12 @@ impl Agent {
             detector_failures: Default::default(),
             detector_frames: 0,
             detector_failed_frames: 0,
+            navigation: Navigation::default(),
             last_frontiers: Vec::new(),
             escape: Escape::default(),
             seen_now: Vec::new(),
             blocked_in_a_row: 0,
+            bumps: Vec::new(),
             pending: Vec::new(),
             set_aside: Vec::new(),
             pitch: 0.0,
@@ -345,17 +386,16 @@ impl Agent {
             Some(a) => a,
             None => self.choose(pose),
         };
-        // A squeeze began: nothing was reachable, and collision marks (a bump in a door)
-        // may be what closed the way, so they are forgotten; bumps from now on mark anew.
+        // Collision marks stay for the episode, the squeeze's included: a gap the body was
+        // stopped at is not planned through again.
         if self.escape.squeezing_until != squeeze_began {
             self.squeezes += 1;
-            if let Some(m) = self.map.as_mut() {
-                m.forget(cell_flags::BLOCKED);
-            }
         }
         self.last_action = Some(action);
         if action == Action::Stop {
             self.mode = Mode::Done;
+            self.navigation.stop =
+                Some(if self.stopped_at_goal { StopReason::AtGoal } else { StopReason::NothingLeft });
         }
         action
     }
@@ -366,8 +406,9 @@ impl Agent {
             return Action::TurnLeft;
         }
         if let Some(o) = self.confirmed_goal(pose.position) {
+            self.navigation.goal_believed_step.get_or_insert(self.step);
             self.mode = Mode::ApproachGoal;
-            if let Some(a) = self.approach(&o, pose) {
+            if let Some(a) = self.approach(&o, pose, true) {
                 return a;
             }
             self.set_aside.push((o.id, self.step + SET_ASIDE_STEPS));
@@ -376,6 +417,13 @@ impl Agent {
             self.mode = Mode::Explore;
             if self.step <= self.config.initial_turns {
                 return Action::TurnLeft;
+            }
+            // A glimpse of the goal: go and look again.
+            if let Some(o) = self.sighted_goal(pose.position) {
+                if let Some(a) = self.approach(&o, pose, false) {
+                    return a;
+                }
+                self.set_aside.push((o.id, self.step + SET_ASIDE_STEPS));
             }
         }
         self.explore(pose)

@@ -3,6 +3,7 @@
 //! that did not move.
 
 use super::Agent;
+use crate::acting::policy::step_is_clear;
 use crate::action::Action;
 use crate::geometry::{wrap_angle, Pose, WorldPoint};
 use crate::perception::alignment::wall_direction;
@@ -45,8 +46,13 @@ impl Agent {
         CameraPose { pose, ..camera }
     }
 
-    /// After a forward step: one that barely moved hit something, so the cells in front
-    /// are blocked; three in a row queue an escape manoeuvre.
+    /// After a forward step: one that barely moved hit something, on the body's front half.
+    /// Where the map said the step would touch an obstacle it shows there (within the
+    /// body's radius and a cell), the contact was with it, and the map has it a little too
+    /// far: the cell between it and the body is marked blocked. Where the map said the step
+    /// was clear, the thing hit is one the map lacks, just ahead: the cells there are marked. Marks stay for the episode ([`cell_flags::BLOCKED`]).
+    /// Three blocked steps in a row queue an escape that leaves the spot: turn about, step
+    /// away, plan again.
     pub(super) fn note_forward_step(&mut self, pose: Pose) {
         let cfg = self.config;
         let (Some(map), Some(prev)) = (self.map.as_mut(), self.history.last()) else { return };
@@ -56,16 +62,28 @@ impl Agent {
         }
         self.collisions += 1;
         self.blocked_in_a_row += 1;
-        // Pinned against something the map does not show: turn away and step out before
-        // planning again (a queued manoeuvre, popped from the end).
+        self.bumps.push(pose.position);
+        let here = self.bumps.iter().filter(|b| b.distance(pose.position) <= super::CLUSTER_RADIUS).count();
+        self.navigation.collision_cluster = self.navigation.collision_cluster.max(here as u32);
+        let r = self.body.radius;
         if self.blocked_in_a_row >= 3 {
+            // Popped from the end: turn about, then step away.
             self.blocked_in_a_row = 0;
-            self.pending = vec![Action::MoveForward, Action::TurnLeft, Action::TurnLeft, Action::TurnLeft];
+            let about = (std::f64::consts::PI / self.policy.turn).round().max(1.0) as usize;
+            self.pending = vec![Action::MoveForward];
+            self.pending.extend(std::iter::repeat_n(Action::TurnLeft, about));
         }
-        let ahead = pose.position + pose.forward() * (self.planner.radius + 0.05);
-        for side in [-0.1, 0.0, 0.1] {
-            let q = ahead + pose.forward().perp() * side;
-            if let Some(c) = map.geometry.cell_of(q) {
+        let cell = map.geometry.cell_size();
+        // A step the map said was clear hit something the map lacks, ahead; one it said was
+        // not hit the obstacle it shows, a little nearer than the map has it.
+        let said_clear = step_is_clear(map, *prev, pose.heading, self.body.forward_step, r);
+        let (dir, sides): (WorldPoint, &[f64]) = match obstacle_in_front(map, pose, r + cell) {
+            Some(d) if !said_clear => (d, &[0.0]),
+            _ => (pose.forward(), &[-1.0, 0.0, 1.0]),
+        };
+        let at = pose.position + dir * (r + 0.5 * cell);
+        for side in sides {
+            if let Some(c) = map.geometry.cell_of(at + dir.perp() * (side * cell)) {
                 map.mark(c, cell_flags::BLOCKED | cell_flags::EXPLORED);
             }
         }
@@ -86,6 +104,7 @@ impl Agent {
                 for (d, id) in dets.iter().zip(ids) {
                     if d.category == self.goal {
                         self.seen_now.push(id);
+                        self.navigation.goal_detected_step.get_or_insert(step);
                     }
                 }
                 let c = cfg.confirm;
@@ -110,4 +129,30 @@ impl Agent {
 pub(super) fn rotate(p: WorldPoint, angle: f64) -> WorldPoint {
     let (s, c) = angle.sin_cos();
     WorldPoint::new(c * p.x - s * p.y, s * p.x + c * p.y)
+}
+
+/// The direction (a unit vector) to the nearest obstacle or collision mark of the map on
+/// the front half of a body at `pose`, within `reach` of its centre (the nearest point of
+/// the cell): what a forward step that did not move most likely hit. None when the map
+/// shows nothing there.
+fn obstacle_in_front(map: &TopViewMap, pose: Pose, reach: f64) -> Option<WorldPoint> {
+    let g = map.geometry;
+    let c = g.cell_of(pose.position)?;
+    let n = (reach * g.cells_per_meter).ceil() as i32 + 1;
+    let f = pose.forward();
+    let mut best: Option<(f64, WorldPoint)> = None;
+    for dr in -n..=n {
+        for dc in -n..=n {
+            let cell = crate::perception::map::Cell::new(c.row + dr, c.col + dc);
+            if !map.is_obstacle(cell) {
+                continue;
+            }
+            let d = g.center(cell) - pose.position;
+            let dist = (d.norm() - 0.5 * g.cell_size()).max(0.0);
+            if d.dot(f) > 0.0 && dist <= reach && best.is_none_or(|(b, _)| dist < b) {
+                best = Some((dist, d * (1.0 / d.norm().max(1e-9))));
+            }
+        }
+    }
+    best.map(|(_, d)| d)
 }

@@ -1,7 +1,7 @@
 use super::*;
 use crate::body::BodyConfig;
 use crate::perception::detection::GroundTruthDetector;
-use crate::perception::map::walled_area;
+use crate::perception::map::{cell_flags, walled_area};
 use crate::perception::observation::CameraPose;
 use crate::perception::observation::{DepthImage, Intrinsics, RgbImage};
 use crate::reasoning::decision::DecisionContext;
@@ -164,7 +164,7 @@ fn the_agent_never_stops_because_the_budget_is_spent() {
 }
 
 #[test]
-fn collision_marks_are_forgotten_when_the_squeeze_begins() {
+fn collision_marks_stay_when_the_squeeze_begins() {
     let cfg = AgentConfig { initial_turns: 0, manhattan_alignment: false, ..AgentConfig::default() };
     let mut agent = Agent::new(
         cfg,
@@ -181,10 +181,11 @@ fn collision_marks_are_forgotten_when_the_squeeze_begins() {
     agent.map = Some(map);
     let blocked = |a: &Agent| a.map().unwrap().raw().iter().filter(|f| **f & cell_flags::BLOCKED != 0).count();
     assert_eq!(blocked(&agent), 3);
-    // The first step: nothing is reachable, so the squeeze begins, and the marks go.
+    // The first step: nothing is reachable, so the squeeze begins; the marks stay (a gap
+    // the body was stopped at is not planned through again).
     let a = agent.act(&blank(WorldPoint::new(1.0, 1.0)));
     assert_eq!((a, agent.squeezes), (Action::TurnLeft, 1));
-    assert_eq!(blocked(&agent), 0);
+    assert_eq!(blocked(&agent), 3);
     // Obstacles seen by the camera stay: the room's walls are still there.
     assert!(agent
         .map()
